@@ -1,0 +1,107 @@
+"""Chain files: TOML and JSON descriptions of planar and DH chains, and URDF.
+
+Schema (TOML shown; JSON has the same keys)::
+
+    name = "puma560"
+    type = "dh"                 # "dh" or "planar"
+    convention = "standard"     # dh only: "standard" or "modified"
+    gravity = [0, 0, -9.81]     # dh: a vector in the world frame; planar: g along -Y
+    base = [[1,0,0,0], [0,1,0,0], [0,0,1,0], [0,0,0,1]]   # dh only, optional
+
+    [[links]]                   # dh: one table per joint, base to tip
+    a = 0.0                     # numbers, names ("a2") or expressions ("-pi/2")
+    alpha = "pi/2"
+    d = 0.0
+    theta = 0.0
+    joint = "revolute"          # or "prismatic"; optional, revolute by default
+    mass = 1.0
+    com = [0, 0, 0]             # in link frame i of the convention
+    inertia = [0.1, 0.1, 0.1, 0, 0, 0]   # [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] or 3 rows of 3
+    viscous = 0.0               # optional joint friction and reflected rotor inertia
+    coulomb = 0.0
+    armature = 0.0
+
+A planar file instead gives ``n`` and/or the lists ``lengths``, ``masses``, ``inertias``
+and optionally ``com``, ``viscous``, ``coulomb``, ``armature`` (the arguments of sd.planar).
+"""
+
+import json
+from pathlib import Path
+
+from .chain import Body
+from .dh import dh
+from .errors import SerialdynError, describe
+from .planar import planar
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+_DH_TOP = {"name", "type", "convention", "gravity", "base", "links"}
+_PLANAR_TOP = {"name", "type", "n", "lengths", "masses", "inertias", "com", "gravity",
+               "viscous", "coulomb", "armature"}
+_BODY_KEYS = ("mass", "com", "inertia")
+
+
+def load(path, tip=None):
+    """The Chain described by a .toml, .json or .urdf file."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".urdf":
+        from .urdf import from_urdf
+
+        return from_urdf(path, tip=tip)
+    if suffix not in (".toml", ".json"):
+        raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json or .urdf")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable file") from None
+    try:
+        data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        raise SerialdynError(f"{path.name}: not valid {suffix[1:].upper()} ({error})") from None
+    return from_dict(data, source=str(path), default_name=path.stem)
+
+
+def from_dict(data, source="", default_name="chain"):
+    """A Chain from the schema above, already parsed into a dict."""
+    if not isinstance(data, dict):
+        raise SerialdynError(f"file: top level is {describe(data)}; expected a table of keys")
+    kind = data.get("type")
+    name = str(data.get("name", default_name))
+    if kind == "planar":
+        _only(data, _PLANAR_TOP, "file")
+        args = {k: v for k, v in data.items() if k not in ("name", "type")}
+        chain = planar(name=name, **args)
+    elif kind == "dh":
+        _only(data, _DH_TOP, "file")
+        links = data.get("links")
+        if not isinstance(links, list) or not links:
+            raise SerialdynError(f"links: {describe(links)}; expected a non-empty list of [[links]] tables")
+        rows, bodies = [], []
+        for k, link in enumerate(links):
+            if not isinstance(link, dict):
+                raise SerialdynError(f"links[{k}]: {describe(link)} is not a table; expected DH keys and mass, com, inertia")
+            if "mass" not in link:
+                raise SerialdynError(f"links[{k}].mass: missing; expected the link's mass")
+            rows.append({key: v for key, v in link.items() if key not in _BODY_KEYS})
+            bodies.append(Body(**{key: link[key] for key in _BODY_KEYS if key in link}))
+        chain = dh(rows, convention=data.get("convention", "standard"), bodies=bodies,
+                   gravity=data.get("gravity", (0, 0, -9.81)), base=data.get("base"), name=name)
+    else:
+        raise SerialdynError(f"type: {describe(kind)} is not a chain type; expected 'dh' or 'planar'")
+    return _with_source(chain, source)
+
+
+def _only(data, allowed, field):
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise SerialdynError(f"{field}: unknown keys {unknown}; expected only {sorted(allowed)}")
+
+
+def _with_source(chain, source):
+    from dataclasses import replace
+
+    return replace(chain, source=source) if source else chain

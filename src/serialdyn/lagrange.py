@@ -1,0 +1,167 @@
+"""Euler–Lagrange equations by automatic differentiation of T and V (the seed's way).
+
+    d/dt(∂L/∂θ̇) - ∂L/∂θ = φ_n,   L = T - V
+    I(θ) θ̈ + h - ½ γ + ∂V/∂θ + ∂D/∂θ̇ = τ,
+    I = ∂²T/∂θ̇²,  h = İ θ̇,  γ = [∂(I θ̇)/∂θ]ᵀ θ̇ = 2 ∂T/∂θ
+
+with D the Rayleigh dissipation function of the joints' friction.
+"""
+
+from functools import cached_property
+
+import casadi as ca
+
+from . import energy
+from .kinematics import links
+from .linalg import cholesky_solve
+from .numeric import Evaluator
+
+
+class EquationsOfMotion(Evaluator):
+    """Everything derived from one Chain; terms are built on first access and kept."""
+
+    def __init__(self, chain):
+        self.chain = chain
+        self.n = chain.n
+        self.theta = ca.SX.sym("theta", self.n)
+        self.dtheta = ca.SX.sym("dtheta", self.n)
+        self.ddtheta = ca.SX.sym("ddtheta", self.n)
+        self.tau_in = ca.SX.sym("tau", self.n)
+        self.params = ca.vertcat(*chain.params) if chain.params else ca.SX(0, 1)
+        self.param_names = chain.param_names
+        self.links = links(chain, self.theta, self.dtheta)
+
+    # The seed's per-body objects
+    @cached_property
+    def twists(self):
+        """t_i = [ω_i; ċ_i], in frame i."""
+        return tuple(link.twist for link in self.links)
+
+    @cached_property
+    def inertia_dyads(self):
+        """M_i = diag(I_i, m_i 1)."""
+        return tuple(energy.inertia_dyad(b) for b in self.chain.bodies)
+
+    @cached_property
+    def angular_velocity_dyads(self):
+        """W_i = diag(Ω_i, 0)."""
+        return tuple(energy.angular_velocity_dyad(link) for link in self.links)
+
+    @cached_property
+    def momenta(self):
+        """μ_i = M_i t_i."""
+        return tuple(energy.momentum(b, link) for b, link in zip(self.chain.bodies, self.links))
+
+    # Energies
+    @cached_property
+    def T(self):
+        """T = ½ Σ t_iᵀ M_i t_i."""
+        return energy.kinetic_energy(self.chain, self.links, self.dtheta)
+
+    @cached_property
+    def V(self):
+        """V = -Σ m_i gᵀ c_i."""
+        return energy.potential_energy(self.chain, self.links)
+
+    @cached_property
+    def L(self):
+        """L = T - V."""
+        return self.T - self.V
+
+    @cached_property
+    def D(self):
+        """Rayleigh dissipation D, with friction = ∂D/∂θ̇."""
+        return energy.rayleigh_dissipation(self.chain, self.dtheta)
+
+    # Derivatives of T
+    @cached_property
+    def p(self):
+        """Generalized momentum p = ∂T/∂θ̇ = I θ̇ (reverse mode: O(n))."""
+        return ca.gradient(self.T, self.dtheta)
+
+    @cached_property
+    def I(self):
+        """I(θ) = ∂²T/∂θ̇² = ∂p/∂θ̇."""
+        return ca.jacobian(self.p, self.dtheta)
+
+    @cached_property
+    def Idot(self):
+        """İ = Σ_k ∂I/∂θ_k θ̇_k."""
+        return ca.reshape(ca.jtimes(ca.vec(self.I), self.theta, self.dtheta), self.n, self.n)
+
+    @cached_property
+    def Iprime(self):
+        """I' = ∂(I θ̇)/∂θ."""
+        return ca.jacobian(self.p, self.theta)
+
+    @cached_property
+    def h(self):
+        """h = İ θ̇ = (∂p/∂θ) θ̇ (forward mode)."""
+        return ca.jtimes(self.p, self.theta, self.dtheta)
+
+    @cached_property
+    def dTdtheta(self):
+        """∂T/∂θ = ½ γ."""
+        return ca.gradient(self.T, self.theta)
+
+    @cached_property
+    def gamma(self):
+        """γ = [∂(I θ̇)/∂θ]ᵀ θ̇ = 2 ∂T/∂θ."""
+        return 2 * self.dTdtheta
+
+    @cached_property
+    def coriolis(self):
+        """C θ̇ = h - ½ γ, formed as h - ∂T/∂θ (fewer operations)."""
+        return self.h - self.dTdtheta
+
+    @cached_property
+    def C(self):
+        """Coriolis matrix of Christoffel symbols, C = ½ (İ + I' - I'ᵀ).
+
+        C_kj = Σ_i ½ (∂I_kj/∂θ_i + ∂I_ki/∂θ_j - ∂I_ij/∂θ_k) θ̇_i, so C θ̇ = h - ½ γ and
+        İ - 2C = I'ᵀ - I' is skew-symmetric.
+        """
+        return 0.5 * (self.Idot + self.Iprime - self.Iprime.T)
+
+    @cached_property
+    def gravity(self):
+        """∂V/∂θ."""
+        return ca.gradient(self.V, self.theta)
+
+    @cached_property
+    def friction(self):
+        """∂D/∂θ̇ = b θ̇ + f sign(θ̇)."""
+        return energy.friction_torque(self.chain, self.dtheta)
+
+    @cached_property
+    def tau(self):
+        """τ = d/dt(∂T/∂θ̇) - ∂T/∂θ + ∂V/∂θ + ∂D/∂θ̇, never forming I.
+
+        d/dt p is one forward directional derivative of p along (θ̇, θ̈): O(n) in all.
+        """
+        q = ca.vertcat(self.theta, self.dtheta)
+        dpdt = ca.jtimes(self.p, q, ca.vertcat(self.dtheta, self.ddtheta))
+        return dpdt - self.dTdtheta + self.gravity + self.friction
+
+    @cached_property
+    def bias(self):
+        """τ at θ̈ = 0: h - ½ γ + ∂V/∂θ + friction."""
+        return self.coriolis + self.gravity + self.friction
+
+    @cached_property
+    def forward_dynamics_expr(self):
+        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
+        return cholesky_solve(self.I, self.tau_in - self.bias)
+
+    def __repr__(self):
+        return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
+
+
+def derive(chain):
+    """The equations of motion of a Chain (terms are built lazily, on first use)."""
+    from .chain import Chain
+    from .errors import SerialdynError, describe
+
+    if not isinstance(chain, Chain):
+        raise SerialdynError(f"chain: {describe(chain)} is not a serialdyn.Chain; expected sd.planar, sd.dh, sd.load...")
+    return EquationsOfMotion(chain)

@@ -1,0 +1,82 @@
+"""Planar nR arms, the seed's worked example: revolute joints about z, links along x."""
+
+import casadi as ca
+
+from .chain import Body, Joint, make_chain, nonnegative, validated_body
+from .errors import SerialdynError, describe
+from .symbols import Symbols
+
+_Z = ca.SX([0, 0, 1])
+
+
+def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity=None,
+           viscous=None, coulomb=None, armature=None, name=None):
+    """A planar arm of n revolute joints moving in the X–Y plane.
+
+    ``sd.planar(3)`` is the seed's example: symbols a1..an (link lengths), m1..mn (masses),
+    I1..In (centroidal moments normal to the plane) and g; mass centre i at ``com`` · a_i
+    along link i (the midpoint by default); gravity g along -Y; theta_i the angle of link i
+    relative to link i-1. Any list may give numbers, names or SX instead of the default
+    symbols; ``com`` is one fraction or one per link. ``gravity`` defaults to the symbol
+    ``g`` when nothing numeric is given, otherwise to 9.81.
+
+    Each link is modelled as a slender rod along its x axis: inertia diag(0, I_i, I_i).
+    """
+    given = {k: v for k, v in (("lengths", lengths), ("masses", masses), ("inertias", inertias))
+             if v is not None}
+    n = _count(n, given)
+    symbols = Symbols()
+    lengths = _column(lengths, "a", n, "lengths", symbols)
+    masses = _column(masses, "m", n, "masses", symbols)
+    inertias = _column(inertias, "I", n, "inertias", symbols)
+    if gravity is None:
+        gravity = "g" if not given else 9.81
+    g = symbols.scalar(gravity, "gravity")
+    fractions = _column(com if isinstance(com, (list, tuple)) else [com] * n, None, n, "com", symbols)
+    extras = [_extra(values, key, n, symbols) for key, values in
+              (("viscous", viscous), ("coulomb", coulomb), ("armature", armature))]
+
+    joints, bodies = [], []
+    for i in range(n):
+        placement = ca.vertcat(lengths[i - 1], 0, 0) if i else ca.SX.zeros(3)
+        joints.append(Joint(f"joint{i + 1}", "revolute", ca.SX.eye(3), placement, _Z,
+                            *(e[i] for e in extras)))
+        body = Body(masses[i], ca.vertcat(fractions[i] * lengths[i], 0, 0),
+                    [[0, 0, 0], [0, inertias[i], 0], [0, 0, inertias[i]]])
+        bodies.append(validated_body(body, symbols, f"bodies[{i}]"))
+    return make_chain(name or f"planar{n}r", joints, bodies, ca.vertcat(0, -g, 0), symbols,
+                      source=f"serialdyn.planar({n})")
+
+
+def _count(n, given):
+    sizes = {k: len(v) for k, v in given.items() if hasattr(v, "__len__")}
+    if n is None:
+        if not sizes:
+            raise SerialdynError("n: None was given and no lists; expected the number of links or lengths=[...]")
+        n = next(iter(sizes.values()))
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SerialdynError(f"n: {describe(n)} is not a number of links; expected an integer >= 1")
+    for key, size in sizes.items():
+        if size != n:
+            raise SerialdynError(f"{key}: {size} entries for {n} links; expected {n}")
+    return n
+
+
+def _column(values, prefix, n, field, symbols):
+    if values is None:
+        values = [f"{prefix}{i + 1}" for i in range(n)]
+    return [symbols.scalar(v, f"{field}[{i}]") for i, v in enumerate(_listed(values, n, field))]
+
+
+def _extra(values, field, n, symbols):
+    if values is None:
+        return [ca.SX(0)] * n
+    return [nonnegative(v, symbols, f"{field}[{i}]") for i, v in enumerate(_listed(values, n, field))]
+
+
+def _listed(values, n, field):
+    if not isinstance(values, (list, tuple)):
+        raise SerialdynError(f"{field}: {describe(values)} is not a list; expected {n} values")
+    if len(values) != n:
+        raise SerialdynError(f"{field}: {len(values)} entries for {n} links; expected {n}")
+    return values
