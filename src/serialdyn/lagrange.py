@@ -23,10 +23,10 @@ class EquationsOfMotion(Evaluator):
     def __init__(self, chain):
         self.chain = chain
         self.n = chain.n
-        self.theta = ca.SX.sym("theta", self.n)
-        self.dtheta = ca.SX.sym("dtheta", self.n)
-        self.ddtheta = ca.SX.sym("ddtheta", self.n)
-        self.tau_in = ca.SX.sym("tau", self.n)
+        self.theta = _symbols("theta", self.n)
+        self.dtheta = _symbols("dtheta", self.n)
+        self.ddtheta = _symbols("ddtheta", self.n)
+        self.tau_in = _symbols("tau", self.n)
         self.params = ca.vertcat(*chain.params) if chain.params else ca.SX(0, 1)
         self.param_names = chain.param_names
         self.links = links(chain, self.theta, self.dtheta)
@@ -153,8 +153,26 @@ class EquationsOfMotion(Evaluator):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
         return cholesky_solve(self.I, self.tau_in - self.bias)
 
+    # People and controllers
+    def latex(self, name):
+        """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
+        from .printing import latex
+
+        return latex(self, name)
+
+    def compile(self, **options):
+        """The numeric methods, backed by generated C compiled once and cached."""
+        from .compiled import compile_eom
+
+        return compile_eom(self, **options)
+
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
+
+
+def _symbols(name, n):
+    """theta1..thetan: 1-based names, as people read them."""
+    return ca.vertcat(*(ca.SX.sym(f"{name}{i + 1}") for i in range(n)))
 
 
 def derive(chain):

@@ -1,0 +1,55 @@
+"""Names of terms and of their entries, as people write them (1-based, like textbooks).
+
+``tau`` is a whole term; ``tau1``, ``h2``, ``gamma3``, ``dVdtheta1`` are entries of vectors;
+``I11``, ``I[1,1]``, ``Idot12``, ``Iprime23``, ``C[2,3]`` entries of matrices; ``T``, ``V``
+the energies.
+"""
+
+import re
+
+from .errors import SerialdynError, describe
+from .numeric import TERMS
+
+# People's names for terms, where they differ from the attribute.
+ALIASES = {"dVdtheta": "gravity", "M": "I"}
+_PATTERN = re.compile(r"^(?P<term>[A-Za-z]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
+
+
+def parse(eom, name):
+    """(term, row, column) of a name, indices 0-based, None where the name takes none."""
+    match = _PATTERN.match(name.strip()) if isinstance(name, str) else None
+    if not match or ALIASES.get(match["term"], match["term"]) not in TERMS:
+        raise SerialdynError(
+            f"name: {describe(name)} is not a term or entry; expected one of {sorted(TERMS)} "
+            "or an entry such as tau1, h2, I11, I[1,2], Idot12, Iprime23, dVdtheta1"
+        )
+    term = ALIASES.get(match["term"], match["term"])
+    rows, cols = eom.expression(term).shape
+    if match["digits"]:
+        digits = match["digits"]
+        if cols == 1:
+            index = (int(digits),)
+        elif len(digits) == 2:
+            index = (int(digits[0]), int(digits[1]))
+        else:
+            raise SerialdynError(
+                f"name: {name!r} is ambiguous; expected {term}[i,j] with a comma for matrix entries"
+            )
+    elif match["i"]:
+        index = (int(match["i"]),) + ((int(match["j"]),) if match["j"] else ())
+    else:
+        return term, None, None
+    expected = 1 if cols == 1 else 2
+    if len(index) != expected or not all(1 <= k <= size for k, size in zip(index, (rows, cols))):
+        raise SerialdynError(
+            f"name: {name!r} is not an entry of {term}, which is {rows}x{cols}; "
+            f"expected {'one index' if expected == 1 else 'two indices'} from 1"
+        )
+    return term, index[0] - 1, (index[1] - 1 if expected == 2 else 0)
+
+
+def entry(eom, name):
+    """The SX of a term or of one of its entries."""
+    term, row, col = parse(eom, name)
+    value = eom.expression(term)
+    return value if row is None else value[row, col]
