@@ -21,6 +21,8 @@ TERMS = {
     "V": ("theta",),
     "forward_dynamics": ("theta", "dtheta", "tau"),
 }
+SCALARS = ("T", "V")
+MATRICES = ("I", "Idot", "Iprime", "C")
 _ATTRIBUTE = {"forward_dynamics": "forward_dynamics_expr"}
 _SYMBOL = {"theta": "theta", "dtheta": "dtheta", "ddtheta": "ddtheta", "tau": "tau_in", "params": "params"}
 
@@ -57,7 +59,7 @@ class Evaluator:
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         f = self._function(name) if count is None else self._mapped(name, count)
-        return shape_output(f.call(args)[0], self.expression(name).shape, count)
+        return shape_output(f.call(args)[0], _kind(name), self.n, count)
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -131,16 +133,19 @@ def as_params(params, names):
     return array
 
 
-def shape_output(value, shape, count):
-    """CasADi's (rows, cols·N) result as numpy: (n,), (n, n) or a float, with a leading N."""
-    rows, cols = shape
+def _kind(name):
+    return "scalar" if name in SCALARS else "matrix" if name in MATRICES else "vector"
+
+
+def shape_output(value, kind, n, count):
+    """CasADi's (rows, cols·N) result as numpy: a float, (n,) or (n, n), with a leading N."""
     array = np.array(ca.DM(value) if not isinstance(value, np.ndarray) else value)
     if count is None:
-        if rows * cols == 1:
-            return float(array.reshape(-1)[0])
-        return array.reshape(rows) if cols == 1 else array.reshape(rows, cols)
-    if rows * cols == 1:
+        return {"scalar": lambda: float(array.reshape(-1)[0]),
+                "vector": lambda: array.reshape(n),
+                "matrix": lambda: array.reshape(n, n)}[kind]()
+    if kind == "scalar":
         return array.reshape(count)
-    if cols == 1:
-        return array.reshape(rows, count).T.copy()
-    return array.reshape(rows, count, cols).transpose(1, 0, 2).copy()
+    if kind == "vector":
+        return array.reshape(n, count).T.copy()
+    return array.reshape(n, count, n).transpose(1, 0, 2).copy()
