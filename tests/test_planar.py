@@ -142,3 +142,18 @@ def test_mixed_planar_arm_and_mass_centre_fraction():
     theta = np.array([0.0, 0.0])
     # Stretched along X, no rod inertia: I11 = m1 (a1/4)^2 + m2 (a1 + L)^2.
     assert eom.mass_matrix(theta, params=[2.0])[0, 0] == pytest.approx(1.0 / 16 + 2.0 * 9.0)
+
+
+def test_pendulum_with_friction_and_rotor_inertia():
+    """τ = (m a²/4 + I + J) θ̈ + b θ̇ + f sign θ̇ + ½ m g a cos θ, worked by hand."""
+    eom = sd.derive(sd.planar(lengths=["a"], masses=["m"], inertias=["I"], gravity="g",
+                              viscous=["b"], coulomb=["f"], armature=["J"]))
+    rng = np.random.default_rng(9)
+    for _ in range(4):
+        p = {k: rng.uniform(0.5, 2) for k in eom.param_names}
+        q, v, a = (rng.uniform(-2, 2, 1) for _ in range(3))
+        expected = ((p["m"] * p["a"] ** 2 / 4 + p["I"] + p["J"]) * a + p["b"] * v + p["f"] * np.sign(v)
+                    + 0.5 * p["m"] * p["g"] * p["a"] * np.cos(q))
+        np.testing.assert_allclose(eom.inverse_dynamics(q, v, a, p), expected, rtol=1e-13)
+        dissipated = v @ eom.evaluate("friction", dtheta=v, params=p)
+        assert dissipated == pytest.approx(p["b"] * v[0] ** 2 + p["f"] * abs(v[0]))
