@@ -60,22 +60,17 @@ def _derive(args):
 
 
 def _show(args):
-    import casadi as ca
+    from .entries import entry, entry_names
 
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)
     for term in terms:
         if args.latex:
             print(f"{term} = {eom.latex(term)}")
-        else:
-            print(f"{term} = {_plain(eom, term, ca)}")
+            continue
+        for name in entry_names(eom, term):
+            print(f"{name} = {' '.join(str(entry(eom, name)).split())}")
     return 0
-
-
-def _plain(eom, term, ca):
-    from .entries import entry
-
-    return str(ca.simplify(entry(eom, term)))
 
 
 if __name__ == "__main__":

@@ -53,3 +53,16 @@ def entry(eom, name):
     term, row, col = parse(eom, name)
     value = eom.expression(term)
     return value if row is None else value[row, col]
+
+
+def entry_names(eom, name):
+    """The 1-based names of every entry of a term (the name itself for one entry)."""
+    term, row, _ = parse(eom, name)
+    if row is not None:
+        return [name]
+    rows, cols = eom.expression(term).shape
+    if rows * cols == 1:
+        return [term]
+    if cols == 1:
+        return [f"{term}{i + 1}" for i in range(rows)]
+    return [f"{term}[{i + 1},{j + 1}]" for i in range(rows) for j in range(cols)]
