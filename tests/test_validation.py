@@ -65,6 +65,8 @@ def test_bad_com():
     ([{**ROW, "a": "2 +"}], r"rows\[0\]\.a: '2 \+' is not a number, a name or an arithmetic expression"),
     ([{**ROW, "a": "sqrt(2)"}], r"rows\[0\]\.a: 'sqrt\(2\)' uses 'sqrt\(2\)'; expected numbers, names, pi"),
     ([{**ROW, "a": "theta1"}], r"rows\[0\]\.a: 'theta1' is not usable as a parameter name"),
+    ([{**ROW, "a": "1e400"}], r"rows\[0\]\.a: '1e400' is not finite"),
+    ([{**ROW, "d": "0/0"}], r"rows\[0\]\.d: '0/0' is not finite"),
 ])
 def test_bad_dh_rows(rows, message):
     with raises(message):
@@ -105,8 +107,9 @@ def test_same_name_is_the_same_symbol():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"n": 0}, r"n: 0 is not a number of links; expected an integer >= 1"),
+    ({"n": 0}, r"n: 0 is not a number of links; expected an integer from 1 to 1000"),
     ({"n": 2.5}, r"n: 2\.5 is not a number of links"),
+    ({"n": 10**9}, r"n: 1000000000 is not a number of links; expected an integer from 1 to 1000"),
     ({}, r"n: None was given and no lists"),
     ({"n": 3, "lengths": [1, 2]}, r"lengths: 2 entries for 3 links; expected 3"),
     ({"lengths": [1, 2], "masses": [1, 2, 3]}, r"masses: 3 entries for 2 links"),

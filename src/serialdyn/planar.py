@@ -7,6 +7,8 @@ from .errors import SerialdynError, describe
 from .symbols import Symbols
 
 _Z = ca.SX([0, 0, 1])
+# Far beyond any real arm; a larger n is a typo that would take hours to derive.
+MAX_LINKS = 1000
 
 
 def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity=None,
@@ -54,8 +56,8 @@ def _count(n, given):
         if not sizes:
             raise SerialdynError("n: None was given and no lists; expected the number of links or lengths=[...]")
         n = next(iter(sizes.values()))
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise SerialdynError(f"n: {describe(n)} is not a number of links; expected an integer >= 1")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_LINKS:
+        raise SerialdynError(f"n: {describe(n)} is not a number of links; expected an integer from 1 to {MAX_LINKS}")
     for key, size in sizes.items():
         if size != n:
             raise SerialdynError(f"{key}: {size} entries for {n} links; expected {n}")

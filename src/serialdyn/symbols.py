@@ -108,7 +108,10 @@ class Symbols:
             raise SerialdynError(
                 f"{field}: {text!r} is not a number, a name or an arithmetic expression"
             ) from None
-        return self._eval(tree.body, text, field)
+        value = self._eval(tree.body, text, field)
+        if value.is_constant() and not math.isfinite(float(value)):
+            raise SerialdynError(f"{field}: {text!r} is not finite; expected a finite number")
+        return value
 
     def _eval(self, node, text, field):
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):

@@ -1,0 +1,86 @@
+"""Property-based tests: the identities hold on any physical chain hypothesis can draw."""
+
+import json
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import serialdyn as sd
+from random_chains import random_chain
+
+SETTINGS = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def chains(draw, max_n=10):
+    n = draw(st.integers(1, max_n))
+    seed = draw(st.integers(0, 2**32 - 1))
+    prismatic = draw(st.sampled_from([0.0, 0.3, 1.0]))
+    friction = draw(st.booleans())
+    return random_chain(n, np.random.default_rng(seed), prismatic=prismatic, friction=friction, armature=friction)
+
+
+def state(n, seed):
+    rng = np.random.default_rng(seed)
+    return tuple(rng.uniform(-2, 2, n) for _ in range(3))
+
+
+@SETTINGS
+@given(chains(), st.integers(0, 1000))
+def test_identities_on_random_chains(chain, seed):
+    eom = sd.derive(chain)
+    theta, dtheta, ddtheta = state(eom.n, seed)
+    I = eom.mass_matrix(theta)
+    scale = max(1.0, np.abs(I).max())
+    np.testing.assert_allclose(I, I.T, atol=1e-12 * scale)
+    assert np.linalg.eigvalsh(I).min() > 0
+    N = eom.evaluate("Idot", theta=theta, dtheta=dtheta) - 2 * eom.evaluate("C", theta=theta, dtheta=dtheta)
+    np.testing.assert_allclose(N, -N.T, atol=1e-10 * max(1.0, np.abs(N).max()))
+    T = eom.evaluate("T", theta=theta, dtheta=dtheta)
+    assert abs(T - 0.5 * dtheta @ I @ dtheta) <= 1e-11 * max(1.0, T)
+    h, gamma = eom.evaluate("h", theta=theta, dtheta=dtheta), eom.evaluate("gamma", theta=theta, dtheta=dtheta)
+    np.testing.assert_allclose(eom.evaluate("C", theta=theta, dtheta=dtheta) @ dtheta, h - gamma / 2,
+                               atol=1e-10 * max(1.0, np.abs(h).max()))
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta)
+    np.testing.assert_allclose(eom.forward_dynamics(theta, dtheta, tau), ddtheta,
+                               atol=1e-8 * max(1.0, np.linalg.cond(I) * 1e-4))
+    bias = eom.inverse_dynamics(theta, dtheta, np.zeros(eom.n))
+    np.testing.assert_allclose(tau - bias, I @ ddtheta, atol=1e-10 * max(1.0, np.abs(tau).max()))
+
+
+_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 5), st.text(max_size=8),
+                    st.lists(st.floats(-10, 10), max_size=4), st.none(), st.booleans())
+_KEYS = st.sampled_from(["a", "alpha", "d", "theta", "joint", "mass", "com", "inertia", "viscous", "coulomb",
+                         "armature", "name", "type", "n", "lengths", "masses", "gravity", "convention", "extra"])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.dictionaries(_KEYS, _VALUES, max_size=6),
+       st.lists(st.dictionaries(_KEYS, _VALUES, max_size=10), max_size=3),
+       st.sampled_from(["dh", "planar", None, "urdf"]))
+def test_chain_files_raise_only_serialdyn_errors(tmp_path_factory, top, links, kind):
+    data = dict(top)
+    if kind:
+        data["type"] = kind
+    if links:
+        data["links"] = links
+    path = tmp_path_factory.mktemp("fuzz") / "chain.json"
+    path.write_text(json.dumps(data))
+    try:
+        sd.load(path)
+    except sd.SerialdynError:
+        pass
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=200))
+def test_arbitrary_text_files_raise_only_serialdyn_errors(tmp_path_factory, text):
+    folder = tmp_path_factory.mktemp("text")
+    for suffix in (".toml", ".json"):
+        path = folder / f"chain{suffix}"
+        path.write_text(text)
+        try:
+            sd.load(path)
+        except sd.SerialdynError:
+            pass
