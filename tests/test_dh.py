@@ -37,7 +37,11 @@ def inertia_matrix(six):
 
 def pinocchio_from_dh(path):
     """A pin.Model of a DH file: joint i moves about z of frame i-1 (standard) or of frame i (modified)."""
-    data = tomllib.loads(Path(path).read_text())
+    return pinocchio_from_table(tomllib.loads(Path(path).read_text()))
+
+
+def pinocchio_from_table(data):
+    """A pin.Model of a DH chain given as the chain-file schema's dict."""
     model = pin.Model()
     model.gravity.linear = np.array(data["gravity"], dtype=float)
     parent, placement = 0, pin.SE3.Identity()
