@@ -1,5 +1,433 @@
-"""URDF serial chains (placeholder: being written for issue 3)."""
+"""URDF serial chains: the path from the root link to a tip link, as a Chain.
+
+URDF's frame convention is the Chain's (see chain.py), so a movable joint on the path
+becomes one Joint as it stands, its placement composed with those of the fixed joints
+before it. Every other joint is frozen: fixed joints, and joints hanging off the path,
+which are locked at zero (a mimic joint at its offset). Each frozen link is lumped into
+the body it rides on, mass, mass centre and inertia combined by the parallel-axis theorem:
+
+    m = Σ m_k,   c = Σ m_k c_k / m,   I = Σ [R_k I_k R_kᵀ + m_k (|d_k|² 1 - d_k d_kᵀ)],   d_k = c_k - c
+
+Parsed with the standard library's xml.etree; meshes, limits and transmissions are ignored.
+"""
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .chain import Body, Joint, make_chain, nonnegative, validated_body
+from .errors import SerialdynError, describe
+from .spatial import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
+from .symbols import Symbols
+
+MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
+KINDS = tuple(MOVABLE) + ("fixed",)
+MAX_SNAP = 1e-2
 
 
-def from_urdf(path, tip=None, snap=None):
-    raise NotImplementedError("URDF import is being written")
+@dataclass(frozen=True)
+class Inertial:
+    """A link's <inertial>, in the link frame: mass, mass centre, inertia about the mass centre."""
+
+    link: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """A <joint>: its placement (rotation, translation) in the parent link's frame, then its motion."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    rotation: np.ndarray
+    translation: np.ndarray
+    axis: np.ndarray
+    damping: float
+    friction: float
+    mimic: str = None
+    mimic_offset: float = 0.0
+
+    @property
+    def movable(self):
+        return self.kind in MOVABLE
+
+
+@dataclass(frozen=True)
+class Tree:
+    """A URDF's links and joints, checked to form one tree below ``root``."""
+
+    name: str
+    links: dict
+    joints: dict
+    root: str
+
+    def children(self, link):
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def parent_joint(self, link):
+        return next((j for j in self.joints.values() if j.child == link), None)
+
+
+def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=True):
+    """The serial chain from a URDF's root link to ``tip``.
+
+    tip: a link name; by default the end of the chain of movable joints, when only one
+    link ends it. Rotation entries within 1e-12 of 0 or ±1 are always made exact (float
+    noise). snap: a tolerance in radians that also rounds <origin rpy> angles near a
+    multiple of pi/2 onto it and unit-axis components near 0 onto 0; 1e-5 rounds
+    rpy="1.5708 0 0" to a right angle, which changes the model slightly. gravity: in the
+    root link's frame. friction: import <dynamics damping friction> as viscous and Coulomb
+    joint friction.
+    """
+    tol = _tolerance(snap)
+    path = Path(path)
+    tree = read_tree(path, tol)
+    tip = default_tip(tree) if tip is None else _known_tip(tree, tip)
+    on_path = path_to(tree, tip)
+    movable = [j for j in on_path if j.movable]
+    if not movable:
+        raise SerialdynError(
+            f"tip: the path from {tree.root!r} to {tip!r} has no movable joint; "
+            "expected a tip beyond at least one revolute, continuous or prismatic joint"
+        )
+    _check_frozen(tree, on_path)
+    placements, parts = _frames(tree, movable)
+    symbols = Symbols()
+    joints, bodies = [], []
+    for i, joint in enumerate(movable):
+        rotation, translation = placements[joint.name]
+        damping, coulomb = (joint.damping, joint.friction) if friction else (0.0, 0.0)
+        joints.append(Joint(
+            joint.name, MOVABLE[joint.kind], constant_matrix(rotation), constant_matrix(translation[:, None]),
+            constant_matrix(joint.axis[:, None]),
+            nonnegative(damping, symbols, f"joint {joint.name!r} <dynamics damping>"),
+            nonnegative(coulomb, symbols, f"joint {joint.name!r} <dynamics friction>"),
+        ))
+        bodies.append(_body(joint.child, parts.get(i + 1, []), symbols))
+    g = symbols.vector(gravity, 3, "gravity")
+    return make_chain(tree.name, joints, bodies, g, symbols,
+                      link_names=[j.child for j in movable], source=str(path))
+
+
+def _tolerance(snap):
+    """The rounding tolerance for angles and axes: never below EXACT (float noise)."""
+    if snap is None:
+        return EXACT
+    if isinstance(snap, bool) or not isinstance(snap, (int, float)) or not 0 <= snap <= MAX_SNAP:
+        raise SerialdynError(
+            f"snap: {describe(snap)} is not a tolerance; expected a number of radians from 0 to {MAX_SNAP}, e.g. 1e-5"
+        )
+    return max(float(snap), EXACT)
+
+
+# Reading the file
+
+def read_tree(path, tol=EXACT):
+    """The links and joints of a URDF file, checked to form one tree."""
+    try:
+        root = ET.parse(path).getroot()
+    except OSError as error:
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable URDF file") from None
+    except ET.ParseError as error:
+        raise SerialdynError(f"{path.name}: not valid XML ({error}); expected a URDF file") from None
+    if root.tag != "robot":
+        raise SerialdynError(f"{path.name}: the top element is <{root.tag}>; expected <robot>")
+    links = _unique(root, "link", lambda e, name: _inertial(e, name, tol))
+    if not links:
+        raise SerialdynError(f"{path.name}: <robot> has no <link> elements; expected at least one")
+    joints = _unique(root, "joint", lambda e, name: _joint(e, name, tol))
+    return Tree(root.get("name") or path.stem, links, joints, _root(links, joints))
+
+
+def _unique(root, tag, parse):
+    """name -> parsed element, for every <tag> directly under <robot>."""
+    out = {}
+    for k, element in enumerate(root.findall(tag)):
+        name = element.get("name")
+        if not name:
+            raise SerialdynError(f"<{tag}> number {k + 1}: no name attribute; expected <{tag} name=\"...\">")
+        if name in out:
+            raise SerialdynError(f"{tag} {name!r}: defined twice; expected unique {tag} names")
+        out[name] = parse(element, name)
+    return out
+
+
+def _inertial(link, name, tol):
+    """A link's Inertial moved into the link frame (c = p, I = R I_o Rᵀ), or None for none."""
+    element = link.find("inertial")
+    if element is None:
+        return None
+    field = f"link {name!r} <inertial>"
+    rotation, com = _origin(element, field, tol)
+    mass = _number(_child(element, "mass", field), "value", f"{field} <mass>")
+    tensor = _child(element, "inertia", field)
+    xx, yy, zz, xy, xz, yz = (_number(tensor, k, f"{field} <inertia>") for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    return Inertial(name, mass, com, _rotated(inertia, rotation))
+
+
+def _joint(element, name, tol):
+    field = f"joint {name!r}"
+    kind = element.get("type")
+    if kind not in KINDS:
+        raise SerialdynError(
+            f"{field}: type {describe(kind)} is not supported; expected one of {KINDS} "
+            "(floating and planar joints do not make a fixed-base serial chain)"
+        )
+    rotation, translation = _origin(element, field, tol)
+    dynamics = element.find("dynamics")
+    mimic = element.find("mimic")
+    return UrdfJoint(
+        name, kind, _link_of(element, "parent", field), _link_of(element, "child", field),
+        rotation, translation, _axis(element, field, tol),
+        _number(dynamics, "damping", f"{field} <dynamics>", 0.0) if dynamics is not None else 0.0,
+        _number(dynamics, "friction", f"{field} <dynamics>", 0.0) if dynamics is not None else 0.0,
+        _link_of(element, "mimic", field, attribute="joint") if mimic is not None else None,
+        _number(mimic, "offset", f"{field} <mimic>", 0.0) if mimic is not None else 0.0,
+    )
+
+
+def _link_of(element, tag, field, attribute="link"):
+    value = _child(element, tag, field).get(attribute)
+    if not value:
+        raise SerialdynError(f"{field} <{tag}>: no {attribute} attribute; expected <{tag} {attribute}=\"...\">")
+    return value
+
+
+def _child(element, tag, field):
+    found = element.find(tag)
+    if found is None:
+        raise SerialdynError(f"{field}: no <{tag}>; expected one")
+    return found
+
+
+def _origin(element, field, tol):
+    """An <origin xyz rpy> as (R, p); identity when absent, as URDF specifies."""
+    origin = element.find("origin")
+    if origin is None:
+        return np.eye(3), np.zeros(3)
+    xyz = _numbers(origin.get("xyz", "0 0 0"), f"{field} <origin xyz>")
+    angles = [_right_angle(a, tol) for a in _numbers(origin.get("rpy", "0 0 0"), f"{field} <origin rpy>")]
+    rotation = np.array(ca.DM(rpy(*(ca.SX(a) for a in angles))))
+    return _exact(rotation), _exact(xyz)
+
+
+def _right_angle(angle, tol):
+    """An angle moved onto the nearest multiple of pi/2 when it lies within ``tol`` of it."""
+    nearest = round(angle / (math.pi / 2)) * (math.pi / 2)
+    return nearest if abs(angle - nearest) <= tol else angle
+
+
+def _axis(element, field, tol):
+    """The unit joint axis (URDF's default is x), components within ``tol`` of 0 made exact."""
+    axis = element.find("axis")
+    values = _numbers(axis.get("xyz", "1 0 0") if axis is not None else "1 0 0", f"{field} <axis xyz>")
+    norm = np.linalg.norm(values)
+    if norm == 0:
+        if element.get("type") == "fixed":
+            return values
+        raise SerialdynError(f"{field} <axis xyz>: {axis.get('xyz')!r} is the zero vector; expected a direction")
+    unit = values / norm
+    unit[np.abs(unit) <= tol] = 0.0
+    return _exact(unit / np.linalg.norm(unit))
+
+
+def _numbers(text, field, count=3):
+    parts = text.split()
+    try:
+        values = np.array([float(p) for p in parts])
+    except ValueError:
+        values = None
+    if values is None or len(parts) != count or not np.all(np.isfinite(values)):
+        raise SerialdynError(f"{field}: {text!r} is not {count} numbers; expected {count} finite numbers")
+    return values
+
+
+def _number(element, attribute, field, default=None):
+    text = element.get(attribute)
+    if text is None and default is not None:
+        return default
+    if text is None:
+        raise SerialdynError(f"{field}: no {attribute} attribute; expected {attribute}=\"<number>\"")
+    return float(_numbers(text, f"{field} {attribute}", count=1)[0])
+
+
+def _exact(array):
+    """Entries within 1e-12 of 0 or ±1 made exact: float noise, whatever the tolerance."""
+    return np.vectorize(snap_to_exact, otypes=[float])(array)
+
+
+def _root(links, joints):
+    """The one link no joint moves, after checking that the joints form a tree."""
+    parent = {}
+    for joint in joints.values():
+        for end in (joint.parent, joint.child):
+            if end not in links:
+                raise SerialdynError(f"joint {joint.name!r}: link {end!r} is not defined; expected one of the <link> names")
+        if joint.child in parent:
+            raise SerialdynError(
+                f"link {joint.child!r}: child of both joints {parent[joint.child]!r} and {joint.name!r}; "
+                "expected a tree (each link the child of at most one joint)"
+            )
+        parent[joint.child] = joint.name
+    roots = [name for name in links if name not in parent]
+    if len(roots) != 1:
+        found = f"several root links {roots}" if roots else "no root link (the joints form a cycle)"
+        raise SerialdynError(f"links: {found}; expected exactly one link that is no joint's child")
+    reached, frontier = {roots[0]}, [roots[0]]
+    while frontier:
+        link = frontier.pop()
+        below = [j.child for j in joints.values() if j.parent == link]
+        reached.update(below)
+        frontier.extend(below)
+    cycle = sorted(set(links) - reached)
+    if cycle:
+        raise SerialdynError(f"links {cycle}: not reachable from the root link {roots[0]!r}; the joints form a cycle")
+    return roots[0]
+
+
+# The path and the frozen rest
+
+def default_tip(tree):
+    """The link ending the chain of movable joints, when exactly one does."""
+    above = set()
+    for joint in tree.joints.values():
+        if joint.movable:
+            link = joint.parent
+            while link not in above and link != tree.root:
+                above.add(link)
+                link = tree.parent_joint(link).parent
+    ends = sorted(j.child for j in tree.joints.values() if j.movable and j.child not in above)
+    if len(ends) == 1:
+        return ends[0]
+    if not ends:
+        raise SerialdynError(f"{tree.name}: no revolute, continuous or prismatic joint; expected a chain to move")
+    raise SerialdynError(
+        f"tip: not given and the movable joints end at several links {ends}; expected tip= naming the link the chain ends at"
+    )
+
+
+def _known_tip(tree, tip):
+    if not isinstance(tip, str) or tip not in tree.links:
+        names = sorted(tree.links)
+        shown = ", ".join(names[:12]) + (f", ... ({len(names)} links)" if len(names) > 12 else "")
+        raise SerialdynError(f"tip: {describe(tip)} is not a link of {tree.name!r}; expected one of {shown}")
+    return tip
+
+
+def path_to(tree, tip):
+    """The joints from the root link to ``tip``, root first."""
+    path, link = [], tip
+    while link != tree.root:
+        joint = tree.parent_joint(link)
+        path.append(joint)
+        link = joint.parent
+    return path[::-1]
+
+
+def _check_frozen(tree, on_path):
+    """Mimic joints can be frozen off the path, unless the joint they copy moves."""
+    names = {j.name for j in on_path}
+    for joint in tree.joints.values():
+        if not joint.movable or joint.mimic is None:
+            continue
+        if joint.mimic not in tree.joints:
+            raise SerialdynError(f"joint {joint.name!r} <mimic>: {joint.mimic!r} is not a joint; expected a joint name")
+        if joint.name in names:
+            raise SerialdynError(
+                f"joint {joint.name!r}: a mimic joint on the path to the tip; expected independent joints "
+                "(choose a tip whose path has no mimic joint)"
+            )
+        if joint.mimic in names and tree.joints[joint.mimic].movable:
+            raise SerialdynError(
+                f"joint {joint.name!r}: mimics {joint.mimic!r}, which moves on the path to the tip, so it "
+                "cannot be locked; expected a tip whose path moves no joint that a mimic joint copies"
+            )
+
+
+def _frames(tree, movable):
+    """Each movable path joint's placement in the frame of the body before it, and each body's parts.
+
+    Walks the tree from the root carrying, for every link, the body it rides on (0 is the
+    base) and its frame in that body's frame: a movable joint on the path starts a new body,
+    every other joint composes its placement (and a mimic joint's locked offset).
+    """
+    index = {joint.name: k + 1 for k, joint in enumerate(movable)}
+    placements, parts = {}, {}
+    frames = {tree.root: (0, np.eye(3), np.zeros(3))}
+    for joint in _walk(tree):
+        body, R, p = frames[joint.parent]
+        rotation, translation = _exact(R @ joint.rotation), _exact(p + R @ joint.translation)
+        if joint.name in index:
+            placements[joint.name] = (rotation, translation)
+            frames[joint.child] = (index[joint.name], np.eye(3), np.zeros(3))
+        else:
+            spin, slide = _locked_motion(joint)
+            frames[joint.child] = (body, _exact(rotation @ spin), _exact(translation + rotation @ slide))
+    for link, (body, R, p) in frames.items():
+        inertial = tree.links[link]
+        if body and inertial is not None:
+            parts.setdefault(body, []).append(Inertial(link, inertial.mass, R @ inertial.com + p, _rotated(inertial.inertia, R)))
+    return placements, parts
+
+
+def _walk(tree):
+    """The joints parent before child, from the root."""
+    frontier, out = [tree.root], []
+    while frontier:
+        below = tree.children(frontier.pop())
+        out.extend(below)
+        frontier.extend(j.child for j in below)
+    return out
+
+
+def _locked_motion(joint):
+    """A frozen joint's motion: none, or a mimic joint's at its offset (what it copies is locked at 0)."""
+    if not joint.movable or joint.mimic_offset == 0:
+        return np.eye(3), np.zeros(3)
+    if joint.kind == "prismatic":
+        return np.eye(3), joint.axis * joint.mimic_offset
+    return np.array(ca.DM(axis_rotation(ca.SX(joint.axis), ca.SX(joint.mimic_offset)))), np.zeros(3)
+
+
+def _body(link, parts, symbols):
+    """Body i: its link and the links frozen onto it, lumped and validated as one rigid body."""
+    for part in parts:
+        if part.mass < 0:
+            raise SerialdynError(f"link {part.link!r} <inertial> <mass>: {part.mass!r} is negative; expected a mass >= 0")
+    others = sorted(part.link for part in parts if part.link != link)
+    field = f"link {link!r}" + (f" (with {', '.join(others)} lumped into it)" if others else "")
+    body = lumped(link, parts)
+    return validated_body(Body(body.mass, body.com.tolist(), body.inertia.tolist()), symbols, field, massless=True)
+
+
+def lumped(link, parts):
+    """One rigid body from several, all in the same frame (the parallel-axis theorem):
+
+        m = Σ m_k,  c = Σ m_k c_k / m,  I = Σ [I_k + m_k (|d_k|² 1 - d_k d_kᵀ)],  d_k = c_k - c
+    """
+    mass = sum(part.mass for part in parts)
+    com = sum((part.mass * part.com for part in parts), np.zeros(3)) / mass if mass else np.zeros(3)
+    inertia = np.zeros((3, 3))
+    for part in parts:
+        d = part.com - com
+        inertia += part.inertia + part.mass * (d @ d * np.eye(3) - np.outer(d, d))
+    return Inertial(link, mass, com, _symmetric(inertia))
+
+
+def _rotated(inertia, rotation):
+    """R I Rᵀ: an inertia in the frame that ``rotation`` maps from."""
+    return _symmetric(rotation @ inertia @ rotation.T)
+
+
+def _symmetric(matrix):
+    """Rounding leaves asymmetry of order 1e-20; a Body must be exactly symmetric."""
+    return (matrix + matrix.T) / 2
