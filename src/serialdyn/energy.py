@@ -27,11 +27,27 @@ def momentum(body, link):
     return ca.vertcat(body.inertia @ link.omega, body.mass * link.cdot)
 
 
+def quadratic_form(A, x):
+    """xᵀ A x for symmetric A, each square and each product once.
+
+    Differentiating x·(A x) as written gives A x + Aᵀ x, two copies of one vector; squares
+    differentiate to a single term, which keeps ∂T/∂θ̇ and all that follows smaller.
+    """
+    n = x.shape[0]
+    total = ca.SX(0)
+    for k in range(n):
+        total += A[k, k] * x[k] ** 2
+        for j in range(k + 1, n):
+            if not A[k, j].is_zero():
+                total += 2 * A[k, j] * x[k] * x[j]
+    return total
+
+
 def kinetic_energy(chain, links, dtheta):
-    """T = ½ Σ t_iᵀ μ_i, plus the rotors' ½ J_i θ̇_i²."""
+    """T = ½ Σ t_iᵀ M_i t_i = ½ Σ (ω_iᵀ I_i ω_i + m_i ‖ċ_i‖²), plus the rotors' ½ J_i θ̇_i²."""
     T = ca.SX(0)
     for body, link in zip(chain.bodies, links):
-        T += 0.5 * ca.dot(link.twist, momentum(body, link))
+        T += 0.5 * (quadratic_form(body.inertia, link.omega) + body.mass * ca.sumsqr(link.cdot))
     for i, joint in enumerate(chain.joints):
         if not joint.armature.is_zero():
             T += 0.5 * joint.armature * dtheta[i] ** 2
