@@ -1,5 +1,383 @@
-"""LaTeX in textbook notation (placeholder: being written for issue 6)."""
+"""LaTeX in textbook notation.
+
+An expression is converted exactly into SymPy, brought to its trigonometric normal form
+(a polynomial in c_i = cos θ_i, s_i = sin θ_i reduced modulo s_i² + c_i² - 1) and then
+written the way books write it:
+
+- sines and cosines recombined into those of sums of joint angles, c_{23} = cos(θ2 + θ3),
+  s_{123}, whenever that takes fewer terms than products of c_i and s_i;
+- terms grouped by products of joint rates and accelerations, (…) θ̇1 θ̇2, then by the
+  link masses, m_2 (…), with common factors and signs taken out of each group;
+- m1, a1, I1 as m_{1}, a_{1}, I_{1}; numbers that are not simple fractions to 4
+  significant digits.
+"""
+
+from dataclasses import dataclass
+from fractions import Fraction
+import re
+
+import casadi as ca
+import sympy
+
+from . import entries
+from .errors import SerialdynError
+from .to_sympy import TrigPolynomials, to_sympy
+
+# Order of factors in a printed term: m g a … θ c s … θ̈ θ̇ (sign, |x|, …)
+_MASS, _GRAVITY, _PARAM, _JOINT, _TRIG, _ATOM, _RATE = range(7)
+_RATE_NAME = re.compile(r"(dd|d)?theta(\d+)$")
+# Above this many CasADi operations in τ, a notebook shows only the structure of the equations.
+_DISPLAY_LIMIT = 1500
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a printed term: its place in the order, and its LaTeX."""
+
+    key: tuple
+    tex: str
+
+    @property
+    def kind(self):
+        return self.key[0]
+
+
+@dataclass(frozen=True)
+class Term:
+    """coeff · Π factor^power."""
+
+    coeff: Fraction
+    factors: tuple  # ((Factor, power), ...) sorted by factor
+
+    @staticmethod
+    def of(coeff, powers):
+        return Term(Fraction(coeff), tuple(sorted(((f, k) for f, k in powers.items() if k), key=lambda fk: fk[0].key)))
+
+    def powers(self):
+        return dict(self.factors)
+
+    def key(self):
+        trig = [(f.key, -k) for f, k in self.factors if f.kind == _TRIG]
+        return (len(trig), trig, [(f.key, -k) for f, k in self.factors if f.kind != _TRIG])
+
+
+class Notation:
+    """What each symbol of a chain looks like in print."""
+
+    def __init__(self, eom):
+        bodies_masses = [b.mass for b in eom.chain.bodies]
+        self.masses = {m.name() for m in bodies_masses if m.is_symbolic()}
+        self.gravity = {s.name() for s in ca.symvar(eom.chain.gravity)}
+        self.order = {name: k for k, name in enumerate(eom.param_names)}
+
+    def symbol(self, x):
+        name = x.name
+        rate = _RATE_NAME.match(name)
+        if rate:
+            index = int(rate[2])
+            tex = {None: r"\theta", "d": r"\dot{\theta}", "dd": r"\ddot{\theta}"}[rate[1]]
+            kind = _JOINT if rate[1] is None else _RATE
+            return Factor((kind, 0 if rate[1] == "dd" else 1, index), f"{tex}_{{{index}}}")
+        kind = _MASS if name in self.masses else _GRAVITY if name in self.gravity else _PARAM
+        return Factor((kind, self.order.get(name, len(self.order)), name), sympy.latex(x))
+
+    def trig(self, kind, frequency, angles):
+        """c_{23}-style factor for cos/sin of Σ k_x x (frequency: the k_x over angles)."""
+        used = [(x, k) for x, k in zip(angles, frequency) if k]
+        joints = [_RATE_NAME.match(x.name) for x, _ in used]
+        if all(k == 1 for _, k in used) and all(j and j[1] is None for j in joints):
+            indices = tuple(int(j[2]) for j in joints)
+            sep = "," if max(indices) > 9 else ""
+            tex = f"{'c' if kind == 'cos' else 's'}_{{{sep.join(map(str, indices))}}}"
+            return Factor((_TRIG, indices, kind), tex)
+        angle = sympy.latex(sum(k * x for x, k in used), symbol_names=self.names(angles))
+        return Factor((_TRIG, (99,) + tuple(frequency), kind), rf"\{kind}\left({angle}\right)")
+
+    def atom(self, expression):
+        names = self.names(expression.free_symbols)
+        return Factor((_ATOM, str(expression)), sympy.latex(expression, symbol_names=names))
+
+    def names(self, symbols):
+        return {x: self.symbol(x).tex for x in symbols}
+
+
+# From a normal form to printed terms
+def terms(forms, form, notation):
+    """The normal form num/den as printed Terms (recombined into c_{ij} where shorter)."""
+    num, den = form
+    if not den.is_ground:
+        raise _Fraction(num, den)
+    scale = Fraction(1) / _fraction(den.LC)
+    products = _product_terms(forms, num, notation, scale)
+    sums = _sum_terms(forms, num, notation, scale)
+    chosen = sums if len(sums) <= len(products) else products
+    if forms.inexact and chosen:
+        # round-off in a numeric chain's constants, not part of the dynamics
+        largest = max(abs(t.coeff) for t in chosen)
+        chosen = [t for t in chosen if abs(t.coeff) > 1e-12 * largest]
+    return chosen
+
+
+class _Fraction(Exception):
+    def __init__(self, num, den):
+        self.num, self.den = num, den
+
+
+def _fraction(q):
+    return Fraction(int(q.numerator), int(q.denominator))
+
+
+def _split(forms, monom, notation):
+    """Exponents of c_x, s_x per angle, and the other factors' powers."""
+    count = len(forms.angles)
+    trig = tuple(zip(monom[:count], monom[count:2 * count]))
+    powers = {}
+    for (kind, x), k in zip(forms.kinds[2 * count:], monom[2 * count:]):
+        if k:
+            powers[notation.symbol(x) if kind == "symbol" else notation.atom(x)] = k
+    return trig, powers
+
+
+def _product_terms(forms, num, notation, scale):
+    out = []
+    for monom, coeff in num.items():
+        trig, powers = _split(forms, monom, notation)
+        for x, (c, s) in zip(forms.angles, trig):
+            for kind, k in (("cos", c), ("sin", s)):
+                if k:
+                    unit = notation.trig(kind, [int(y == x) for y in forms.angles], forms.angles)
+                    powers[unit] = k
+        out.append(Term.of(_fraction(coeff) * scale, powers))
+    return out
+
+
+def _sum_terms(forms, num, notation, scale):
+    """Products of c_x, s_x rewritten as sums of cos/sin of sums of angles."""
+    collected = {}
+    for monom, coeff in num.items():
+        trig, powers = _split(forms, monom, notation)
+        for (kind, frequency), r in _linearized(trig).items():
+            full = dict(powers)
+            if any(frequency):
+                full[notation.trig(kind, frequency, forms.angles)] = 1
+            term = Term.of(1, full)
+            collected[term.factors] = collected.get(term.factors, 0) + r * _fraction(coeff) * scale
+    return [Term(c, f) for f, c in collected.items() if c]
+
+
+def _linearized(trig):
+    """Π c_x^a s_x^b as {(cos|sin, frequency): coefficient}, by the product-to-sum rules."""
+    n = len(trig)
+    series = {("cos", (0,) * n): Fraction(1)}
+    for j, (a, b) in enumerate(trig):
+        unit = tuple(int(i == j) for i in range(n))
+        for kind in ["cos"] * a + ["sin"] * b:
+            series = _times(series, kind, unit)
+    return series
+
+
+def _times(series, kind, unit):
+    """series · cos(u) or series · sin(u), with
+    cos A cos B = ½[cos(A-B) + cos(A+B)], sin A sin B = ½[cos(A-B) - cos(A+B)],
+    sin A cos B = ½[sin(A+B) + sin(A-B)], cos A sin B = ½[sin(A+B) - sin(A-B)]."""
+    out = {}
+    for (k, freq), r in series.items():
+        plus = tuple(f + u for f, u in zip(freq, unit))
+        minus = tuple(f - u for f, u in zip(freq, unit))
+        half = r / 2
+        if k == "cos" and kind == "cos":
+            parts = (("cos", minus, half), ("cos", plus, half))
+        elif k == "sin" and kind == "sin":
+            parts = (("cos", minus, half), ("cos", plus, -half))
+        elif k == "sin":
+            parts = (("sin", plus, half), ("sin", minus, half))
+        else:
+            parts = (("sin", plus, half), ("sin", minus, -half))
+        for kk, freq_, rr in parts:
+            kk, freq_, rr = _canonical(kk, freq_, rr)
+            if rr:
+                out[(kk, freq_)] = out.get((kk, freq_), 0) + rr
+    return {key: r for key, r in out.items() if r}
+
+
+def _canonical(kind, freq, r):
+    """cos(-A) = cos A, sin(-A) = -sin A, sin 0 = 0: the first nonzero frequency positive."""
+    first = next((f for f in freq if f), 0)
+    if first < 0:
+        return kind, tuple(-f for f in freq), (r if kind == "cos" else -r)
+    if first == 0 and kind == "sin":
+        return kind, freq, 0
+    return kind, freq, r
+
+
+# From printed terms to LaTeX
+def _number(q):
+    """A book's fraction (halves, quarters, thirds…) as \\frac{p}{q}, other numbers to 4
+    significant digits."""
+    if q.denominator == 1:
+        return str(q.numerator)
+    if q.denominator <= 48 and 48 % q.denominator == 0 and abs(q.numerator) < 1000:
+        return rf"\frac{{{q.numerator}}}{{{q.denominator}}}"
+    text = f"{float(q):.4g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        return rf"{mantissa} \cdot 10^{{{int(exponent)}}}"
+    return text
+
+
+def _factors_tex(factors):
+    return " ".join(f.tex if k == 1 else (f"{{{f.tex}}}^{{{k}}}" if f.kind == _TRIG and "left" in f.tex
+                                          else f"{f.tex}^{{{k}}}") for f, k in factors)
+
+
+def _body(coeff, factors):
+    """|coeff| Π factors, the sign left to the caller."""
+    size, rest = abs(coeff), _factors_tex(factors)
+    if not rest:
+        return _number(size)
+    return rest if size == 1 else f"{_number(size)} {rest}"
+
+
+def _join(items):
+    """(negative, body) pairs as one sum."""
+    if not items:
+        return "0"
+    out = ("-" if items[0][0] else "") + items[0][1]
+    for negative, body in items[1:]:
+        out += (" - " if negative else " + ") + body
+    return out
+
+
+def _divide(term, powers, coeff):
+    mine = term.powers()
+    return Term.of(term.coeff / coeff, {f: mine.get(f, 0) - powers.get(f, 0) for f in mine})
+
+
+def _common(terms):
+    """The factor common to all terms, as books take it out: the masses and g present in
+    each, the sign when all are negative, the size of the coefficients when all the same."""
+    first = [f for f in terms[0].powers() if f.kind in (_MASS, _GRAVITY)]
+    powers = {f: min(t.powers().get(f, 0) for t in terms) for f in first}
+    sizes = {abs(t.coeff) for t in terms}
+    coeff = sizes.pop() if len(sizes) == 1 else Fraction(1)
+    return (-coeff if all(t.coeff < 0 for t in terms) else coeff), {f: k for f, k in powers.items() if k}
+
+
+def _grouped(outside, inner, after=False, masses=True):
+    """outside · (Σ inner) as one (negative, body) item, common factors taken out; the
+    outside factors go behind the parentheses when ``after`` (rates), else in front."""
+    coeff, common = _common(inner)
+    inner = [_divide(t, common, coeff) for t in inner]
+    if len(inner) == 1:
+        merged = Term.of(coeff * inner[0].coeff, _merge(inner[0].powers(), common, outside))
+        return merged.coeff < 0, _body(merged.coeff, merged.factors)
+    front = Term.of(1, _merge(common, {} if after else outside)).factors
+    behind = Term.of(1, outside if after else {}).factors
+    parts = [_body(coeff, front) if front or abs(coeff) != 1 else "",
+             rf"\left({_join(_items(inner, masses))}\right)", _factors_tex(behind)]
+    return coeff < 0, " ".join(part for part in parts if part)
+
+
+def _merge(*powers):
+    out = {}
+    for p in powers:
+        for f, k in p.items():
+            out[f] = out.get(f, 0) + k
+    return out
+
+
+def _items(terms, masses=True):
+    """A sum's (negative, body) items: terms without a mass first, then m_i (…) per mass."""
+    loose, groups = [], {}
+    for t in terms:
+        mass = [f for f, k in t.factors if f.kind == _MASS]
+        if masses and len(mass) == 1 and t.powers()[mass[0]] == 1:
+            groups.setdefault(mass[0], []).append(_divide(t, {mass[0]: 1}, Fraction(1)))
+        else:
+            loose.append(t)
+    items = [(t.coeff < 0, _body(t.coeff, t.factors)) for t in sorted(loose, key=Term.key)]
+    for mass in sorted(groups, key=lambda f: f.key):
+        items.append(_grouped({mass: 1}, sorted(groups[mass], key=Term.key), masses=False))
+    return items
+
+
+def _rates_key(rates):
+    """θ̈ terms first, then θ̇1² θ̇1θ̇2 … by degree, the rate-free part last."""
+    powers = {f.key: k for f, k in rates.items()}
+    accelerations = [k for k in powers if k[1] == 0]
+    degree = sum(powers.values())
+    return (0 if accelerations else 1 if degree else 2, -degree,
+            sorted(((key[1], key[2], -k) for key, k in powers.items())))
+
+
+def sum_tex(terms):
+    """Σ terms grouped by products of joint rates, then by mass."""
+    by_rates = {}
+    for t in terms:
+        rates = {f: k for f, k in t.factors if f.kind == _RATE}
+        key = Term.of(1, rates).factors
+        by_rates.setdefault(key, []).append(_divide(t, rates, Fraction(1)))
+    items = []
+    for key in sorted(by_rates, key=lambda r: _rates_key(dict(r))):
+        inner = by_rates[key]
+        items += _items(inner) if not key else [_grouped(dict(key), inner, after=True)]
+    return _join(items)
+
+
+def form_tex(forms, form, notation):
+    """LaTeX of one normal form."""
+    try:
+        return sum_tex(terms(forms, form, notation))
+    except _Fraction as fraction:
+        one = forms.ring.one
+        return rf"\frac{{{form_tex(forms, (fraction.num, one), notation)}}}{{{form_tex(forms, (fraction.den, one), notation)}}}"
+
+
+def matrix_tex(rows):
+    """A bmatrix of LaTeX entries, rows of columns."""
+    return r"\begin{bmatrix} " + r" \\ ".join(" & ".join(row) for row in rows) + r" \end{bmatrix}"
 
 
 def latex(eom, name):
-    raise NotImplementedError("LaTeX printing is being written")
+    """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
+    term, _, _ = entries.parse(eom, name)
+    if term == "forward_dynamics":
+        raise SerialdynError(
+            f"name: {name!r} has no textbook form (it is I⁻¹ times a vector); expected a term such "
+            "as I, h, gamma, gravity, tau or one of their entries"
+        )
+    value = to_sympy(entries.entry(eom, name))
+    matrix = value if isinstance(value, sympy.MatrixBase) else sympy.Matrix([[value]])
+    forms = TrigPolynomials(list(matrix))
+    notation = Notation(eom)
+    rows = [[form_tex(forms, forms(matrix[r, c]), notation) for c in range(matrix.cols)]
+            for r in range(matrix.rows)]
+    return rows[0][0] if matrix.shape == (1, 1) else matrix_tex(rows)
+
+
+def repr_latex(eom):
+    """The equations of motion, τ_i = …, for Jupyter (their structure only for large chains)."""
+    structure = (r"\mathbf{I}(\boldsymbol{\theta})\ddot{\boldsymbol{\theta}} + \mathbf{h} - \frac{1}{2}\boldsymbol{\gamma}"
+                 r" + \frac{\partial V}{\partial \boldsymbol{\theta}}"
+                 + (r" + \frac{\partial D}{\partial \dot{\boldsymbol{\theta}}}" if eom.chain.has_friction else "") + r" = \boldsymbol{\tau}")
+    size = eom.function("tau").n_instructions()
+    if size > _DISPLAY_LIMIT:
+        return f"$${structure}$$"
+    value = to_sympy(eom.tau)
+    forms = TrigPolynomials(list(value))
+    notation = Notation(eom)
+    lines = [rf"\tau_{{{i + 1}}} &= {form_tex(forms, forms(value[i]), notation)}" for i in range(eom.n)]
+    return r"$$\begin{aligned} " + r" \\ ".join(lines) + r" \end{aligned}$$"
+
+
+def repr_html(eom):
+    """A heading naming the chain, then the equations (MathJax typesets the $$…$$)."""
+    chain = eom.chain
+    params = ", ".join(chain.param_names) or "none"
+    heading = (f"<p><b>Equations of motion</b> of <code>{_html(chain.name)}</code>: {chain.n} joints, "
+               f"parameters {_html(params)}</p>")
+    return heading + f"<div>{_html(repr_latex(eom))}</div>"
+
+
+def _html(text):
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")

@@ -1,0 +1,216 @@
+"""Formulas as people type them from a book, read into SymPy.
+
+    I_1 + I_2 + 1/4 m1 a1^2 + m2(a1^2 + a1 a2 c2) - m2a1a2s2 dtheta1 dtheta2
+
+Names: the chain's parameters, theta1, dtheta1, ddtheta1, the shorthands c2 = cos θ2,
+s23 = sin(θ2 + θ3), c123..., the functions sin, cos, sqrt, and pi. ``^`` (or ``**``) is a
+power, ( ) [ ] { } group, and juxtaposition multiplies, with the same precedence as * and
+/ (so 1/4 m1 is m1/4). A run of letters and digits that is not a name is read as a
+product of names when it splits into them in exactly one way (m2a1a2s2). A parameter
+name wins over a shorthand of the same spelling.
+"""
+
+import re
+
+import sympy
+
+from .errors import SerialdynError, describe
+from .to_sympy import number, symbol
+
+_TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
+                    r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
+_OPEN = {"(": ")", "[": "]", "{": "}"}
+_FUNCTIONS = {"sin": sympy.sin, "cos": sympy.cos, "sqrt": sympy.sqrt}
+_JOINT = re.compile(r"(dd|d)?theta(\d+)$")
+_SHORTHAND = re.compile(r"([cs])([1-9]+)$")
+
+
+class Names:
+    """What the names of one chain's formulas mean."""
+
+    def __init__(self, n, param_names):
+        self.n = n
+        self.params = {name: symbol(name) for name in param_names}
+
+    def meaning(self, name):
+        """The SymPy value of a name, a function, or None when it is not a name."""
+        if name in self.params:
+            return self.params[name]
+        if name in _FUNCTIONS:
+            return _FUNCTIONS[name]
+        if name == "pi":
+            return sympy.pi
+        joint = _JOINT.match(name)
+        if joint and 1 <= int(joint[2]) <= self.n:
+            return symbol(name)
+        short = _SHORTHAND.match(name)
+        if short and len(set(short[2])) == len(short[2]) and all(int(d) <= self.n for d in short[2]):
+            angle = sum(symbol(f"theta{d}") for d in short[2])
+            return sympy.cos(angle) if short[1] == "c" else sympy.sin(angle)
+        return None
+
+    def expected(self):
+        params = ", ".join(self.params) or "none"
+        return (f"the chain's parameters ({params}), theta1..theta{self.n}, dtheta1.., ddtheta1.., "
+                "c2, s23, c123 (cos, sin of sums of joint angles), sin, cos, sqrt, pi")
+
+    def split(self, word):
+        """The names a run of letters and digits is made of, when it splits one way only.
+
+        Returns (names, None) or (None, (position, reason)) for the error message.
+        """
+        if self.meaning(word) is not None:
+            return [word], None
+        indexed = _JOINT.match(word) or _SHORTHAND.match(word)
+        if indexed:
+            joints = ", ".join(indexed[2] if indexed.re is _SHORTHAND else [indexed[2]])
+            return None, (0, f"{word!r} names joints {joints} but the chain has joints 1..{self.n}, "
+                             "each used at most once")
+        # ways[i]: the splits of word[i:]; two are enough to see an ambiguity
+        ways = {len(word): [[]]}
+        for i in range(len(word) - 1, -1, -1):
+            ways[i] = [[word[i:j]] + rest for j in range(i + 1, len(word) + 1)
+                       if self.meaning(word[i:j]) is not None for rest in ways[j]][:2]
+        if len(ways[0]) == 1:
+            return ways[0][0], None
+        if ways[0]:
+            a, b = (" ".join(w) for w in ways[0])
+            return None, (0, f"{word!r} is ambiguous: it reads as {a!r} or as {b!r}; separate the names")
+        # the culprit starts where the longest prefix made of names ends
+        prefix = [True] + [False] * len(word)
+        for end in range(1, len(word) + 1):
+            prefix[end] = any(prefix[i] and self.meaning(word[i:end]) is not None for i in range(end))
+        reached = max(j for j in range(len(word) + 1) if prefix[j])
+        return None, (reached, f"{word[reached:]!r} is not a name")
+
+
+def _is_function(meaning):
+    return any(meaning is f for f in _FUNCTIONS.values())
+
+
+def parse(text, names, field):
+    """A formula string as a SymPy expression, or SerialdynError pointing at the culprit."""
+    return _Parser(text, names, field).formula()
+
+
+def from_sympy(expression, names, field):
+    """A SymPy formula with its symbols read by name (m2, theta1, c23...)."""
+    replace = {}
+    for s in expression.free_symbols:
+        meaning = names.meaning(s.name)
+        if meaning is None or _is_function(meaning):
+            raise SerialdynError(f"{field}: symbol {s.name!r} is not a name of this chain; "
+                                 f"expected {names.expected()}")
+        replace[s] = meaning
+    expression = expression.xreplace(replace)
+    return expression.xreplace({f: number(float(f)) for f in expression.atoms(sympy.Float)})
+
+
+class _Parser:
+    """Recursive descent: sum := product (± product)*, product := factor ((*|/|juxtaposed) factor)*,
+    factor := ± factor | atom (^ factor)?"""
+
+    def __init__(self, text, names, field):
+        if not isinstance(text, str):
+            raise SerialdynError(f"{field}: {describe(text)} is not a formula; expected a string, "
+                                 "a SymPy expression or a casadi.SX")
+        self.text, self.names, self.field = text, names, field
+        self.tokens = list(self._tokenize())
+        self.k = 0
+
+    def formula(self):
+        if self.peek()[0] == "end":
+            self.fail(0, "the formula is empty")
+        value = self.sum()
+        if self.peek()[0] != "end":
+            self.unexpected(self.peek())
+        return value
+
+    def _tokenize(self):
+        at, text = 0, self.text
+        while text[at:].strip():
+            match = _TOKEN.match(text, at)
+            if not match:
+                start = len(text) - len(text[at:].lstrip())
+                self.fail(start, f"{text[start]!r} is not part of a formula")
+            start = match.start(match.lastgroup)
+            if match["number"]:
+                yield "number", sympy.Rational(match["number"]), start, match["number"]
+            elif match["name"]:
+                yield from self._names(match["name"], start)
+            else:
+                yield "op", {"·": "*", "×": "*", "**": "^"}.get(match["op"], match["op"]), start, match["op"]
+            at = match.end()
+        yield "end", None, len(text), ""
+
+    def _names(self, word, start):
+        parts, problem = self.names.split(word)
+        if problem:
+            self.fail(start + problem[0], f"{problem[1]}; expected {self.names.expected()}")
+        for part in parts:
+            meaning = self.names.meaning(part)
+            yield ("function" if _is_function(meaning) else "value"), meaning, start, part
+            start += len(part)
+
+    def peek(self):
+        return self.tokens[self.k]
+
+    def take(self):
+        self.k += 1
+        return self.tokens[self.k - 1]
+
+    def is_op(self, *ops):
+        kind, op = self.peek()[:2]
+        return kind == "op" and op in ops
+
+    def unexpected(self, token):
+        kind, _, at, source = token
+        self.fail(at, "the formula ends too early" if kind == "end" else f"unexpected {source!r}")
+
+    def fail(self, at, problem):
+        raise SerialdynError(f"{self.field}, column {at + 1}: {problem}\n    {self.text}\n    {' ' * at}^")
+
+    def sum(self):
+        value = self.product()
+        while self.is_op("+", "-"):
+            sign = self.take()[1]
+            value = value + self.product() if sign == "+" else value - self.product()
+        return value
+
+    def product(self):
+        value = self.factor()
+        while True:
+            if self.is_op("*", "/"):
+                op = self.take()[1]
+                value = value * self.factor() if op == "*" else value / self.factor()
+            elif self.peek()[0] in ("number", "value", "function") or self.is_op(*_OPEN):
+                value = value * self.factor()
+            else:
+                return value
+
+    def factor(self):
+        if self.is_op("+", "-"):
+            op = self.take()[1]
+            return self.factor() if op == "+" else -self.factor()
+        base = self.atom()
+        if self.is_op("^"):
+            self.take()
+            return base ** self.factor()
+        return base
+
+    def atom(self):
+        token = self.take()
+        kind, value, at, source = token
+        if kind in ("number", "value"):
+            return value
+        if kind == "function":
+            if self.peek()[0] == "end" or (self.peek()[0] == "op" and not self.is_op(*_OPEN)):
+                self.fail(self.peek()[2], f"{source} needs an argument, such as {source}(theta2)")
+            return value(self.atom())
+        if kind == "op" and value in _OPEN:
+            inner = self.sum()
+            if not self.is_op(_OPEN[value]):
+                self.fail(self.peek()[2], f"expected {_OPEN[value]!r} to close the {value!r} of column {at + 1}")
+            self.take()
+            return inner
+        self.unexpected(token)
