@@ -1,9 +1,208 @@
-"""Checking people's formulas against the derivation (placeholder: being written for issue 6)."""
+"""Checking people's formulas against the derivation: ``sd.check(eom, formulas)``.
+
+A formula matches its entry when formula - derived is identically zero as a function of
+θ, θ̇, θ̈ and the parameters. Evaluation at random points is the first screen, and finds
+a point where a wrong formula differs; the verdict itself is exact: both sides are
+converted into SymPy and brought to the normal form modulo s_i² + c_i² - 1
+(to_sympy.TrigPolynomials), where the difference is zero if and only if it vanishes
+everywhere. A chain whose constants are floating point (not simple fractions) is judged
+up to their round-off, relative 1e-9.
+"""
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+import html
+import math
+
+import casadi as ca
+import numpy as np
+import sympy
+
+from . import entries
+from .errors import SerialdynError, describe
+from .formula import Names, from_sympy, parse
+from .printing import Notation, form_tex
+from .to_sympy import TrigPolynomials, number, symbol, to_sympy
+
+_POINTS = 4
+_ROUND_OFF = 1e-9
+
+
+@dataclass(frozen=True)
+class EntryCheck:
+    """The verdict on one formula.
+
+    formula: the formula as read (SymPy); derived: the library's entry (SymPy);
+    difference: LaTeX of formula - derived in textbook notation ("0" when ok);
+    point: values of θ, θ̇, θ̈ and the parameters where the two differ (None when ok),
+    with the two values there in formula_value and derived_value.
+    """
+
+    name: str
+    ok: bool
+    formula: sympy.Expr
+    derived: sympy.Expr
+    formula_tex: str
+    difference: str
+    point: dict = None
+    formula_value: float = None
+    derived_value: float = None
 
 
 class CheckReport:
-    pass
+    """Verdicts of sd.check, in the order the formulas were given."""
+
+    def __init__(self, results):
+        self.results = tuple(results)
+
+    @property
+    def ok(self):
+        """Names of the formulas that match."""
+        return [r.name for r in self.results if r.ok]
+
+    @property
+    def wrong(self):
+        """Names of the formulas that do not match."""
+        return [r.name for r in self.results if not r.ok]
+
+    def __getitem__(self, name):
+        for r in self.results:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def __iter__(self):
+        return iter(self.results)
+
+    def __len__(self):
+        return len(self.results)
+
+    def __repr__(self):
+        lines = [f"<serialdyn.CheckReport: {len(self.ok)} ok, {len(self.wrong)} wrong>"]
+        for r in self.results:
+            lines.append(f"  {r.name}: ok" if r.ok else
+                         f"  {r.name}: WRONG, formula - derived = {r.difference}; at {_point_text(r.point)} "
+                         f"the formula gives {r.formula_value:.6g}, the derivation {r.derived_value:.6g}")
+        return "\n".join(lines)
+
+    def _repr_html_(self):
+        rows = []
+        for r in self.results:
+            where = "" if r.ok else (f"{html.escape(_point_text(r.point))}: formula {r.formula_value:.6g}, "
+                                     f"derived {r.derived_value:.6g}")
+            rows.append(f"<tr><td>{html.escape(r.name)}</td><td>{'ok' if r.ok else '<b>wrong</b>'}</td>"
+                        f"<td>{'' if r.ok else '$' + html.escape(r.difference) + '$'}</td><td>{where}</td></tr>")
+        head = "<tr><th>entry</th><th>verdict</th><th>formula − derived</th><th>where they differ</th></tr>"
+        summary = f"<p>{len(self.ok)} ok, {len(self.wrong)} wrong</p>"
+        return f"{summary}<table>{head}{''.join(rows)}</table>"
+
+
+def _point_text(point):
+    return ", ".join(f"{k} = {v:g}" for k, v in point.items())
 
 
 def check(eom, formulas):
-    raise NotImplementedError("the formula checker is being written")
+    """Compare each formula (a string, SymPy expression or casadi.SX) with the entry it names."""
+    if not isinstance(formulas, Mapping):
+        raise SerialdynError(f"formulas: {describe(formulas)} is not a dict; expected a dict from an "
+                             "entry's name (I11, h2, tau1, T...) to a formula")
+    names = Names(eom.n, eom.param_names)
+    notation = Notation(eom)
+    points = _points(eom)
+    return CheckReport(_verdict(eom, name, _read(formula, names, f"formulas[{name!r}]"), names, notation, points)
+                       for name, formula in ((_entry_name(eom, n), f) for n, f in formulas.items()))
+
+
+def _entry_name(eom, name):
+    try:
+        entries.parse(eom, name)
+    except SerialdynError as error:
+        raise SerialdynError(f"formulas: key {str(error).removeprefix('name: ')}") from None
+    value = entries.entry(eom, name)
+    if value.shape != (1, 1):
+        raise SerialdynError(f"formulas: key {name!r} names the whole {value.shape[0]}x{value.shape[1]} "
+                             f"term; expected one of its entries, such as {name}1 or {name}[1,1]")
+    return name
+
+
+def _read(formula, names, field):
+    """A formula as SymPy in the chain's symbols."""
+    if isinstance(formula, str):
+        return parse(formula, names, field)
+    if isinstance(formula, (ca.SX, ca.DM)):
+        if formula.shape != (1, 1):
+            raise SerialdynError(f"{field}: a casadi.SX of shape {formula.shape}; expected a scalar")
+        return from_sympy(to_sympy(ca.SX(formula)), names, field)
+    if isinstance(formula, sympy.Basic):
+        if not isinstance(formula, sympy.Expr):
+            raise SerialdynError(f"{field}: {describe(formula)} is not a SymPy expression; expected a scalar")
+        return from_sympy(formula, names, field)
+    if isinstance(formula, (int, float)) and not isinstance(formula, bool) and math.isfinite(formula):
+        return number(float(formula))
+    raise SerialdynError(f"{field}: {describe(formula)} is not a formula; expected a string, "
+                         "a SymPy expression or a casadi.SX")
+
+
+def _variables(eom):
+    """(CasADi inputs, the matching SymPy symbols, their names) of every variable."""
+    groups = [eom.theta, eom.dtheta, eom.ddtheta, eom.params]
+    flat = [g[k] for g in groups for k in range(g.numel())]
+    names = [v.name() for v in flat]
+    return groups, [symbol(n) for n in names], names
+
+
+def _points(eom):
+    """Random points, rounded to two decimals so a person can retype them: angles in
+    (-π, π), rates and accelerations in (-2, 2), parameters in (0.5, 2)."""
+    rng = np.random.default_rng(20240601)
+    n, p = eom.n, eom.params.numel()
+    values = np.hstack([rng.uniform(-np.pi, np.pi, (_POINTS, n)), rng.uniform(-2, 2, (_POINTS, 2 * n)),
+                        rng.uniform(0.5, 2, (_POINTS, p))])
+    return np.round(values, 2)
+
+
+def _verdict(eom, name, formula, names, notation, points):
+    groups, symbols, labels = _variables(eom)
+    target = entries.entry(eom, name)
+    derived = to_sympy(target)
+    forms = TrigPolynomials([formula, derived])
+    (fn, fd), (dn, dd) = forms(formula), forms(derived)
+    num, den = forms.reduce(fn * dd - dn * fd), forms.reduce(fd * dd)
+    ok = _is_zero(num, forms, [fn * dd, dn * fd])
+
+    f = ca.Function("derived", groups, [target])
+    derived_values = np.array([float(f(*_split(row, eom))) for row in points])
+    formula_values = _evaluate(formula, symbols, points)
+    gaps = np.abs(formula_values - derived_values) / (1 + np.abs(formula_values) + np.abs(derived_values))
+    if ok and not np.all(gaps < 1e-8):
+        raise RuntimeError(f"serialdyn internal error: {name} is exactly equal but differs numerically "
+                           f"by {gaps.max():.3g}; please report it")
+    tex = form_tex(forms, (fn, fd), notation)
+    if ok:
+        return EntryCheck(name, True, formula, derived, tex, "0")
+    worst = int(np.argmax(gaps))
+    point = dict(zip(labels, (float(v) for v in points[worst])))
+    return EntryCheck(name, False, formula, derived, tex, form_tex(forms, (num, den), notation), point,
+                      float(formula_values[worst]), float(derived_values[worst]))
+
+
+def _is_zero(num, forms, parts):
+    """num == 0, up to round-off when the chain's constants are floating point."""
+    if num == 0:
+        return True
+    if not forms.inexact:
+        return False
+    scale = max((abs(float(c)) for p in parts for c in p.coeffs()), default=0.0)
+    return all(abs(float(c)) <= _ROUND_OFF * scale for c in num.coeffs())
+
+
+def _split(row, eom):
+    n = eom.n
+    return row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:]
+
+
+def _evaluate(formula, symbols, points):
+    f = sympy.lambdify(symbols, formula, modules="numpy")
+    with np.errstate(all="ignore"):
+        values = np.broadcast_to(np.asarray(f(*points.T), dtype=float), (len(points),))
+    return np.array(values)

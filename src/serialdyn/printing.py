@@ -26,6 +26,7 @@ from .to_sympy import TrigPolynomials, to_sympy
 # Order of factors in a printed term: m g a … θ c s … θ̈ θ̇ (sign, |x|, …)
 _MASS, _GRAVITY, _PARAM, _JOINT, _TRIG, _ATOM, _RATE = range(7)
 _RATE_NAME = re.compile(r"(dd|d)?theta(\d+)$")
+_ANGLE_NAME = re.compile(r"theta(\d+)(?::(\d+))?$")
 # Above this many CasADi operations in τ, a notebook shows only the structure of the equations.
 _DISPLAY_LIMIT = 1500
 
@@ -84,12 +85,12 @@ class Notation:
     def trig(self, kind, frequency, angles):
         """c_{23}-style factor for cos/sin of Σ k_x x (frequency: the k_x over angles)."""
         used = [(x, k) for x, k in zip(angles, frequency) if k]
-        joints = [_RATE_NAME.match(x.name) for x, _ in used]
-        if all(k == 1 for _, k in used) and all(j and j[1] is None for j in joints):
-            indices = tuple(int(j[2]) for j in joints)
+        joints = [_joints(x) for x, _ in used]
+        indices = sorted(i for j in joints if j for i in j)
+        if all(k == 1 for _, k in used) and all(joints) and len(set(indices)) == len(indices):
             sep = "," if max(indices) > 9 else ""
             tex = f"{'c' if kind == 'cos' else 's'}_{{{sep.join(map(str, indices))}}}"
-            return Factor((_TRIG, indices, kind), tex)
+            return Factor((_TRIG, tuple(indices), kind), tex)
         angle = sympy.latex(sum(k * x for x, k in used), symbol_names=self.names(angles))
         return Factor((_TRIG, (99,) + tuple(frequency), kind), rf"\{kind}\left({angle}\right)")
 
@@ -101,6 +102,41 @@ class Notation:
         return {x: self.symbol(x).tex for x in symbols}
 
 
+def _joints(angle):
+    """The joints whose angles add up to a symbol: theta2 -> (2,), theta2:4 -> (2, 3, 4)."""
+    match = _ANGLE_NAME.match(angle.name)
+    if not match:
+        return None
+    first = int(match[1])
+    return tuple(range(first, int(match[2] or first) + 1))
+
+
+def parallel_runs(chain):
+    """Substitutions θ_k = θ_{i:k} - θ_{i:k-1} for each run i..k of parallel revolute joints,
+    whose angles add up in every expression (θ_{i:k} = θ_i + … + θ_k, θ_{i:i} = θ_i)."""
+    runs, first = {}, 0
+    for k in range(1, chain.n):
+        if not _parallel(chain.joints[k - 1], chain.joints[k]):
+            first = k
+        elif first != k:
+            runs[_theta(k)] = _theta(k, first) - _theta(k - 1, first)
+    return runs
+
+
+def _theta(k, first=None):
+    """θ_{first+1:k+1} (0-based arguments), θ_{k+1} when first is k or None."""
+    name = f"theta{k + 1}" if first in (None, k) else f"theta{first + 1}:{k + 1}"
+    return sympy.Symbol(name, real=True)
+
+
+def _parallel(previous, joint):
+    """Both revolute, joint's axis (in the previous joint's frame) along the previous axis."""
+    if previous.kind != "revolute" or joint.kind != "revolute" or not joint.rotation.is_constant():
+        return False
+    along = ca.DM(joint.rotation) @ ca.DM(joint.axis)
+    return previous.axis.is_constant() and float(ca.dot(ca.DM(previous.axis), along)) > 1 - 1e-12
+
+
 # From a normal form to printed terms
 def terms(forms, form, notation):
     """The normal form num/den as printed Terms (recombined into c_{ij} where shorter)."""
@@ -110,7 +146,10 @@ def terms(forms, form, notation):
     scale = Fraction(1) / _fraction(den.LC)
     products = _product_terms(forms, num, notation, scale)
     sums = _sum_terms(forms, num, notation, scale)
-    chosen = sums if len(sums) <= len(products) else products
+    # Sums of joint angles are the book's notation where they are all there is (planar
+    # chains); products c_2 s_3 read better than cos(2θ2 - θ3)
+    plain = all(f.key[1][0] != 99 for t in sums for f, _ in t.factors if f.kind == _TRIG)
+    chosen = sums if plain and len(sums) <= len(products) else products
     if forms.inexact and chosen:
         # round-off in a numeric chain's constants, not part of the dynamics
         largest = max(abs(t.coeff) for t in chosen)
@@ -326,11 +365,30 @@ def sum_tex(terms):
 
 def form_tex(forms, form, notation):
     """LaTeX of one normal form."""
+    return _printed(forms, form, notation)[1]
+
+
+def _printed(forms, form, notation):
+    """(number of terms, LaTeX) of one normal form."""
     try:
-        return sum_tex(terms(forms, form, notation))
+        chosen = terms(forms, form, notation)
+        return len(chosen), sum_tex(chosen)
     except _Fraction as fraction:
         one = forms.ring.one
-        return rf"\frac{{{form_tex(forms, (fraction.num, one), notation)}}}{{{form_tex(forms, (fraction.den, one), notation)}}}"
+        num, den = (form_tex(forms, (p, one), notation) for p in (fraction.num, fraction.den))
+        return float("inf"), rf"\frac{{{num}}}{{{den}}}"
+
+
+def texts(eom, expressions):
+    """LaTeX of each expression: in the joint angles, or in sums of the angles of parallel
+    joints (θ_2 + θ_3 of an elbow, as c_{23}), whichever takes fewer terms."""
+    notation, runs = Notation(eom), parallel_runs(eom.chain)
+    bases = [expressions] + ([[e.xreplace(runs) for e in expressions]] if runs else [])
+    candidates = []
+    for basis in bases:
+        forms = TrigPolynomials(basis)
+        candidates.append([_printed(forms, forms(e), notation) for e in basis])
+    return [min(options, key=lambda o: o[0])[1] for options in zip(*candidates)]
 
 
 def matrix_tex(rows):
@@ -348,10 +406,8 @@ def latex(eom, name):
         )
     value = to_sympy(entries.entry(eom, name))
     matrix = value if isinstance(value, sympy.MatrixBase) else sympy.Matrix([[value]])
-    forms = TrigPolynomials(list(matrix))
-    notation = Notation(eom)
-    rows = [[form_tex(forms, forms(matrix[r, c]), notation) for c in range(matrix.cols)]
-            for r in range(matrix.rows)]
+    flat = iter(texts(eom, list(matrix)))
+    rows = [[next(flat) for _ in range(matrix.cols)] for _ in range(matrix.rows)]
     return rows[0][0] if matrix.shape == (1, 1) else matrix_tex(rows)
 
 
@@ -363,10 +419,7 @@ def repr_latex(eom):
     size = eom.function("tau").n_instructions()
     if size > _DISPLAY_LIMIT:
         return f"$${structure}$$"
-    value = to_sympy(eom.tau)
-    forms = TrigPolynomials(list(value))
-    notation = Notation(eom)
-    lines = [rf"\tau_{{{i + 1}}} &= {form_tex(forms, forms(value[i]), notation)}" for i in range(eom.n)]
+    lines = [rf"\tau_{{{i + 1}}} &= {tex}" for i, tex in enumerate(texts(eom, list(to_sympy(eom.tau))))]
     return r"$$\begin{aligned} " + r" \\ ".join(lines) + r" \end{aligned}$$"
 
 

@@ -1,0 +1,105 @@
+"""Formulas as typed from a book: shorthands, implicit products, and errors that point."""
+
+import casadi as ca
+import pytest
+import sympy
+
+import serialdyn as sd
+from serialdyn.formula import Names, from_sympy, parse
+
+t1, t2, t3, d1, d2, dd3, a1, a2, a3, m1, m2, m3, I1, I2, g = sympy.symbols(
+    "theta1 theta2 theta3 dtheta1 dtheta2 ddtheta3 a1 a2 a3 m1 m2 m3 I1 I2 g", real=True)
+
+
+@pytest.fixture(scope="module")
+def names():
+    return Names(3, sd.planar(3).param_names)
+
+
+def read(text, names):
+    return parse(text, names, "formulas['x']")
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("c2", sympy.cos(t2)),
+    ("s23", sympy.sin(t2 + t3)),
+    ("c123", sympy.cos(t1 + t2 + t3)),
+    ("s21", sympy.sin(t1 + t2)),
+    ("sin(theta1 + theta2) cos theta3", sympy.sin(t1 + t2) * sympy.cos(t3)),
+    ("dtheta1 dtheta2 + ddtheta3", d1 * d2 + dd3),
+    ("1/4 m1 a1^2", m1 * a1**2 / 4),
+    ("0.25 m1 a1**2", m1 * a1**2 / 4),
+    ("2a1a2c2", 2 * a1 * a2 * sympy.cos(t2)),
+    ("m2a1a2s2", m2 * a1 * a2 * sympy.sin(t2)),
+    ("m2(a1^2 + a1 a2 c2)", m2 * (a1**2 + a1 * a2 * sympy.cos(t2))),
+    ("1/2 [m2 (a2^2)] + {m3}", m2 * a2**2 / 2 + m3),
+    ("-a1^2", -(a1**2)),
+    ("a1^-2", a1**-2),
+    ("a1^2^3", a1**8),
+    ("m1 · g × a1", m1 * g * a1),
+    ("a1 - -a2", a1 + a2),
+    ("9.81 m1", sympy.Rational(981, 100) * m1),
+    ("1e-3 I1", I1 / 1000),
+    ("sqrt(a1^2)", sympy.sqrt(a1**2)),
+    ("pi/2", sympy.pi / 2),
+])
+def test_reads_book_notation(names, text, expected):
+    assert sympy.simplify(read(text, names) - expected) == 0
+
+
+def test_numbers_are_exact(names):
+    assert read("0.1 + 0.2", names) == sympy.Rational(3, 10)
+
+
+@pytest.mark.parametrize("text, culprit, column", [
+    ("m1 + x1", "'x1' is not a name", 6),
+    ("m2a1b2", "'b2' is not a name", 5),
+    ("c14", "'c14' names joints 1, 4", 1),
+    ("c22", "'c22' names joints 2, 2", 1),
+    ("dtheta4", "'dtheta4' names joints 4", 1),
+    ("(a1 + a2", "expected ')' to close the '(' of column 1", 9),
+    ("[a1 + a2)", "expected ']'", 9),
+    ("a1 +", "the formula ends too early", 5),
+    ("a1 a2)", "unexpected ')'", 6),
+    ("a1 $ a2", "'$' is not part of a formula", 4),
+    ("cos + 1", "cos needs an argument", 5),
+    ("   ", "the formula is empty", 1),
+])
+def test_errors_point_at_the_culprit(names, text, culprit, column):
+    with pytest.raises(sd.SerialdynError) as error:
+        read(text, names)
+    message = str(error.value)
+    assert message.startswith(f"formulas['x'], column {column}: {culprit}")
+    caret = message.splitlines()[-1]
+    assert caret.index("^") - 4 == column - 1
+
+
+def test_unknown_name_lists_what_is_expected(names):
+    with pytest.raises(sd.SerialdynError, match=r"expected the chain's parameters \(a1, a2, a3, m1"):
+        read("m1 q", names)
+
+
+def test_ambiguous_runs_are_refused():
+    names = Names(2, ("a", "ab", "bc", "c"))
+    with pytest.raises(sd.SerialdynError, match=r"'abc' is ambiguous: it reads as 'a bc' or as 'ab c'"):
+        parse("abc + 1", names, "f")
+    a, bc = sympy.symbols("a bc", real=True)
+    assert parse("a bc", names, "f") == a * bc
+
+
+def test_a_parameter_name_wins_over_a_shorthand():
+    names = Names(2, ("c1", "m1"))
+    assert parse("c1 m1", names, "f") == sympy.Symbol("c1", real=True) * sympy.Symbol("m1", real=True)
+    assert parse("s1", names, "f") == sympy.sin(t1)
+
+
+def test_sympy_formulas_are_read_by_name(names):
+    x = sympy.Symbol("c23") * sympy.Symbol("m2") + 0.5 * sympy.Symbol("theta1")
+    assert from_sympy(x, names, "f") == sympy.cos(t2 + t3) * m2 + t1 / 2
+    with pytest.raises(sd.SerialdynError, match=r"f: symbol 'q' is not a name of this chain"):
+        from_sympy(sympy.Symbol("q") + 1, names, "f")
+
+
+def test_formula_must_be_text(names):
+    with pytest.raises(sd.SerialdynError, match="is not a formula"):
+        parse(ca.SX.sym("x"), names, "f")
