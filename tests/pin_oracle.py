@@ -15,11 +15,16 @@ damping and friction (which Pinocchio reads from a URDF's <dynamics>). A continu
 takes (cos θ, sin θ) in Pinocchio's configuration q; ``q`` converts.
 """
 
+import importlib.metadata
 from collections import Counter
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
+
+# The URDFs of the PyPI package example-robot-data.
+EXAMPLE_ROBOTS = importlib.metadata.distribution("example-robot-data").locate_file(
+    "cmeel.prefix/share/example-robot-data/robots")
 
 
 class Oracle:
@@ -131,3 +136,48 @@ def _evaluator(chain, params):
     values = [params[name] for name in chain.param_names]
     symbols = ca.vertcat(*chain.params)
     return lambda sx: np.array(ca.Function("value", [symbols], [sx])(values))
+
+
+def random_states(rng, n, count=3):
+    """(θ, θ̇, θ̈, τ) at random, ``count`` times."""
+    return [tuple(rng.uniform(-s, s, n) for s in (np.pi, 2.0, 3.0, 5.0)) for _ in range(count)]
+
+
+def relative_error(ours, theirs, floor=0.0):
+    """max |ours - theirs| / max(max |theirs|, floor): ``floor`` is the scale of a term that may vanish."""
+    ours, theirs = np.asarray(ours, dtype=float), np.asarray(theirs, dtype=float)
+    assert ours.shape == theirs.shape, (ours.shape, theirs.shape)
+    scale = max(np.max(np.abs(theirs)), floor)
+    return np.max(np.abs(ours - theirs)) / scale if scale else float(np.max(np.abs(ours)))
+
+
+def assert_agrees(eom, oracle, states, rtol=1e-10):
+    """serialdyn's terms equal Pinocchio's at every (θ, θ̇, θ̈, τ) of ``states``; V up to a constant.
+
+    Each error is relative to the term's largest entry, or, for terms that may vanish (a
+    single joint has no Coriolis terms), to the scale of the equation they are part of:
+    max |τ| for torques, max |I| max |θ̇| for C.
+    """
+    assert [j.name for j in eom.chain.joints] == oracle.joint_names
+    offsets, scale = [], 0.0
+    for theta, dtheta, ddtheta, tau in states:
+        I = oracle.mass_matrix(theta)
+        torque = np.max(np.abs(oracle.inverse_dynamics(theta, dtheta, ddtheta)))
+        pairs = {
+            "I": (eom.mass_matrix(theta), I, 0.0),
+            "tau": (eom.inverse_dynamics(theta, dtheta, ddtheta), oracle.inverse_dynamics(theta, dtheta, ddtheta), 0.0),
+            "friction": (eom.evaluate("friction", dtheta=dtheta), oracle.friction(dtheta), torque),
+            "gravity": (eom.evaluate("gravity", theta=theta), oracle.gravity(theta), torque),
+            "coriolis": (eom.evaluate("coriolis", theta=theta, dtheta=dtheta), oracle.coriolis(theta, dtheta), torque),
+            "C": (eom.evaluate("C", theta=theta, dtheta=dtheta), oracle.C(theta, dtheta),
+                  np.max(np.abs(I)) * np.max(np.abs(dtheta))),
+            "T": (eom.evaluate("T", theta=theta, dtheta=dtheta), oracle.kinetic_energy(theta, dtheta), 0.0),
+            "forward_dynamics": (eom.forward_dynamics(theta, dtheta, tau), oracle.forward_dynamics(theta, dtheta, tau), 0.0),
+        }
+        for name, (ours, theirs, floor) in pairs.items():
+            error = relative_error(ours, theirs, floor)
+            assert error <= rtol, f"{name} at theta={theta.tolist()}: relative error {error:.2e} > {rtol:.0e}"
+        V = oracle.potential_energy(theta)
+        offsets.append(eom.evaluate("V", theta=theta) - V)
+        scale = max(scale, abs(V))
+    assert np.ptp(offsets) <= rtol * scale, f"V - V_pinocchio varies by {np.ptp(offsets):.2e}"

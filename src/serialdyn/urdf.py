@@ -87,9 +87,7 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
     root link's frame. friction: import <dynamics damping friction> as viscous and Coulomb
     joint friction.
     """
-    tol = _tolerance(snap)
-    path = Path(path)
-    tree = read_tree(path, tol)
+    tree = read_tree(path, _tolerance(snap))
     tip = default_tip(tree) if tip is None else _known_tip(tree, tip)
     on_path = path_to(tree, tip)
     movable = [j for j in on_path if j.movable]
@@ -132,6 +130,7 @@ def _tolerance(snap):
 
 def read_tree(path, tol=EXACT):
     """The links and joints of a URDF file, checked to form one tree."""
+    path = Path(path)
     try:
         root = ET.parse(path).getroot()
     except OSError as error:
@@ -247,7 +246,8 @@ def _numbers(text, field, count=3):
     except ValueError:
         values = None
     if values is None or len(parts) != count or not np.all(np.isfinite(values)):
-        raise SerialdynError(f"{field}: {text!r} is not {count} numbers; expected {count} finite numbers")
+        expected = "a finite number" if count == 1 else f"{count} finite numbers separated by spaces"
+        raise SerialdynError(f"{field}: {text!r} is not {expected}")
     return values
 
 
@@ -334,7 +334,7 @@ def path_to(tree, tip):
 
 
 def _check_frozen(tree, on_path):
-    """Mimic joints can be frozen off the path, unless the joint they copy moves."""
+    """Movable mimic joints: refused on the path; off it, frozen unless the joint they copy moves."""
     names = {j.name for j in on_path}
     for joint in tree.joints.values():
         if not joint.movable or joint.mimic is None:
@@ -424,7 +424,7 @@ def lumped(link, parts):
 
 
 def _rotated(inertia, rotation):
-    """R I Rᵀ: an inertia in the frame that ``rotation`` maps from."""
+    """R I Rᵀ: an inertia given in a frame rotated by R, expressed in the outer frame."""
     return _symmetric(rotation @ inertia @ rotation.T)
 
 

@@ -1,0 +1,245 @@
+"""URDF import: each odd feature against Pinocchio's own parser, exact constants, snap,
+mimic joints, friction and gravity options, and every error."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import serialdyn as sd
+from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states
+from serialdyn.cli import main
+from serialdyn.urdf import Inertial, lumped
+
+ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
+EXAMPLES = Path(__file__).parent.parent / "examples"
+INERTIA = 'ixx="0.1" iyy="0.2" izz="0.15" ixy="0.01" ixz="0" iyz="0.02"'
+
+
+def inertial(mass=1.0, xyz="0 0 0.1", inertia=INERTIA):
+    return f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/><inertia {inertia}/></inertial>'
+
+
+def link(name, body=None):
+    return f'<link name="{name}">{inertial() if body is None else body}</link>'
+
+
+def joint(name, parent, child, kind="revolute", xyz="0 0 0.5", rpy="0 0 0", axis="0 1 0", extra=""):
+    limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>' if kind in ("revolute", "prismatic") else ""
+    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{limit}{extra}</joint>')
+
+
+def robot(*elements):
+    return '<robot name="t">' + "".join(elements) + "</robot>"
+
+
+def two_link(*extra, ja="", jb="", a=None, b=None):
+    """base -ja-> a -jb-> b, both revolute, plus ``extra`` elements."""
+    return robot('<link name="base"/>', link("a", a), link("b", b),
+                 joint("ja", "base", "a", axis="0 0 1", extra=ja), joint("jb", "a", "b", extra=jb), *extra)
+
+
+@pytest.fixture
+def write(tmp_path):
+    def write(text, name="robot.urdf"):
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+    return write
+
+
+def rotation(joint):
+    return np.array(ca.DM(joint.rotation))
+
+
+# The odd arm (tests/urdf/odd_arm.urdf) against Pinocchio, ending at links of each kind
+
+@pytest.mark.parametrize("tip", ["l4", "tool", "l3c", "l1b", "finger", "fingertip"])
+def test_odd_arm_against_pinocchio(tip):
+    eom = sd.derive(sd.from_urdf(ODD_ARM, tip=tip))
+    assert_agrees(eom, Oracle.from_urdf(ODD_ARM, tip), random_states(np.random.default_rng(7), eom.n))
+
+
+def test_odd_arm_joints_axes_and_massless_link():
+    chain = sd.from_urdf(ODD_ARM, tip="l4")
+    assert chain.kinds == ("revolute", "revolute", "prismatic", "revolute")
+    assert chain.link_names == ("l1", "l2", "l3", "l4")
+    axes = [np.array(ca.DM(j.axis)).ravel() for j in chain.joints]
+    np.testing.assert_array_equal(axes[0], [0, 0, -1])      # "0 0 -3"
+    np.testing.assert_allclose(axes[1], np.array([1, 2, -2]) / 3, rtol=1e-15)
+    np.testing.assert_array_equal(axes[2], [0, -1, 0])
+    assert float(chain.bodies[1].mass) == 0.0                # l2 has no <inertial>
+    assert float(chain.bodies[0].mass) == pytest.approx(3.2 + 0.7)   # l1 with l1b merged
+    assert float(chain.bodies[3].mass) == pytest.approx(0.8 + 0.25 + 0.1 + 0.05)   # tool and fingers locked
+
+
+def test_friction_is_imported_from_dynamics_and_can_be_left_out():
+    chain = sd.from_urdf(ODD_ARM, tip="l4")
+    assert [float(j.viscous) for j in chain.joints] == [0.4, 0.1, 0.0, 0.0]
+    assert [float(j.coulomb) for j in chain.joints] == [0.2, 0.0, 0.0, 0.0]
+    eom = sd.derive(sd.from_urdf(ODD_ARM, tip="l4", friction=False))
+    assert not eom.chain.has_friction
+    oracle = Oracle.from_urdf(ODD_ARM, "l4", friction=False)
+    assert_agrees(eom, oracle, random_states(np.random.default_rng(8), 4))
+
+
+def test_gravity_in_the_root_frame_numeric_or_symbolic():
+    eom = sd.derive(sd.from_urdf(ODD_ARM, tip="l4", gravity=(1.0, -2.0, 3.0)))
+    oracle = Oracle.from_urdf(ODD_ARM, "l4")
+    oracle.model.gravity.linear = np.array([1.0, -2.0, 3.0])
+    assert_agrees(eom, oracle, random_states(np.random.default_rng(9), 4))
+    symbolic = sd.derive(sd.from_urdf(ODD_ARM, tip="l4", gravity=(0, 0, "-g")))
+    assert symbolic.param_names == ("g",)
+    theta = np.array([0.3, -0.2, 0.1, 0.5])
+    np.testing.assert_allclose(symbolic.evaluate("gravity", theta=theta, params={"g": 9.81}),
+                               Oracle.from_urdf(ODD_ARM, "l4").gravity(theta), rtol=1e-12)
+
+
+# Exact constants and snap
+
+def test_right_angles_and_float_noise_become_exact(write):
+    text = two_link(jb="").replace('rpy="0 0 0"', 'rpy="1.5707963267948966 0 -1.5707963267948966"', 1)
+    text = text.replace('xyz="0 0 0.5"', 'xyz="4.1e-17 0 0.5"', 1)
+    chain = sd.from_urdf(write(text))
+    R = rotation(chain.joints[0])
+    assert set(np.unique(R)) <= {-1.0, 0.0, 1.0}
+    np.testing.assert_array_equal(R, [[0, 0, -1], [-1, 0, 0], [0, 1, 0]])
+    assert float(chain.joints[0].translation[0]) == 0.0
+
+
+def test_snap_rounds_near_right_angles_and_near_axes(write):
+    rounded = two_link().replace('rpy="0 0 0"', 'rpy="1.5708 0 3.14159"', 1).replace('axis xyz="0 1 0"', 'axis xyz="1e-7 1 0"')
+    exact = two_link().replace('rpy="0 0 0"', f'rpy="{np.pi / 2!r} 0 {np.pi!r}"', 1)
+    default = sd.from_urdf(write(rounded, "rounded.urdf"))
+    snapped = sd.from_urdf(write(rounded, "rounded.urdf"), snap=1e-5)
+    twin = sd.from_urdf(write(exact, "exact.urdf"))
+    assert np.max(np.abs(rotation(default.joints[0]) - rotation(twin.joints[0]))) == pytest.approx(3.7e-6, rel=0.1)
+    for ours, theirs in zip(snapped.joints, twin.joints):
+        np.testing.assert_array_equal(rotation(ours), rotation(theirs))
+        np.testing.assert_array_equal(np.array(ca.DM(ours.axis)), np.array(ca.DM(theirs.axis)))
+    costs = [sd.derive(c).function("tau").n_instructions() for c in (default, snapped, twin)]
+    assert costs[0] > costs[1] == costs[2]
+
+
+def test_snap_on_a_real_arm_costs_fewer_operations_and_stays_close():
+    """The xArm's rpy="1.5708 0 0" rounded: fewer operations, the model within 1e-4."""
+    xarm = EXAMPLE_ROBOTS / "xarm_description/urdf/xarm7.urdf"
+    default, snapped = (sd.derive(sd.from_urdf(xarm, snap=s)) for s in (None, 1e-5))
+    assert snapped.function("tau").n_instructions() < default.function("tau").n_instructions()
+    theta = np.linspace(-1, 1, 7)
+    change = np.abs(snapped.mass_matrix(theta) - default.mass_matrix(theta)).max()
+    assert 0 < change < 1e-4 * np.abs(default.mass_matrix(theta)).max()
+
+
+@pytest.mark.parametrize("snap", [-1e-6, 0.5, "1e-5", True])
+def test_snap_must_be_a_small_angle(write, snap):
+    with pytest.raises(sd.SerialdynError, match="snap"):
+        sd.from_urdf(write(two_link()), snap=snap)
+
+
+# Locking and lumping
+
+def test_lumped_bodies_follow_the_parallel_axis_theorem():
+    """Two point masses m at ±d on x: m_total 2m, c = 0, I = diag(0, 2 m d², 2 m d²)."""
+    m, d = 1.5, 0.4
+    parts = [Inertial(name, m, np.array([s * d, 0, 0]), np.zeros((3, 3))) for name, s in (("p", 1), ("q", -1))]
+    body = lumped("p", parts)
+    assert body.mass == 2 * m
+    np.testing.assert_allclose(body.com, 0, atol=1e-16)
+    np.testing.assert_allclose(body.inertia, np.diag([0, 2 * m * d**2, 2 * m * d**2]), atol=1e-15)
+
+
+def test_off_path_mimic_joint_is_locked_at_its_offset(write):
+    """A mimic of a locked joint sits at its offset: the same robot as a fixed joint turned by it."""
+    offset = 0.4
+    mimic = joint("jm", "a", "m", axis="0 0 1", xyz="0.2 0 0", extra=f'<mimic joint="jc" offset="{offset}"/>')
+    branch = (link("c"), joint("jc", "a", "c", axis="1 0 0", xyz="0 0.1 0"), link("m"))
+    frozen = joint("jm", "a", "m", kind="fixed", xyz="0.2 0 0", rpy=f"0 0 {offset!r}")
+    ours = sd.derive(sd.from_urdf(write(two_link(*branch, mimic), "mimic.urdf"), tip="b"))
+    oracle = Oracle.from_urdf(write(two_link(*branch, frozen), "frozen.urdf"), "b")
+    assert_agrees(ours, oracle, random_states(np.random.default_rng(3), 2))
+
+
+def test_default_tip_goes_through_fixed_branches(write):
+    text = two_link(link("tool"), joint("tool_joint", "b", "tool", kind="fixed"),
+                    link("cam"), joint("cam_joint", "a", "cam", kind="fixed"))
+    chain = sd.from_urdf(write(text))
+    assert chain.link_names == ("a", "b")
+
+
+def test_load_and_command_line_read_urdf(write, capsys):
+    path = write(two_link(link("c"), joint("jc", "a", "c")))
+    assert sd.load(path, tip="b").link_names == ("a", "b")
+    assert main(["show", str(path), "I[2,2]", "--tip", "c"]) == 0
+    assert "I[2,2] =" in capsys.readouterr().out
+    assert main(["show", str(path), "I[1,1]"]) == 2
+    assert "['b', 'c']" in capsys.readouterr().err
+
+
+# Errors, each naming what is wrong
+
+def body_with(**attributes):
+    values = {"ixx": "0.1", "iyy": "0.1", "izz": "0.1", "ixy": "0", "ixz": "0", "iyz": "0", **attributes}
+    return inertial(inertia=" ".join(f'{k}="{v}"' for k, v in values.items() if v is not None))
+
+
+ERRORS = [
+    ("<robot", {}, "not valid XML"),
+    ('<model name="t"/>', {}, "top element is <model>"),
+    ('<robot name="t"/>', {}, "no <link>"),
+    (robot('<link/>'), {}, "no name attribute"),
+    (two_link(link("a")), {}, "link 'a': defined twice"),
+    (two_link(joint("ja", "a", "b")), {}, "joint 'ja': defined twice"),
+    (two_link().replace('<parent link="a"/>', ""), {}, "joint 'jb': no <parent>"),
+    (two_link().replace('<child link="b"/>', "<child/>"), {}, "joint 'jb' <child>: no link attribute"),
+    (two_link().replace('<child link="b"/>', '<child link="zzz"/>'), {}, "link 'zzz' is not defined"),
+    (two_link(b='<inertial><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>'), {},
+     "link 'b' <inertial>: no <mass>"),
+    (two_link(b=body_with(iyz=None)), {}, "link 'b' <inertial> <inertia>: no iyz"),
+    (two_link(b=inertial(mass="heavy")), {}, "'heavy' is not a finite number"),
+    (two_link(b=inertial(xyz="0 0")), {}, r"link 'b' <inertial> <origin xyz>: '0 0' is not 3 finite numbers separated by spaces"),
+    (two_link().replace('rpy="0 0 0"', 'rpy="0 0 nan"', 1), {}, "joint 'ja' <origin rpy>"),
+    (two_link(b=inertial(mass=-1)), {}, "link 'b' <inertial> <mass>: -1.0 is negative"),
+    (two_link(b=body_with(ixx="0.01", iyy="0.01", izz="1")), {}, "link 'b'.*triangle inequality"),
+    (two_link(link("f"), joint("jf", "base", "f", kind="floating")), {"tip": "b"}, "joint 'jf': type 'floating'"),
+    (two_link().replace('type="revolute"', 'type="planar"', 1), {}, "joint 'ja': type 'planar'"),
+    (two_link().replace('type="revolute"', 'type="ball"', 1), {}, "joint 'ja': type 'ball'"),
+    (two_link().replace(' type="revolute"', "", 1), {}, "joint 'ja': type None"),
+    (two_link().replace('axis xyz="0 1 0"', 'axis xyz="0 0 0"'), {}, "joint 'jb' <axis xyz>: '0 0 0' is the zero vector"),
+    (two_link(jb='<mimic joint="ja"/>'), {}, "joint 'jb': a mimic joint on the path"),
+    (two_link(link("c"), joint("jc", "a", "c", extra='<mimic joint="ja"/>')), {"tip": "b"},
+     "joint 'jc': mimics 'ja', which moves"),
+    (two_link(link("c"), joint("jc", "a", "c", extra='<mimic joint="nope"/>')), {"tip": "b"},
+     "joint 'jc' <mimic>: 'nope' is not a joint"),
+    (two_link(joint("jx", "base", "b")), {}, "link 'b': child of both joints 'jb' and 'jx'"),
+    (two_link(joint("jx", "b", "base")), {}, "no root link"),
+    (two_link(link("c"), link("d"), joint("jc", "c", "d"), joint("jd", "d", "c")), {}, r"links \['c', 'd'\]: not reachable"),
+    (two_link(link("lonely")), {}, r"several root links \['base', 'lonely'\]"),
+    (two_link(), {"tip": "nope"}, "tip: 'nope' is not a link of 't'"),
+    (two_link(), {"tip": 3}, "tip: 3 is not a link"),
+    (two_link(), {"tip": "base"}, "path from 'base' to 'base' has no movable joint"),
+    (two_link().replace('type="revolute"', 'type="fixed"'), {}, "no revolute, continuous or prismatic joint"),
+    (two_link(jb='<dynamics damping="-0.1"/>'), {}, "joint 'jb' <dynamics damping>: -0.1 is negative"),
+]
+
+
+@pytest.mark.parametrize("text, options, message", ERRORS, ids=[m for _, _, m in ERRORS])
+def test_errors_name_what_is_wrong(write, text, options, message):
+    with pytest.raises(sd.SerialdynError, match=message):
+        sd.from_urdf(write(text), **options)
+
+
+def test_a_missing_file_is_an_error(tmp_path):
+    with pytest.raises(sd.SerialdynError, match="cannot be read"):
+        sd.from_urdf(tmp_path / "none.urdf")
+
+
+def test_the_panda_example_runs(tmp_path):
+    result = subprocess.run([sys.executable, str(EXAMPLES / "panda.py"), "--out", str(tmp_path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "7 joints" in result.stdout and (tmp_path / "panda.c").exists()
