@@ -135,6 +135,11 @@ def test_snap_on_a_real_arm_costs_fewer_operations_and_stays_close():
     assert 0 < change < 1e-4 * np.abs(default.mass_matrix(theta)).max()
 
 
+def test_snap_zero_is_the_default(write):
+    path = write(two_link().replace('rpy="0 0 0"', 'rpy="1.5708 0 0"', 1))
+    np.testing.assert_array_equal(rotation(sd.from_urdf(path, snap=0).joints[0]), rotation(sd.from_urdf(path).joints[0]))
+
+
 @pytest.mark.parametrize("snap", [-1e-6, 0.5, "1e-5", True])
 def test_snap_must_be_a_small_angle(write, snap):
     with pytest.raises(sd.SerialdynError, match="snap"):
@@ -153,12 +158,14 @@ def test_lumped_bodies_follow_the_parallel_axis_theorem():
     np.testing.assert_allclose(body.inertia, np.diag([0, 2 * m * d**2, 2 * m * d**2]), atol=1e-15)
 
 
-def test_off_path_mimic_joint_is_locked_at_its_offset(write):
-    """A mimic of a locked joint sits at its offset: the same robot as a fixed joint turned by it."""
+@pytest.mark.parametrize("kind", ["revolute", "prismatic"])
+def test_off_path_mimic_joint_is_locked_at_its_offset(write, kind):
+    """A mimic of a locked joint sits at its offset: the same robot as a fixed joint moved by it."""
     offset = 0.4
-    mimic = joint("jm", "a", "m", axis="0 0 1", xyz="0.2 0 0", extra=f'<mimic joint="jc" offset="{offset}"/>')
+    mimic = joint("jm", "a", "m", kind=kind, axis="0 0 1", xyz="0.2 0 0", extra=f'<mimic joint="jc" offset="{offset}"/>')
     branch = (link("c"), joint("jc", "a", "c", axis="1 0 0", xyz="0 0.1 0"), link("m"))
-    frozen = joint("jm", "a", "m", kind="fixed", xyz="0.2 0 0", rpy=f"0 0 {offset!r}")
+    moved = {"revolute": dict(xyz="0.2 0 0", rpy=f"0 0 {offset!r}"), "prismatic": dict(xyz=f"0.2 0 {offset!r}")}[kind]
+    frozen = joint("jm", "a", "m", kind="fixed", **moved)
     ours = sd.derive(sd.from_urdf(write(two_link(*branch, mimic), "mimic.urdf"), tip="b"))
     oracle = Oracle.from_urdf(write(two_link(*branch, frozen), "frozen.urdf"), "b")
     assert_agrees(ours, oracle, random_states(np.random.default_rng(3), 2))
@@ -178,6 +185,8 @@ def test_load_and_command_line_read_urdf(write, capsys):
     assert "I[2,2] =" in capsys.readouterr().out
     assert main(["show", str(path), "I[1,1]"]) == 2
     assert "['b', 'c']" in capsys.readouterr().err
+    assert main(["derive", str(path), "--tip", "b", "--out", str(path.parent / "c")]) == 0
+    assert (path.parent / "c" / "robot.c").exists()
 
 
 # Errors, each naming what is wrong
