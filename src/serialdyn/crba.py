@@ -1,0 +1,115 @@
+"""Composite-rigid-body recursion for the generalized inertia I(θ).
+
+I_jk is the power joint j feels per unit θ̈_k: with only joint k accelerating and the chain
+at rest, everything outboard of joint k moves as one rigid body, the composite k, and joint
+j ≤ k carries that composite's wrench. Per composite we keep its mass m, first moment
+h = m c and rotational inertia J about the frame origin, which is the seed's dyad M_i moved
+from the mass centre to the origin of frame i:
+
+    M_i^o = Sᵀ M_i S = [[J, [h]x], [[h]xᵀ, m 1]],   S = [[1, 0], [-[c]x, 1]],   J = I_i + m [c]x [c]xᵀ
+
+(ċ_i = v_i + ω_i × c_i, i.e. t_i = S [ω_i; v_i]). Tip to base the composites add up
+after moving to the parent's frame; then the wrench of composite k's unit motion, carried
+joint by joint towards the base, gives column k of I.
+"""
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .kinematics import joint_placement
+from .spatial import skew
+
+
+@dataclass(frozen=True)
+class Composite:
+    """Mass m, first moment h = m c and inertia J about the frame origin, in one frame."""
+
+    mass: ca.SX
+    moment: ca.SX
+    inertia: ca.SX
+
+    def __add__(self, other):
+        return Composite(self.mass + other.mass, self.moment + other.moment, self.inertia + other.inertia)
+
+    def wrench(self, spin, slide):
+        """M^o [spin; slide] = (J spin + h × slide, spin × h + m slide): (moment, force)."""
+        return (self.inertia @ spin + ca.cross(self.moment, slide),
+                ca.cross(spin, self.moment) + self.mass * slide)
+
+
+def body_composite(body):
+    """A body alone: m, h = m c, J = I + m [c]x [c]xᵀ."""
+    c = skew(body.com)
+    return Composite(body.mass, body.mass * body.com, body.inertia + body.mass * (c @ c.T))
+
+
+def to_parent(composite, rotation, translation):
+    """The composite seen from the parent's frame, whose origin is at -p from this one's:
+
+        h' = R h + m p,   J' = R J Rᵀ + [p]x [R h]xᵀ + [R h]x [p]xᵀ + m [p]x [p]xᵀ
+    """
+    moment = rotation @ composite.moment
+    p, h = skew(translation), skew(moment)
+    inertia = symmetric(rotation @ composite.inertia @ rotation.T
+                        + p @ h.T + h @ p.T + composite.mass * (p @ p.T))
+    return Composite(composite.mass, moment + composite.mass * translation, inertia)
+
+
+def symmetric(matrix):
+    """The upper triangle mirrored: the same matrix, without computing its lower half twice."""
+    return ca.triu(matrix) + ca.triu(matrix, False).T
+
+
+def motion_subspace(joint):
+    """S_i: the unit twist [spin; slide] of joint i, in frame i."""
+    zero = ca.SX.zeros(3)
+    return (joint.axis, zero) if joint.kind == "revolute" else (zero, joint.axis)
+
+
+def composites(chain, placements):
+    """C_i = M_i^o + Σ of the composites beyond, each moved into frame i."""
+    out = [None] * chain.n
+    beyond = None
+    for i in reversed(range(chain.n)):
+        own = body_composite(chain.bodies[i])
+        out[i] = own if beyond is None else own + to_parent(beyond, *placements[i + 1])
+        beyond = out[i]
+    return out
+
+
+def mass_matrix(chain, theta):
+    """I_kk = S_kᵀ C_k S_k + J_k (armature), I_jk = I_kj = S_jᵀ X_{j→k}ᵀ (C_k S_k) for j < k.
+
+    X_{j→k}ᵀ carries a wrench from frame k to frame j: n' = R n + p × R f, f' = R f.
+    """
+    placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
+    inertia = ca.SX.zeros(chain.n, chain.n)
+    for k, composite in enumerate(composites(chain, placements)):
+        moment, force = composite.wrench(*motion_subspace(chain.joints[k]))
+        for j in reversed(range(k + 1)):
+            if j < k:
+                rotation, translation = placements[j + 1]
+                force = rotation @ force
+                moment = rotation @ moment + ca.cross(translation, force)
+            spin, slide = motion_subspace(chain.joints[j])
+            inertia[j, k] = ca.dot(spin, moment) + ca.dot(slide, force)
+            inertia[k, j] = inertia[j, k]
+        inertia[k, k] += chain.joints[k].armature
+    return inertia
+
+
+def gravity(chain, theta):
+    """∂V/∂θ_k = -S_kᵀ [h_k × g_k; m_k g_k]: joint k holds composite k's weight.
+
+    V = -Σ m_i gᵀ c_i, and θ_k moves every mass centre beyond joint k, so ∂V/∂θ_k is minus
+    the work rate of composite k's weight (moment h_k × g_k about origin k, force m_k g_k)
+    under joint k's unit twist; g_k = R_kᵀ g_{k-1} is gravity in frame k.
+    """
+    placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
+    g, torques = chain.gravity, []
+    for joint, (rotation, _), composite in zip(chain.joints, placements, composites(chain, placements)):
+        g = rotation.T @ g
+        spin, slide = motion_subspace(joint)
+        torques.append(-(ca.dot(spin, ca.cross(composite.moment, g)) + ca.dot(slide, composite.mass * g)))
+    return ca.vertcat(*torques)

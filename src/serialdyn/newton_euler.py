@@ -1,0 +1,142 @@
+"""Recursive Newton–Euler: joint torques from the seed's body equations, one link at a time.
+
+Each body's Newton–Euler equations, in the seed's form,
+
+    M_i ṫ_i = -W_i M_i t_i + w_i^W + w_i^C,
+
+give the wrench w_i = M_i ṫ_i + W_i M_i t_i that the rest of the world must exert on body i
+to move it as the joints prescribe. Base to tip, ṫ_i = [ω̇_i; c̈_i] follows from the
+parent's (all vectors of body i in frame i, so each step multiplies by one joint's rotation
+only); tip to base, the joint wrench carries body i's wrench plus what its child needs, and
+the joint torque is that wrench's component along the joint axis.
+
+Gravity enters as an acceleration -g of the base: a body accelerating at c̈ - g under no
+gravity needs the same wrench as one accelerating at c̈ under gravity, so w_i^W holds only
+the joints' wrenches and the recursion never forms the weights separately.
+"""
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .crba import body_composite
+from .energy import friction_torque
+from .kinematics import joint_placement, joint_rate
+
+
+@dataclass(frozen=True)
+class Motion:
+    """What the forward pass knows of body i, in frame i.
+
+    rotation, translation: frame i relative to frame i-1 (R_i, p_i); omega, domega: ω_i and
+    ω̇_i; accel: acceleration of the origin of frame i (gravity's -g included).
+    """
+
+    rotation: ca.SX
+    translation: ca.SX
+    omega: ca.SX
+    domega: ca.SX
+    accel: ca.SX
+
+
+def motions(chain, theta, dtheta, ddtheta, base_accel):
+    """The forward pass, base to tip (a_i the joint axis, in frame i):
+
+        ω_i = R_iᵀ ω_{i-1} + a_i θ̇_i                                      (revolute)
+        ω̇_i = R_iᵀ ω̇_{i-1} + ω_i × a_i θ̇_i + a_i θ̈_i                      (revolute)
+        v̇_i = R_iᵀ (v̇_{i-1} + ω̇_{i-1} × p_i + ω_{i-1} × (ω_{i-1} × p_i))
+              + 2 ω_i × a_i θ̇_i + a_i θ̈_i                                 (prismatic)
+
+    with v̇_0 = ``base_accel`` and ω_0 = ω̇_0 = 0.
+    """
+    omega, domega, accel = ca.SX.zeros(3), ca.SX.zeros(3), base_accel
+    out = []
+    for i, joint in enumerate(chain.joints):
+        rotation, translation = joint_placement(joint, theta[i])
+        spin, slide = joint_rate(joint, dtheta[i])
+        dspin, dslide = joint_rate(joint, ddtheta[i])
+        carried = accel + ca.cross(domega, translation) + ca.cross(omega, ca.cross(omega, translation))
+        omega_i = rotation.T @ omega + spin
+        accel = rotation.T @ carried + 2 * ca.cross(omega_i, slide) + dslide
+        domega = rotation.T @ domega + ca.cross(omega_i, spin) + dspin
+        omega = omega_i
+        out.append(Motion(rotation, translation, omega, domega, accel))
+    return tuple(out)
+
+
+def body_wrench(body, motion):
+    """w_i = M_i ṫ_i + W_i M_i t_i, moved from the mass centre to the origin of frame i.
+
+    With M_i^o = [[J, [h]x], [[h]xᵀ, m 1]] (see crba) and ṫ_i^o = [ω̇_i; v̇_i]:
+
+        n_i = J ω̇_i + h × v̇_i + ω_i × J ω_i,   f_i = m v̇_i + ω̇_i × h + ω_i × (ω_i × h)
+
+    the moment about the origin and the force; the same as [I_i ω̇_i + ω_i × I_i ω_i; m_i c̈_i]
+    at the mass centre, in fewer operations.
+    """
+    composite, omega = body_composite(body), motion.omega
+    moment, force = composite.wrench(motion.domega, motion.accel)
+    return (moment + ca.cross(omega, composite.inertia @ omega),
+            force + ca.cross(omega, ca.cross(omega, composite.moment)))
+
+
+def joint_wrenches(chain, moving):
+    """The backward pass, tip to base: the wrench joint i transmits to body i, in frame i,
+
+        f_i = f_i^body + R_{i+1} f_{i+1}
+        n_i = n_i^body + R_{i+1} n_{i+1} + p_{i+1} × R_{i+1} f_{i+1}
+    """
+    moment, force = ca.SX.zeros(3), ca.SX.zeros(3)
+    out = [None] * chain.n
+    for i in reversed(range(chain.n)):
+        if i + 1 < chain.n:
+            child = moving[i + 1]
+            force = child.rotation @ force
+            moment = child.rotation @ moment + ca.cross(child.translation, force)
+        n_body, f_body = body_wrench(chain.bodies[i], moving[i])
+        moment, force = moment + n_body, force + f_body
+        out[i] = (moment, force)
+    return out
+
+
+def joint_torques(chain, theta, dtheta, ddtheta, base_accel):
+    """τ_i = a_iᵀ n_i (revolute) or a_iᵀ f_i (prismatic): the wrench's share along the axis."""
+    wrenches = joint_wrenches(chain, motions(chain, theta, dtheta, ddtheta, base_accel))
+    return ca.vertcat(*(ca.dot(joint.axis, moment if joint.kind == "revolute" else force)
+                        for joint, (moment, force) in zip(chain.joints, wrenches)))
+
+
+def armature_torque(chain, ddtheta):
+    """J_i θ̈_i: the rotors' reflected inertia, on I's diagonal."""
+    return ca.vertcat(*(joint.armature * ddtheta[i] for i, joint in enumerate(chain.joints)))
+
+
+def tau(chain, theta, dtheta, ddtheta):
+    """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction, in one recursion."""
+    rigid = joint_torques(chain, theta, dtheta, ddtheta, -chain.gravity)
+    return rigid + armature_torque(chain, ddtheta) + friction_torque(chain, dtheta)
+
+
+def bias(chain, theta, dtheta):
+    """τ at θ̈ = 0: h - ½ γ + ∂V/∂θ + friction."""
+    return tau(chain, theta, dtheta, ca.SX.zeros(chain.n))
+
+
+def gravity(chain, theta):
+    """∂V/∂θ: the torques that hold the chain still, θ̇ = θ̈ = 0."""
+    zero = ca.SX.zeros(chain.n)
+    return joint_torques(chain, theta, zero, zero, -chain.gravity)
+
+
+def coriolis(chain, theta, dtheta):
+    """h - ½ γ = C θ̇: the torques of motion at θ̈ = 0 without gravity."""
+    return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3))
+
+
+def coriolis_matrix(chain, theta, dtheta):
+    """C = ½ ∂(h - ½ γ)/∂θ̇, the Christoffel C.
+
+    (h - ½ γ)_k = Σ_ij Γ_kij θ̇_i θ̇_j with Γ_kij = ½ (∂I_kj/∂θ_i + ∂I_ki/∂θ_j - ∂I_ij/∂θ_k)
+    symmetric in i and j, so ∂(h - ½ γ)_k/∂θ̇_j = 2 Σ_i Γ_kij θ̇_i = 2 C_kj.
+    """
+    return 0.5 * ca.jacobian(coriolis(chain, theta, dtheta), dtheta)
