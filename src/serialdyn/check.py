@@ -20,7 +20,7 @@ import sympy
 
 from . import entries
 from .errors import SerialdynError, describe
-from .formula import Names, from_sympy, parse
+from .formula import Names, from_sympy, meaning, parse
 from .printing import Notation, form_tex
 from .to_sympy import TrigPolynomials, number, symbol, to_sympy
 
@@ -132,7 +132,7 @@ def _read(formula, names, field):
     if isinstance(formula, (ca.SX, ca.DM)):
         if formula.shape != (1, 1):
             raise SerialdynError(f"{field}: a casadi.SX of shape {formula.shape}; expected a scalar")
-        return from_sympy(to_sympy(ca.SX(formula)), names, field)
+        return to_sympy(ca.SX(formula), lambda name: meaning(name, names, field))
     if isinstance(formula, sympy.Basic):
         if not isinstance(formula, sympy.Expr):
             raise SerialdynError(f"{field}: {describe(formula)} is not a SymPy expression; expected a scalar")

@@ -95,15 +95,16 @@ def parse(text, names, field):
 
 def from_sympy(expression, names, field):
     """A SymPy formula with its symbols read by name (m2, theta1, c23...)."""
-    replace = {}
-    for s in expression.free_symbols:
-        meaning = names.meaning(s.name)
-        if meaning is None or _is_function(meaning):
-            raise SerialdynError(f"{field}: symbol {s.name!r} is not a name of this chain; "
-                                 f"expected {names.expected()}")
-        replace[s] = meaning
-    expression = expression.xreplace(replace)
+    expression = expression.xreplace({s: meaning(s.name, names, field) for s in expression.free_symbols})
     return expression.xreplace({f: number(float(f)) for f in expression.atoms(sympy.Float)})
+
+
+def meaning(name, names, field):
+    """What a symbol of a SymPy or CasADi formula stands for."""
+    value = names.meaning(name)
+    if value is None or _is_function(value):
+        raise SerialdynError(f"{field}: symbol {name!r} is not a name of this chain; expected {names.expected()}")
+    return value
 
 
 class _Parser:

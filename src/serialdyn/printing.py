@@ -20,15 +20,14 @@ import casadi as ca
 import sympy
 
 from . import entries
-from .errors import SerialdynError
-from .to_sympy import TrigPolynomials, to_sympy
+from .to_sympy import TrigPolynomials, symbol, to_sympy
 
 # Order of factors in a printed term: m g a … θ c s … θ̈ θ̇ (sign, |x|, …)
 _MASS, _GRAVITY, _PARAM, _JOINT, _TRIG, _ATOM, _RATE = range(7)
 _RATE_NAME = re.compile(r"(dd|d)?theta(\d+)$")
 _ANGLE_NAME = re.compile(r"theta(\d+)(?::(\d+))?$")
 # Above this many CasADi operations in τ, a notebook shows only the structure of the equations.
-_DISPLAY_LIMIT = 1500
+_DISPLAY_LIMIT = 600
 
 
 @dataclass(frozen=True)
@@ -112,14 +111,14 @@ def _joints(angle):
 
 
 def parallel_runs(chain):
-    """Substitutions θ_k = θ_{i:k} - θ_{i:k-1} for each run i..k of parallel revolute joints,
+    """Substitutions (by name) θ_k = θ_{i:k} - θ_{i:k-1} for each run i..k of parallel revolute joints,
     whose angles add up in every expression (θ_{i:k} = θ_i + … + θ_k, θ_{i:i} = θ_i)."""
     runs, first = {}, 0
     for k in range(1, chain.n):
         if not _parallel(chain.joints[k - 1], chain.joints[k]):
             first = k
         elif first != k:
-            runs[_theta(k)] = _theta(k, first) - _theta(k - 1, first)
+            runs[f"theta{k + 1}"] = _theta(k, first) - _theta(k - 1, first)
     return runs
 
 
@@ -379,15 +378,17 @@ def _printed(forms, form, notation):
         return float("inf"), rf"\frac{{{num}}}{{{den}}}"
 
 
-def texts(eom, expressions):
-    """LaTeX of each expression: in the joint angles, or in sums of the angles of parallel
-    joints (θ_2 + θ_3 of an elbow, as c_{23}), whichever takes fewer terms."""
+def texts(eom, value):
+    """LaTeX of each entry of an SX: in the joint angles, or in sums of the angles of
+    parallel joints (θ_2 + θ_3 of an elbow, as c_{23}), whichever takes fewer terms."""
     notation, runs = Notation(eom), parallel_runs(eom.chain)
-    bases = [expressions] + ([[e.xreplace(runs) for e in expressions]] if runs else [])
+    meanings = [symbol] + ([lambda name: runs.get(name, symbol(name))] if runs else [])
     candidates = []
-    for basis in bases:
-        forms = TrigPolynomials(basis)
-        candidates.append([_printed(forms, forms(e), notation) for e in basis])
+    for meaning in meanings:
+        converted = to_sympy(value, meaning)
+        flat = list(converted) if isinstance(converted, sympy.MatrixBase) else [converted]
+        forms = TrigPolynomials(flat)
+        candidates.append([_printed(forms, forms(e), notation) for e in flat])
     return [min(options, key=lambda o: o[0])[1] for options in zip(*candidates)]
 
 
@@ -398,17 +399,12 @@ def matrix_tex(rows):
 
 def latex(eom, name):
     """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-    term, _, _ = entries.parse(eom, name)
-    if term == "forward_dynamics":
-        raise SerialdynError(
-            f"name: {name!r} has no textbook form (it is I⁻¹ times a vector); expected a term such "
-            "as I, h, gamma, gravity, tau or one of their entries"
-        )
-    value = to_sympy(entries.entry(eom, name))
-    matrix = value if isinstance(value, sympy.MatrixBase) else sympy.Matrix([[value]])
-    flat = iter(texts(eom, list(matrix)))
-    rows = [[next(flat) for _ in range(matrix.cols)] for _ in range(matrix.rows)]
-    return rows[0][0] if matrix.shape == (1, 1) else matrix_tex(rows)
+    value = entries.entry(eom, name)
+    rows, cols = value.shape
+    flat = iter(texts(eom, value))
+    # SymPy matrices flatten row by row
+    table = [[next(flat) for _ in range(cols)] for _ in range(rows)]
+    return table[0][0] if (rows, cols) == (1, 1) else matrix_tex(table)
 
 
 def repr_latex(eom):
@@ -419,7 +415,7 @@ def repr_latex(eom):
     size = eom.function("tau").n_instructions()
     if size > _DISPLAY_LIMIT:
         return f"$${structure}$$"
-    lines = [rf"\tau_{{{i + 1}}} &= {tex}" for i, tex in enumerate(texts(eom, list(to_sympy(eom.tau))))]
+    lines = [rf"\tau_{{{i + 1}}} &= {tex}" for i, tex in enumerate(texts(eom, eom.tau))]
     return r"$$\begin{aligned} " + r" \\ ".join(lines) + r" \end{aligned}$$"
 
 

@@ -71,12 +71,13 @@ def symbol(name):
     return sympy.Symbol(name, real=True)
 
 
-def to_sympy(expression):
-    """An SX (scalar or matrix) as a SymPy expression or Matrix, exactly."""
+def to_sympy(expression, meaning=symbol):
+    """An SX (scalar or matrix) as a SymPy expression or Matrix, exactly; each CasADi
+    symbol becomes meaning(its name) (by default the SymPy symbol of that name)."""
     expression = ca.SX(expression)
     variables = ca.symvar(expression)
     f = ca.Function("to_sympy", [ca.vertcat(*variables)] if variables else [], [expression])
-    inputs = [symbol(v.name()) for v in variables]
+    inputs = [meaning(v.name()) for v in variables]
     work = [None] * f.sz_w()
     out = [sympy.Integer(0)] * expression.nnz()
     for k in range(f.n_instructions()):
@@ -121,12 +122,11 @@ class TrigPolynomials:
     """
 
     def __init__(self, expressions):
-        self.angles, plain, self.atoms = set(), set(), []
+        self.angles, self.symbols, self.atoms = set(), set(), []
         for expression in expressions:
-            plain |= expression.free_symbols
             _walk(expression, self._collect)
         self.angles = sorted(self.angles, key=str)
-        self.symbols = sorted(plain, key=str)
+        self.symbols = sorted(self.symbols, key=str)
         self.kinds = ([("cos", x) for x in self.angles] + [("sin", x) for x in self.angles]
                       + [("symbol", x) for x in self.symbols] + [("atom", a) for a in self.atoms])
         self.ring = PolyRing([sympy.Dummy(f"g{k}") for k in range(len(self.kinds))], QQ, lex)
@@ -160,31 +160,30 @@ class TrigPolynomials:
 
     # The two passes over an expression's distinct nodes
     def _collect(self, node, _):
-        if _is_trig(node):
-            linear = _linear(node.args[0])
-            if linear is not None:
-                self.angles.update(x for x, _ in linear[0])
-                return
-        if _is_opaque(node) and node not in self.atoms:
+        if node.is_Symbol:
+            self.symbols.add(node)
+        elif _is_trig(node) and _linear(node.args[0]) is not None:
+            self.angles.update(x for x, _ in _linear(node.args[0])[0])
+        elif _is_opaque(node) and node not in self.atoms:
             self.atoms.append(node)
 
     def _value(self, node, args):
-        if not node.free_symbols:
-            return self._constant(node), self.ring.one
         if node.is_Symbol:
             return self._symbol[node], self.ring.one
+        if node.is_Add:
+            return self._sum(args)
+        if node.is_Mul:
+            return self._product(args)
+        if _is_power(node):
+            (num, den), k = args[0], int(node.exp)
+            power = (self.reduce(num**abs(k)), self.reduce(den**abs(k)))
+            return power if k >= 0 else power[::-1]
         if _is_trig(node) and _linear(node.args[0]) is not None:
             cos, sin = self._cos_sin(*_linear(node.args[0]))
             return (cos if isinstance(node, sympy.cos) else sin), self.ring.one
         if node in self._atom:
             return self._atom[node], self.ring.one
-        if node.is_Add:
-            return self._sum(args)
-        if node.is_Mul:
-            return self._product(args)
-        (num, den), k = args[0], int(node.exp)
-        power = (self.reduce(num**abs(k)), self.reduce(den**abs(k)))
-        return power if k >= 0 else power[::-1]
+        return self._constant(node), self.ring.one
 
     def _constant(self, node):
         if node.is_Rational:
@@ -233,17 +232,23 @@ def _linear(argument):
     return terms, constant
 
 
+def _is_power(node):
+    return node.is_Pow and node.exp.is_Integer
+
+
 def _is_opaque(node):
-    """A node the polynomial arithmetic cannot see into."""
-    if not node.free_symbols or node.is_Symbol or node.is_Add or node.is_Mul:
+    """A node with symbols that the polynomial arithmetic cannot see into (sign(θ̇1), √a1).
+
+    Only leaves of the walk are asked, whose arguments are small."""
+    if node.is_Symbol or node.is_Add or node.is_Mul or _is_power(node):
         return False
-    return not (node.is_Pow and node.exp.is_Integer)
+    return bool(node.free_symbols)
 
 
 def _children(node):
-    if not node.free_symbols or node.is_Symbol or _is_trig(node) or _is_opaque(node):
-        return ()
-    return node.args
+    """The nodes the arithmetic combines: free_symbols is never asked of a whole tree,
+    which SymPy would walk without sharing."""
+    return node.args if node.is_Add or node.is_Mul or _is_power(node) else ()
 
 
 def _walk(root, visit):
