@@ -35,7 +35,8 @@ class EntryCheck:
     formula: the formula as read (SymPy); derived: the library's entry (SymPy);
     difference: LaTeX of formula - derived in textbook notation ("0" when ok);
     point: values of θ, θ̇, θ̈ and the parameters where the two differ (None when ok),
-    with the two values there in formula_value and derived_value.
+    with the two values there in formula_value and derived_value; variables: the names
+    either side depends on (the values a reader needs from point).
     """
 
     name: str
@@ -47,6 +48,15 @@ class EntryCheck:
     point: dict = None
     formula_value: float = None
     derived_value: float = None
+    variables: tuple = ()
+
+    def where(self):
+        """Where formula and derivation differ, in words ("" when they match)."""
+        if self.ok:
+            return ""
+        values = ", ".join(f"{k} = {v:g}" for k, v in self.point.items() if k in self.variables)
+        return (f"at {values or 'any point'}: the formula gives {self.formula_value:.6g}, "
+                f"the derivation {self.derived_value:.6g}")
 
 
 class CheckReport:
@@ -78,27 +88,29 @@ class CheckReport:
         return len(self.results)
 
     def __repr__(self):
-        lines = [f"<serialdyn.CheckReport: {len(self.ok)} ok, {len(self.wrong)} wrong>"]
+        lines = [f"<serialdyn.CheckReport: {self._summary()}>"]
         for r in self.results:
             lines.append(f"  {r.name}: ok" if r.ok else
-                         f"  {r.name}: WRONG, formula - derived = {r.difference}; at {_point_text(r.point)} "
-                         f"the formula gives {r.formula_value:.6g}, the derivation {r.derived_value:.6g}")
+                         f"  {r.name}: WRONG, formula - derived = {r.difference}; {r.where()}")
         return "\n".join(lines)
 
+    def _summary(self):
+        return f"{len(self.ok)} ok, {len(self.wrong)} wrong"
+
     def _repr_html_(self):
-        rows = []
-        for r in self.results:
-            where = "" if r.ok else (f"{html.escape(_point_text(r.point))}: formula {r.formula_value:.6g}, "
-                                     f"derived {r.derived_value:.6g}")
-            rows.append(f"<tr><td>{html.escape(r.name)}</td><td>{'ok' if r.ok else '<b>wrong</b>'}</td>"
-                        f"<td>{'' if r.ok else '$' + html.escape(r.difference) + '$'}</td><td>{where}</td></tr>")
+        rows = "".join(
+            f"<tr><td>{html.escape(r.name)}</td><td>{'ok' if r.ok else '<b>wrong</b>'}</td>"
+            f"<td>{'' if r.ok else '$' + html.escape(r.difference) + '$'}</td><td>{html.escape(r.where())}</td></tr>"
+            for r in self.results)
         head = "<tr><th>entry</th><th>verdict</th><th>formula − derived</th><th>where they differ</th></tr>"
-        summary = f"<p>{len(self.ok)} ok, {len(self.wrong)} wrong</p>"
-        return f"{summary}<table>{head}{''.join(rows)}</table>"
+        return f"<p>{self._summary()}</p><table>{head}{rows}</table>"
 
-
-def _point_text(point):
-    return ", ".join(f"{k} = {v:g}" for k, v in point.items())
+    def _repr_markdown_(self):
+        rows = [f"{self._summary()}", "", "| entry | verdict | formula − derived | where they differ |",
+                "| --- | --- | --- | --- |"]
+        rows += [f"| {r.name} | {'ok' if r.ok else '**wrong**'} | {'' if r.ok else '$' + r.difference + '$'} "
+                 f"| {r.where()} |" for r in self.results]
+        return "\n".join(rows)
 
 
 def check(eom, formulas):
@@ -182,8 +194,10 @@ def _verdict(eom, name, formula, names, notation, points):
         return EntryCheck(name, True, formula, derived, tex, "0")
     worst = int(np.argmax(gaps))
     point = dict(zip(labels, (float(v) for v in points[worst])))
+    used = {str(x) for x in (*forms.symbols, *forms.angles)} | {str(x) for a in forms.atoms for x in a.free_symbols}
     return EntryCheck(name, False, formula, derived, tex, form_tex(forms, (num, den), notation), point,
-                      float(formula_values[worst]), float(derived_values[worst]))
+                      float(formula_values[worst]), float(derived_values[worst]),
+                      tuple(k for k in labels if k in used))
 
 
 def _is_zero(num, forms, parts):

@@ -399,7 +399,12 @@ def matrix_tex(rows):
 
 def latex(eom, name):
     """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-    value = entries.entry(eom, name)
+    return expression_latex(eom, entries.entry(eom, name))
+
+
+def expression_latex(eom, value):
+    """LaTeX of any SX in the chain's symbols (a twist, a momentum, T - V…), as latex() does."""
+    value = ca.SX(value)
     rows, cols = value.shape
     flat = iter(texts(eom, value))
     # SymPy matrices flatten row by row
