@@ -51,8 +51,9 @@ class Names:
 
     def expected(self):
         params = ", ".join(self.params) or "none"
+        shorthands = ", ".join(["c1", "s12", "c123"][:min(self.n, 3)])
         return (f"the chain's parameters ({params}), theta1..theta{self.n}, dtheta1.., ddtheta1.., "
-                "c2, s23, c123 (cos, sin of sums of joint angles), sin, cos, sqrt, pi")
+                f"{shorthands} (cos, sin of sums of joint angles), sin, cos, sqrt, pi")
 
     def split(self, word):
         """The names a run of letters and digits is made of, when it splits one way only.
