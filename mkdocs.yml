@@ -16,3 +16,4 @@ markdown_extensions:
   - pymdownx.superfences
 extra_javascript:
   - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js

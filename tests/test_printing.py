@@ -119,6 +119,7 @@ def test_friction_prints(numeric2):
 
 def test_jupyter_display(arm3):
     tex = repr_latex(arm3)
+    assert arm3._repr_latex_() == tex and arm3._repr_html_() == repr_html(arm3)
     assert tex.startswith(r"$$\begin{aligned} \tau_{1} &= ") and tex.count(r"\tau_") == 3
     assert arm3.latex("tau3") in tex
     page = repr_html(arm3)

@@ -166,6 +166,16 @@ class EquationsOfMotion(Evaluator):
 
         return compile_eom(self, **options)
 
+    def _repr_latex_(self):
+        from .printing import repr_latex
+
+        return repr_latex(self)
+
+    def _repr_html_(self):
+        from .printing import repr_html
+
+        return repr_html(self)
+
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
 
