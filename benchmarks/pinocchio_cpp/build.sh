@@ -24,7 +24,7 @@ fi
 # brings the URDFs that export_model.py reads.
 if ! "$PYTHON" -c "import pinocchio" 2>/dev/null; then
   echo "build.sh: installing pin and example-robot-data" >&2
-  "$PYTHON" -m pip install "pin==4.1.0" "example-robot-data" >&2
+  "$PYTHON" -m pip install "pin==4.1.0" "example-robot-data==6.0.0" >&2
 fi
 # No urdfdom headers are needed: pin_bench.cpp does not include Pinocchio's
 # URDF parser (the models come from export_model.py as plain text).
@@ -50,7 +50,10 @@ EOF
 BASE_FLAGS=(-std=c++17 -DNDEBUG
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
-  -isystem /usr/include/eigen3 -isystem "$PREFIX/include")
+  -isystem /usr/include/eigen3 -isystem "$PREFIX/include"
+  # gcc 12 + AVX-512: false positives by the hundred in Eigen stores inside
+  # Pinocchio's (unused here) composite joint; a warning switch, no codegen change
+  -Wno-stringop-overread)
 
 build_one() {
   local out="$1"; shift

@@ -1,19 +1,20 @@
 // pin_bench.cpp -- times Pinocchio's dynamics algorithms, instantiated from
 // Pinocchio's C++ headers only (no link against the wheel's libpinocchio_*,
-// no URDF parser), on models rebuilt from the plain-text files written by
-// export_model.py.
+// no URDF parser), on models rebuilt from the plain-text files that run.py
+// writes with the pin wheel (model_text()).
 //
 // Why header-only: built with -march=native, Eigen's alignment changes the
 // layout of pinocchio::Data, so such code must not exchange Pinocchio objects
 // with the wheel's precompiled libraries (see README.md).
 //
-// Usage:
+// Usage (normally called through run.py):
 //   pin_bench info
 //   pin_bench check <model.txt> <n_states> <seed>
 //       prints JSON with n_states random states (q, v, a, tau) and the C++
 //       outputs of every algorithm, for comparison with the Python wheel.
-//   pin_bench bench [--n N] [--reps R] [--seed S] name=model.txt [name=model.txt ...]
+//   pin_bench bench [--n N] [--reps R] [--seed S] [--raw] name=model.txt [name=model.txt ...]
 //       prints JSON {robot: {algorithm: {"median_ns": .., "min_ns": ..}}}
+//       (with --raw, also "samples_ns": the ns per call of every batch, in order)
 //       timed with CLOCK_THREAD_CPUTIME_ID, per call, over R batches of N
 //       precomputed random states.
 
@@ -69,7 +70,7 @@ static void expect(std::istream & in, const std::string & word)
     throw std::runtime_error("model file: expected '" + word + "', got '" + tok + "'");
 }
 
-// Format (whitespace separated, see export_model.py):
+// Format (whitespace separated, written by run.py's model_text()):
 //   serialdyn-pinocchio-model 1
 //   name <name>
 //   gravity <lx ly lz ax ay az>
@@ -296,6 +297,7 @@ static double median(std::vector<double> x)
 static int cmd_bench(int argc, char ** argv)
 {
   int n = 1000, reps = 30;
+  bool raw = false;
   unsigned long seed = 1;
   std::vector<std::pair<std::string, std::string>> robots;
   for (int k = 0; k < argc; ++k)
@@ -304,6 +306,7 @@ static int cmd_bench(int argc, char ** argv)
     if (arg == "--n" && k + 1 < argc) n = std::atoi(argv[++k]);
     else if (arg == "--reps" && k + 1 < argc) reps = std::atoi(argv[++k]);
     else if (arg == "--seed" && k + 1 < argc) seed = std::strtoul(argv[++k], nullptr, 10);
+    else if (arg == "--raw") raw = true;
     else
     {
       const size_t eq = arg.find('=');
@@ -339,10 +342,21 @@ static int cmd_bench(int argc, char ** argv)
     for (int a = 0; a < na; ++a)
     {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s\"%s\":{\"median_ns\":%.2f,\"min_ns\":%.2f}",
+      std::snprintf(buf, sizeof buf, "%s\"%s\":{\"median_ns\":%.2f,\"min_ns\":%.2f",
                     a ? "," : "", ALGORITHMS[a], median(per_call[a]),
                     *std::min_element(per_call[a].begin(), per_call[a].end()));
       out << buf;
+      if (raw)
+      {
+        out << ",\"samples_ns\":[";
+        for (int rep = 0; rep < reps; ++rep)
+        {
+          std::snprintf(buf, sizeof buf, "%s%.2f", rep ? "," : "", per_call[a][rep]);
+          out << buf;
+        }
+        out << "]";
+      }
+      out << "}";
     }
     out << "}";
     std::cerr << "pin_bench: " << robots[r].first << " nq=" << model.nq << " nv=" << model.nv
@@ -363,7 +377,7 @@ int main(int argc, char ** argv)
       return cmd_check(argv[2], std::atoi(argv[3]), std::strtoul(argv[4], nullptr, 10));
     if (argc >= 3 && std::strcmp(argv[1], "bench") == 0) return cmd_bench(argc - 2, argv + 2);
     std::cerr << "usage: pin_bench info | check MODEL N SEED | bench [--n N] [--reps R] "
-                 "[--seed S] NAME=MODEL...\n";
+                 "[--seed S] [--raw] NAME=MODEL...\n";
     return 2;
   }
   catch (const std::exception & e)

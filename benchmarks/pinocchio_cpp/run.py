@@ -165,7 +165,14 @@ def build(flags) -> Path:
     with open(BUILD / ".compile.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not out.exists():
-            subprocess.run(["bash", str(HERE / "build.sh"), str(out), *flags], check=True)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            log = out.parent / "build.log"
+            with open(log, "w") as f:
+                res = subprocess.run(["bash", str(HERE / "build.sh"), str(out), *flags],
+                                     stdout=f, stderr=subprocess.STDOUT)
+            if res.returncode != 0:
+                tail = "".join(log.read_text().splitlines(True)[-30:])
+                raise RuntimeError(f"build.sh failed ({res.returncode}), see {log}:\n{tail}")
     return out
 
 
@@ -221,14 +228,15 @@ def check(binary: Path, name: str, n_states: int = CHECK_STATES, seed: int = CHE
 # ----------------------------------------------------------------- measure
 
 def measure(robot_names, flags, n: int = 1000, reps: int = 30, seed: int = 1,
-            verify: bool = True) -> dict:
+            verify: bool = True, raw: bool = False) -> dict:
     """Times Pinocchio's C++ algorithms compiled with `flags`.
 
     robot_names: names from ROBOTS (e.g. ["panda", "ur5"]).
     flags: compiler flags under test, a string ("-O3 -march=native") or a list.
     Each timing is a batch of `n` precomputed random states, repeated `reps`
     times (thread CPU time); returns
-    {robot: {algorithm: {"median_ns": float, "min_ns": float}}}, ns per call.
+    {robot: {algorithm: {"median_ns": float, "min_ns": float}}}, ns per call
+    (with `raw`, each algorithm also has "samples_ns": every batch's ns per call).
     The first call for a set of flags compiles pin_bench (minutes); with
     `verify`, each robot's rebuilt model is checked once per binary against
     the wheel (see check()).
@@ -247,6 +255,8 @@ def measure(robot_names, flags, n: int = 1000, reps: int = 30, seed: int = 1,
                 check(binary, r)
                 stamp.write_text("ok\n")
         args.append(f"{r}={path}")
+    if raw:
+        args.append("--raw")
     res = subprocess.run(args, capture_output=True, text=True, check=True)
     return json.loads(res.stdout)
 
