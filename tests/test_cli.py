@@ -38,3 +38,14 @@ def test_bad_input_is_one_line_and_status_2(tmp_path):
         assert len(result.stderr.strip().splitlines()) == 1 and result.stderr.startswith("serialdyn: error: ")
         assert result.stdout == ""
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_show_a_urdf_with_tip_and_snap():
+    from pin_oracle import EXAMPLE_ROBOTS
+
+    kinova = EXAMPLE_ROBOTS / "kinova_description/robots/kinova.urdf"
+    exact = run("show", kinova, "T", "--tip", "j2s6s200_link_6")
+    snapped = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--snap", "1e-5")
+    assert exact.returncode == 0 and snapped.returncode == 0, exact.stderr + snapped.stderr
+    # Kinova writes right angles as 1.57079632679: snapping them removes operations.
+    assert len(snapped.stdout) < len(exact.stdout)

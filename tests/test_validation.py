@@ -176,6 +176,15 @@ def test_bad_files(tmp_path, content, suffix, message):
         sd.load(path)
 
 
+def test_urdf_options_on_other_files(tmp_path):
+    path = tmp_path / "arm.toml"
+    path.write_text('type = "planar"\nn = 2\n')
+    with raises(r"tip: 'link2' given for arm\.toml; expected it only with a \.urdf"):
+        sd.load(path, tip="link2")
+    with raises(r"snap: 0\.001 given for arm\.toml"):
+        sd.load(path, snap=1e-3)
+
+
 def test_missing_file(tmp_path):
     with raises(r"cannot be read"):
         sd.load(tmp_path / "absent.toml")

@@ -21,10 +21,12 @@ def main(argv=None):
     derive.add_argument("--out", required=True, help="directory for the C files")
     derive.add_argument("--name", help="prefix of the C files and symbols (default: the file's stem)")
     derive.add_argument("--tip", help="URDF: the link the chain ends at")
+    derive.add_argument("--snap", type=float, help="URDF: round angles within TOL of a right angle (changes the model slightly)")
     show = commands.add_parser("show", help="print the derived terms")
     show.add_argument("description", help="a .toml / .json chain file or a .urdf")
     show.add_argument("term", nargs="?", help=f"one term or entry, e.g. tau, I[1,2], h2 (terms: {', '.join(TERMS)})")
     show.add_argument("--tip", help="URDF: the link the chain ends at")
+    show.add_argument("--snap", type=float, help="URDF: round angles within TOL of a right angle (changes the model slightly)")
     show.add_argument("--latex", action="store_true", help="print LaTeX in textbook notation")
     args = parser.parse_args(argv)
     try:
@@ -37,7 +39,7 @@ def main(argv=None):
 def _equations(args):
     from . import derive, load
 
-    return derive(load(args.description, tip=args.tip))
+    return derive(load(args.description, tip=args.tip, snap=args.snap))
 
 
 def _derive(args):

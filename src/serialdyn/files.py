@@ -44,16 +44,19 @@ _PLANAR_TOP = {"name", "type", "n", "lengths", "masses", "inertias", "com", "gra
 _BODY_KEYS = ("mass", "com", "inertia")
 
 
-def load(path, tip=None):
-    """The Chain described by a .toml, .json or .urdf file."""
+def load(path, tip=None, snap=None):
+    """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
         from .urdf import from_urdf
 
-        return from_urdf(path, tip=tip)
+        return from_urdf(path, tip=tip, snap=snap)
     if suffix not in (".toml", ".json"):
         raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json or .urdf")
+    for option, value in (("tip", tip), ("snap", snap)):
+        if value is not None:
+            raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf")
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
