@@ -2,52 +2,39 @@
 expressions of the core and against Pinocchio, on random chains (also used by the C tests).
 """
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
 from pin_oracle import Oracle
+from random_chains import random_chain
 
 import serialdyn as sd
 from serialdyn import crba, newton_euler
-from serialdyn.chain import Joint, make_chain, validated_body
-from serialdyn.spatial import constant_matrix, rpy
-from serialdyn.symbols import Symbols
 
 SEEDS = range(6)
 
 
-def random_inertia(rng, scale=1.0):
-    """A physical centroidal inertia: principal moments that obey the triangle inequality."""
-    rotation, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    moments = scale * rng.uniform(0.5, 1.0, 3)
-    inertia = rotation @ np.diag(moments) @ rotation.T
-    return (inertia + inertia.T) / 2
-
-
-def random_chain(seed, n=None, friction=True):
-    """Revolute and prismatic joints with random placements, axes (some exact ±x, ±y, ±z),
-    masses, mass centres, inertias, viscous and Coulomb friction and armature (zero when not
-    ``friction``: the same seed gives the same chain otherwise)."""
+def chain_for(seed):
+    """A random chain of 2 to 6 joints, revolute and prismatic, with friction and armature;
+    about a third of its axes exact ±x, ±y or ±z (the sparse rotations, and sin(-θ))."""
     rng = np.random.default_rng(seed)
-    n = n or int(rng.integers(2, 7))
-    symbols, joints, bodies = Symbols(), [], []
-    for k in range(n):
-        if rng.random() < 0.4:
+    chain = random_chain(int(rng.integers(2, 7)), rng, friction=True, armature=True)
+    joints = []
+    for joint in chain.joints:
+        if rng.random() < 0.35:
             axis = np.zeros(3)
             axis[rng.integers(3)] = rng.choice([-1.0, 1.0])
-        else:
-            axis = rng.normal(size=3)
-            axis /= np.linalg.norm(axis)
-        extras = [ca.SX(float(x) if friction else 0.0) for x in rng.uniform(0.0, 0.5, 3)]
-        joints.append(Joint(
-            f"j{k + 1}", "prismatic" if rng.random() < 0.3 else "revolute",
-            rpy(*(ca.SX(float(a)) for a in rng.uniform(-np.pi, np.pi, 3))),
-            constant_matrix(rng.uniform(-0.4, 0.4, (3, 1))), constant_matrix(axis.reshape(3, 1)), *extras))
-        body = sd.Body(float(rng.uniform(0.5, 3.0)), rng.uniform(-0.2, 0.2, 3).tolist(),
-                       random_inertia(rng, 0.05).tolist())
-        bodies.append(validated_body(body, symbols, f"bodies[{k}]"))
-    gravity = constant_matrix(rng.normal(scale=5.0, size=(3, 1)))
-    return make_chain(f"random{seed}", joints, bodies, gravity, symbols, source=f"random chain, seed {seed}")
+            joint = dataclasses.replace(joint, axis=ca.SX(axis))
+        joints.append(joint)
+    return dataclasses.replace(chain, joints=tuple(joints), name=f"random{seed}", source=f"random chain, seed {seed}")
+
+
+def without_friction(chain):
+    zero = ca.SX(0)
+    return dataclasses.replace(chain, joints=tuple(
+        dataclasses.replace(j, viscous=zero, coulomb=zero, armature=zero) for j in chain.joints))
 
 
 def state(rng, n):
@@ -65,13 +52,13 @@ def assert_close(actual, expected, tol=1e-12):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_recursions_match_the_lagrangian_expressions(seed):
-    chain = random_chain(seed)
+    chain = chain_for(seed)
     eom = sd.derive(chain)
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     recursive = [newton_euler.tau(chain, th, dth, ddth), newton_euler.coriolis(chain, th, dth),
-                 newton_euler.gravity(chain, th), crba.gravity(chain, th), crba.mass_matrix(chain, th),
-                 newton_euler.bias(chain, th, dth), newton_euler.coriolis_matrix(chain, th, dth)]
-    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.gravity, eom.I, eom.bias, eom.C]
+                 crba.gravity(chain, th), crba.mass_matrix(chain, th),
+                 newton_euler.coriolis_matrix(chain, th, dth), newton_euler.coriolis_matrix_times(chain, th, dth, ddth)]
+    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C, eom.C @ ddth]
     rng = np.random.default_rng(100 + seed)
     for _ in range(5):
         values = state(rng, chain.n)
@@ -96,7 +83,8 @@ def test_recursions_match_the_lagrangian_expressions_symbolically():
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_friction_and_armature_enter_tau_and_I_as_the_lagrangian_says(seed):
-    chain, plain = random_chain(seed), random_chain(seed, friction=False)
+    chain = chain_for(seed)
+    plain = without_friction(chain)
     eom = sd.derive(chain)
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     b, f, J = (np.array([float(getattr(j, key)) for j in chain.joints]) for key in ("viscous", "coulomb", "armature"))
@@ -110,7 +98,7 @@ def test_friction_and_armature_enter_tau_and_I_as_the_lagrangian_says(seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_recursions_match_pinocchio(seed):
-    chain = random_chain(seed)
+    chain = chain_for(seed)
     oracle = Oracle.from_chain(chain)
     eom = sd.derive(chain)
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta

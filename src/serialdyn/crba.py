@@ -113,3 +113,22 @@ def gravity(chain, theta):
         spin, slide = motion_subspace(joint)
         torques.append(-(ca.dot(spin, ca.cross(composite.moment, g)) + ca.dot(slide, composite.mass * g)))
     return ca.vertcat(*torques)
+
+
+LINK_TABLE = 25   # numbers per link in link_table
+
+
+def link_table(chain, theta):
+    """Per link k, the 25 numbers a loop needs to form I column by column, O(n) in all:
+
+        R_k (9, column-major) and p_k (3): frame k in frame k-1;  S_k (spin 3, slide 3);
+        C_k S_k (moment 3, force 3), the wrench of composite k's unit motion;  J_k (armature).
+
+    Then I_kk = S_kᵀ C_k S_k + J_k and I_jk = S_jᵀ X_{j→k}ᵀ C_k S_k, as in ``mass_matrix``.
+    """
+    placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
+    table = []
+    for joint, (rotation, translation), composite in zip(chain.joints, placements, composites(chain, placements)):
+        spin, slide = motion_subspace(joint)
+        table += [ca.vec(rotation), translation, spin, slide, *composite.wrench(spin, slide), joint.armature]
+    return ca.vertcat(*table)

@@ -117,17 +117,6 @@ def tau(chain, theta, dtheta, ddtheta):
     return rigid + armature_torque(chain, ddtheta) + friction_torque(chain, dtheta)
 
 
-def bias(chain, theta, dtheta):
-    """τ at θ̈ = 0: h - ½ γ + ∂V/∂θ + friction."""
-    return tau(chain, theta, dtheta, ca.SX.zeros(chain.n))
-
-
-def gravity(chain, theta):
-    """∂V/∂θ: the torques that hold the chain still, θ̇ = θ̈ = 0."""
-    zero = ca.SX.zeros(chain.n)
-    return joint_torques(chain, theta, zero, zero, -chain.gravity)
-
-
 def coriolis(chain, theta, dtheta):
     """h - ½ γ = C θ̇: the torques of motion at θ̈ = 0 without gravity."""
     return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3))
@@ -140,3 +129,8 @@ def coriolis_matrix(chain, theta, dtheta):
     symmetric in i and j, so ∂(h - ½ γ)_k/∂θ̇_j = 2 Σ_i Γ_kij θ̇_i = 2 C_kj.
     """
     return 0.5 * ca.jacobian(coriolis(chain, theta, dtheta), dtheta)
+
+
+def coriolis_matrix_times(chain, theta, dtheta, v):
+    """C v = ½ ∂(h - ½ γ)/∂θ̇ · v: one forward derivative of the recursion, O(n)."""
+    return 0.5 * ca.jtimes(coriolis(chain, theta, dtheta), dtheta, v)
