@@ -169,6 +169,19 @@ def test_forward_dynamics_inverts_inverse_dynamics(panda):
     assert np.abs(fast.forward_dynamics(theta, dtheta, tau) - ddtheta).max() < 1e-9
 
 
+def test_threads_evaluate_batches_at_once(panda):
+    """The GIL is released while a batch runs: threads share one Compiled."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    eom, fast = panda
+    rng = np.random.default_rng(11)
+    batches = [rng.uniform(-2, 2, (3, 2000, eom.n)) for _ in range(8)]
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda x: fast.inverse_dynamics(*x), batches))
+    for x, tau in zip(batches, results):
+        np.testing.assert_array_equal(tau, fast.inverse_dynamics(*x))
+
+
 # Bad arguments
 
 def test_wrong_shapes_and_dtypes_give_serialdyn_errors(planar3):

@@ -37,7 +37,7 @@ import numpy as np
 
 from .codegen import FUNCTIONS, generate_c
 from .errors import SerialdynError, describe
-from .numeric import TERMS, as_params, as_states
+from .numeric import MATRICES, SCALARS, TERMS, as_params, as_states
 
 NAME = "model"
 LIBRARY = "library.so"
@@ -64,20 +64,29 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
     flags = _flags(flags) + (["-march=native"] if native else [])
     if command is None:
         _warn_once("serialdyn: no C compiler found (cc, gcc, clang or $CC); eom.compile() evaluates "
-                   "with CasADi instead, about 20-40 us a call", stacklevel=4)
+                   "with CasADi instead, tens of microseconds a call", stacklevel=4)
         return Compiled(eom, None, {}, "casadi")
     directory = cache_directory(cache)
     with tempfile.TemporaryDirectory() as scratch:
         paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
-    library = ctypes.CDLL(str(path))
+    library = _load(path)
     functions = {s: getattr(library, f"{NAME}_{s}_batch") for s in FUNCTIONS}
     for suffix, function in functions.items():
         function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(TERMS[FUNCTIONS[suffix][0]]) + 2)
         function.restype = ctypes.c_int
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller)
+
+
+def _load(path):
+    try:
+        return ctypes.CDLL(str(path))
+    except OSError as error:
+        raise SerialdynError(f"cache: {str(path)!r} does not load ({error}); expected a cache directory "
+                             "where libraries may be executed (not mounted noexec): cache= or "
+                             "$SERIALDYN_CACHE") from None
 
 
 class Compiled:
@@ -94,7 +103,7 @@ class Compiled:
         self.eom, self.n, self.param_names = eom, eom.n, eom.param_names
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
         self._functions = functions
-        self._sizes = {s: eom.expression(FUNCTIONS[s][0]).shape for s in FUNCTIONS}   # C's (rows, cols)
+        self._sizes = {s: _size(FUNCTIONS[s][0], self.n) for s in FUNCTIONS}
         p = len(eom.param_names)
         self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
                                   *self._sizes[s]) if caller else _not_accepted) for s in FUNCTIONS}
@@ -209,6 +218,11 @@ class Compiled:
 
 def _not_accepted(*args):
     return None
+
+
+def _size(term, n):
+    """(rows, cols) of a term's value in C."""
+    return (1, 1) if term in SCALARS else (n, n) if term in MATRICES else (n, 1)
 
 
 def _checked_out(out, shape, arrays):
