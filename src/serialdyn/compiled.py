@@ -373,7 +373,7 @@ def load_caller(directory, command):
     include = sysconfig.get_paths()["include"]
     if not (Path(include) / "Python.h").exists():
         _warn_once(f"serialdyn: Python.h not found in {include} (install the Python development "
-                   "headers); compiled calls go through ctypes, a few microseconds slower each", stacklevel=5)
+                   "headers); compiled calls go through ctypes, about 30 us a call instead of 1", stacklevel=5)
         return None
     flags = [*DEFAULT_FLAGS, "-fPIC", "-shared", f"-I{include}", f"-I{np.get_include()}",
              *(["-undefined", "dynamic_lookup"] if sys.platform == "darwin" else [])]
