@@ -103,3 +103,22 @@ def test_sympy_formulas_are_read_by_name(names):
 def test_formula_must_be_text(names):
     with pytest.raises(sd.SerialdynError, match="is not a formula"):
         parse(ca.SX.sym("x"), names, "f")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("9^9^9^9", r"column 7: the exponent 9 is not a number from -8 to 8"),
+    ("c2^theta1", r"column 4: the exponent theta1 is not a number from -8 to 8"),
+    ("a1/(a2 - a2)", r"the formula divides by zero; expected a finite expression"),
+    ("(a1 + a2 + a3 + m1 + m2 + m3 + g)^8 (a1 + a2 + a3 + m1 + m2 + m3 + g)^8",
+     r"the formula expands to more than 100000 terms"),
+    ("(" * 2000 + "a1" + ")" * 2000, r"nested too deeply"),
+    ("a1+" * 2000 + "a1", r"a formula of 6002 characters; expected at most 5000"),
+], ids=["tower", "symbolic exponent", "zero", "expansion", "nesting", "length"])
+def test_formulas_that_would_not_finish_are_refused(names, text, message):
+    with pytest.raises(sd.SerialdynError, match=message):
+        read(text, names)
+
+
+def test_sympy_formulas_are_bounded_too(names):
+    with pytest.raises(sd.SerialdynError, match=r"divides by zero"):
+        from_sympy(a1 / sympy.Integer(0), names, "formulas['x']")

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -84,3 +85,63 @@ def test_arbitrary_text_files_raise_only_serialdyn_errors(tmp_path_factory, text
             sd.load(path)
         except sd.SerialdynError:
             pass
+
+
+_FORMULA_TOKENS = st.sampled_from(["a1", "a2", "m1", "m2", "I1", "g", "c1", "s12", "c2", "theta1", "dtheta2",
+                                   "ddtheta1", "sin", "cos", "sqrt", "pi", "0", "1", "2", "0.5", "1/4",
+                                   "+", "-", "*", "/", "^", "(", ")", "[", "]", " ", "x", "m2a1", "#", "e9"])
+
+
+@pytest.fixture(scope="module")
+def planar2():
+    return sd.derive(sd.planar(2))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_FORMULA_TOKENS, max_size=25).map("".join))
+def test_formulas_raise_only_serialdyn_errors(planar2, text):
+    try:
+        report = sd.check(planar2, {"I11": text})
+    except sd.SerialdynError:
+        return
+    assert report.ok + report.wrong == ["I11"]
+
+
+_NAMES = st.sampled_from(["base", "l1", "l2", "l3", "j1", "j2", ""])
+_NUMBERS = st.sampled_from(["0", "1", "-1", "0.5 0 0", "1 0 0", "0 0 1", "nan", "1e400", "x", "", "0 0 0", "1 2"])
+
+
+@st.composite
+def urdf_documents(draw):
+    links = draw(st.lists(_NAMES, max_size=4))
+    parts = ['<robot name="r">']
+    for link in links:
+        inertial = draw(st.booleans())
+        parts.append(f'<link name="{link}">' + (
+            f'<inertial><mass value="{draw(_NUMBERS)}"/><origin xyz="{draw(_NUMBERS)}" rpy="{draw(_NUMBERS)}"/>'
+            f'<inertia ixx="{draw(_NUMBERS)}" iyy="{draw(_NUMBERS)}" izz="{draw(_NUMBERS)}" ixy="0" ixz="0" iyz="0"/>'
+            "</inertial>" if inertial else "") + "</link>")
+    for k in range(draw(st.integers(0, 4))):
+        kind = draw(st.sampled_from(["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "ball"]))
+        mimic = '<mimic joint="j1"/>' if draw(st.booleans()) and draw(st.booleans()) else ""
+        parts.append(f'<joint name="{draw(_NAMES)}{k}" type="{kind}"><parent link="{draw(_NAMES)}"/>'
+                     f'<child link="{draw(_NAMES)}"/><origin xyz="{draw(_NUMBERS)}" rpy="{draw(_NUMBERS)}"/>'
+                     f'<axis xyz="{draw(_NUMBERS)}"/>{mimic}</joint>')
+    parts.append("</robot>")
+    text = "".join(parts)
+    if draw(st.booleans()):
+        cut = draw(st.integers(0, len(text)))
+        text = text[:cut]
+    return text
+
+
+@settings(max_examples=300, deadline=None)
+@given(urdf_documents(), st.sampled_from([None, "l1", "l2", "l3", "nowhere"]))
+def test_urdf_files_raise_only_serialdyn_errors(tmp_path_factory, text, tip):
+    path = tmp_path_factory.mktemp("urdf") / "robot.urdf"
+    path.write_text(text)
+    try:
+        chain = sd.from_urdf(path, tip=tip)
+    except sd.SerialdynError:
+        return
+    sd.derive(chain).mass_matrix(np.zeros(chain.n))

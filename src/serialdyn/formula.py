@@ -89,15 +89,53 @@ def _is_function(meaning):
     return any(meaning is f for f in _FUNCTIONS.values())
 
 
+# Bounds that keep an exact check finite: a formula from a book is far inside them.
+MAX_LENGTH = 5000
+MAX_EXPONENT = 8
+MAX_TERMS = 100_000
+
+
 def parse(text, names, field):
     """A formula string as a SymPy expression, or SerialdynError pointing at the culprit."""
-    return _Parser(text, names, field).formula()
+    if isinstance(text, str) and len(text) > MAX_LENGTH:
+        raise SerialdynError(f"{field}: a formula of {len(text)} characters; expected at most {MAX_LENGTH}")
+    try:
+        value = _Parser(text, names, field).formula()
+    except RecursionError:
+        raise SerialdynError(f"{field}: brackets or signs nested too deeply; expected a formula from a book") from None
+    return bounded(value, field)
+
+
+def bounded(value, field):
+    """The formula, unless it divides by zero or expands past MAX_TERMS monomials."""
+    if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+        raise SerialdynError(f"{field}: the formula divides by zero; expected a finite expression")
+    if expanded_size(value) > MAX_TERMS:
+        raise SerialdynError(f"{field}: the formula expands to more than {MAX_TERMS} terms; "
+                             "expected a formula small enough to compare exactly")
+    return value
+
+
+def expanded_size(expression):
+    """An upper bound of the number of monomials ``expression`` expands into (capped)."""
+    if expression.is_Add:
+        return min(MAX_TERMS + 1, sum(expanded_size(a) for a in expression.args))
+    if expression.is_Mul:
+        total = 1
+        for a in expression.args:
+            total = min(MAX_TERMS + 1, total * expanded_size(a))
+        return total
+    if expression.is_Pow and expression.exp.is_Integer and expression.exp > 0:
+        return min(MAX_TERMS + 1, expanded_size(expression.base) ** min(int(expression.exp), 64))
+    if expression.is_Pow:
+        return expanded_size(expression.base)
+    return 1
 
 
 def from_sympy(expression, names, field):
     """A SymPy formula with its symbols read by name (m2, theta1, c23...)."""
     expression = expression.xreplace({s: meaning(s.name, names, field) for s in expression.free_symbols})
-    return expression.xreplace({f: number(float(f)) for f in expression.atoms(sympy.Float)})
+    return bounded(expression.xreplace({f: number(float(f)) for f in expression.atoms(sympy.Float)}), field)
 
 
 def meaning(name, names, field):
@@ -196,8 +234,11 @@ class _Parser:
             return self.factor() if op == "+" else -self.factor()
         base = self.atom()
         if self.is_op("^"):
-            self.take()
-            return base ** self.factor()
+            at = self.take()[2]
+            exponent = self.factor()
+            if not (exponent.is_Rational and abs(exponent) <= MAX_EXPONENT):
+                self.fail(at + 1, f"the exponent {exponent} is not a number from -{MAX_EXPONENT} to {MAX_EXPONENT}")
+            return base ** exponent
         return base
 
     def atom(self):
