@@ -55,7 +55,13 @@ def panda(cache):
     return _model(sd.from_urdf(PANDA, tip="panda_hand"), cache)
 
 
-@pytest.fixture(params=["planar3", "random4", "panda"])
+@pytest.fixture(scope="session")
+def pendulum(cache):
+    """n = 1: vectors stay (1,) and matrices (1, 1), as in CasADi's evaluation."""
+    return _model(sd.planar(lengths=[1.0], masses=[1.0], inertias=[0.1], viscous=[0.2]), cache)
+
+
+@pytest.fixture(params=["planar3", "random4", "panda", "pendulum"])
 def model(request):
     return request.getfixturevalue(request.param)
 

@@ -145,3 +145,42 @@ def test_urdf_files_raise_only_serialdyn_errors(tmp_path_factory, text, tip):
     except sd.SerialdynError:
         return
     sd.derive(chain).mass_matrix(np.zeros(chain.n))
+
+
+@SETTINGS
+@given(chains(), st.integers(0, 1000))
+def test_newton_euler_and_composite_bodies_agree_with_the_lagrangian(chain, seed):
+    import casadi as ca
+
+    from serialdyn import crba, newton_euler
+
+    eom = sd.derive(chain)
+    theta, dtheta, ddtheta = state(eom.n, seed)
+    q, dq, ddq = eom.theta, eom.dtheta, eom.ddtheta
+    recursive = ca.Function("r", [q, dq, ddq], [newton_euler.tau(chain, q, dq, ddq), crba.mass_matrix(chain, q),
+                                                crba.gravity(chain, q), newton_euler.coriolis(chain, q, dq)])
+    tau, I, gravity, coriolis = (np.array(x) for x in recursive(theta, dtheta, ddtheta))
+    scale = max(1.0, np.abs(eom.inverse_dynamics(theta, dtheta, ddtheta)).max())
+    np.testing.assert_allclose(tau.ravel(), eom.inverse_dynamics(theta, dtheta, ddtheta), atol=1e-11 * scale)
+    np.testing.assert_allclose(I, eom.mass_matrix(theta), atol=1e-12 * max(1.0, np.abs(I).max()))
+    np.testing.assert_allclose(gravity.ravel(), eom.evaluate("gravity", theta=theta), atol=1e-11 * scale)
+    np.testing.assert_allclose(coriolis.ravel(), eom.evaluate("coriolis", theta=theta, dtheta=dtheta),
+                               atol=1e-11 * scale)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("compiled")
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(chains(max_n=6), st.integers(0, 1000))
+def test_generated_c_equals_the_python_result(cache, chain, seed):
+    eom = sd.derive(chain)
+    fast = eom.compile(cache=cache)
+    rng = np.random.default_rng(seed)
+    theta, dtheta, ddtheta = (rng.uniform(-2, 2, (5, eom.n)) for _ in range(3))
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta)
+    np.testing.assert_allclose(fast.inverse_dynamics(theta, dtheta, ddtheta), tau, rtol=1e-12, atol=1e-12 * np.abs(tau).max())
+    np.testing.assert_allclose(fast.mass_matrix(theta), eom.mass_matrix(theta), rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(fast.forward_dynamics(theta, dtheta, tau), ddtheta, rtol=1e-8, atol=1e-8)

@@ -175,8 +175,8 @@ class Compiled:
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         else:
             params = None
-        rows, cols = self._sizes[suffix]
-        shape = ((count,) if count else ()) + ((rows, cols) if cols > 1 else (rows,) if rows > 1 else ())
+        rows, cols, rank = self._sizes[suffix]
+        shape = ((count,) if count else ()) + (rows, cols)[:rank]
         target = np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params])
         if self._run(suffix, arrays, count, params, target):
             at = f"one of the {count} states" if count else f"theta={describe(arrays[0].tolist())}"
@@ -221,8 +221,8 @@ def _not_accepted(*args):
 
 
 def _size(term, n):
-    """(rows, cols) of a term's value in C."""
-    return (1, 1) if term in SCALARS else (n, n) if term in MATRICES else (n, 1)
+    """(rows, cols) of a term's value in C, and the rank of its numpy value."""
+    return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
 
 
 def _checked_out(out, shape, arrays):
@@ -399,9 +399,9 @@ def _warn_once(message, stacklevel):
         warnings.warn(message, RuntimeWarning, stacklevel=stacklevel)
 
 
-# call(address, n, p, rows, cols, params, out, x1[, x2[, x3]]) calls the _batch function at
-# address on the states x (all (n,) or all (N, n)) and returns out, a new array or a float
-# (one scalar); C's column-major matrices are transposed in place. It returns None when an
+# call(address, n, p, rows, cols, rank, params, out, x1[, x2[, x3]]) calls the _batch function at
+# address on the states x (all (n,) or all (N, n)) and returns out, a new array of
+# rank dimensions after N (0: a float, 1: (rows,), 2: (rows, cols)), so that n = 1 keeps its shape; C's column-major matrices are transposed in place. It returns None when an
 # argument is not exactly as the C needs it, and the C's status when that is not 0.
 CALLER_SOURCE = r"""
 #define PY_SSIZE_T_CLEAN
@@ -439,13 +439,13 @@ static PyObject *call(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     const double *x[3] = {NULL, NULL, NULL}, *params = NULL;
     double *y, scalar;
-    npy_intp n, p, rows, cols, count = 0, dims[3], size, i, j, s;
-    int inputs = (int)nargs - 7, ndim, nd = 0, k, status;
+    npy_intp n, p, rows, cols, rank, count = 0, dims[3], size, i, j, s;
+    int inputs = (int)nargs - 8, ndim, nd = 0, k, status;
     void *address;
     PyObject *out;
     (void)self;
     if (inputs < 1 || inputs > 3) {
-        PyErr_SetString(PyExc_TypeError, "call: expected 8 to 10 arguments");
+        PyErr_SetString(PyExc_TypeError, "call: expected 9 to 11 arguments");
         return NULL;
     }
     address = PyLong_AsVoidPtr(args[0]);
@@ -453,21 +453,22 @@ static PyObject *call(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     p = PyLong_AsSsize_t(args[2]);
     rows = PyLong_AsSsize_t(args[3]);
     cols = PyLong_AsSsize_t(args[4]);
+    rank = PyLong_AsSsize_t(args[5]);
     if (PyErr_Occurred()) return NULL;
-    if (!PyArray_Check(args[7])) Py_RETURN_NONE;
-    ndim = PyArray_NDIM((PyArrayObject *)args[7]);
-    if (ndim == 2) count = PyArray_DIM((PyArrayObject *)args[7], 0);
+    if (!PyArray_Check(args[8])) Py_RETURN_NONE;
+    ndim = PyArray_NDIM((PyArrayObject *)args[8]);
+    if (ndim == 2) count = PyArray_DIM((PyArrayObject *)args[8], 0);
     if ((ndim != 1 && ndim != 2) || (ndim == 2 && (count < 1 || count > INT_MAX))) Py_RETURN_NONE;
     for (k = 0; k < inputs; ++k)
-        if (!(x[k] = states(args[7 + k], ndim, count, n))) Py_RETURN_NONE;
+        if (!(x[k] = states(args[8 + k], ndim, count, n))) Py_RETURN_NONE;
     if (p) {
-        if (!(params = states(args[5], 1, 0, p))) Py_RETURN_NONE;
-    } else if (args[5] != Py_None) Py_RETURN_NONE;
+        if (!(params = states(args[6], 1, 0, p))) Py_RETURN_NONE;
+    } else if (args[6] != Py_None) Py_RETURN_NONE;
     if (count) dims[nd++] = count;
-    if (rows * cols > 1) dims[nd++] = rows;
-    if (cols > 1) dims[nd++] = cols;
+    if (rank >= 1) dims[nd++] = rows;
+    if (rank == 2) dims[nd++] = cols;
     size = (count ? count : 1) * rows * cols;
-    out = args[6];
+    out = args[7];
     if (out == Py_None && nd == 0) {
         y = &scalar;
     } else if (out == Py_None) {
