@@ -138,6 +138,8 @@ def arm():
     (lambda e: e.mass_matrix([[0, 0, 0]]), r"theta: shape \(1, 3\); expected \(2,\) or \(N, 2\)"),
     (lambda e: e.mass_matrix(["a", "b"]), r"theta: \['a', 'b'\] is not numeric"),
     (lambda e: e.mass_matrix([0, np.nan]), r"theta: .* holds NaN or infinity"),
+    (lambda e: e.mass_matrix([0, 1j]), r"theta: \[0, 1j\] is not numeric; expected an array of 2 floats"),
+    (lambda e: e.mass_matrix(np.array([0, 1], dtype=object)), r"theta: .* is not numeric"),
     (lambda e: e.inverse_dynamics(np.zeros((3, 2)), np.zeros((4, 2)), np.zeros((3, 2))),
      r"dtheta: 4 states where the other inputs have 3"),
     (lambda e: e.mass_matrix([0, 0], params=[1.0]), r"params: .* given, but the chain has no symbolic parameters"),

@@ -98,7 +98,10 @@ def as_states(value, n, field):
     if value is None:
         raise SerialdynError(f"{field}: missing; expected an array of {n} values or of shape (N, {n})")
     try:
-        array = np.asarray(value, dtype=float)
+        array = np.asarray(value)
+        if array.dtype.kind not in "fiub":
+            raise TypeError
+        array = array.astype(float, copy=False)
     except (TypeError, ValueError):
         raise SerialdynError(f"{field}: {describe(value)} is not numeric; expected an array of {n} floats") from None
     if array.ndim == 1 and array.shape[0] == n:
@@ -107,7 +110,7 @@ def as_states(value, n, field):
         batch = array.shape[0]
     else:
         raise SerialdynError(f"{field}: shape {array.shape}; expected ({n},) or (N, {n})")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise SerialdynError(f"{field}: {describe(value)} holds NaN or infinity; expected finite values")
     return array, batch
 
