@@ -1,7 +1,7 @@
 """Compile time and speed of the generated C as n grows, straight-line against loops.
 
     python benchmarks/compile_time.py [--sizes 4 8 16 32 64] [--straight-up-to 32]
-                                      [--chain random|dh] [--emitters]
+                                      [--chain random|dh|panda] [--emitters]
 
 For each n: derive and generate NAME.c (all functions), compile it with ``cc -std=c99 -O2
 -c`` and report the compiler's CPU time (getrusage of the child, robust on a shared
@@ -12,7 +12,7 @@ code (generate_c(loops=False)); "loops" fills I and C column by column (loops=Tr
 
 --chain random: random axes and placements (dense rotations, the worst case; the chains of
 tests/random_chains.py); dh: an arm-like modified-DH chain (alternating ±90° twists, sparse
-rotations). --emitters: for the Panda, serialdyn's emitter against CasADi's own C generator
+rotations); panda: the Panda from example-robot-data's URDF (--sizes ignored). --emitters: for the Panda, serialdyn's emitter against CasADi's own C generator
 (CodeGenerator) on the same SX Functions: compile time and ns per call.
 """
 
@@ -32,6 +32,7 @@ import serialdyn as sd
 from serialdyn import crba, newton_euler
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
+from pin_oracle import EXAMPLE_ROBOTS  # noqa: E402
 from random_chains import random_chain  # noqa: E402
 
 TIMED = ("mass_matrix", "inverse_dynamics", "forward_dynamics", "coriolis_matrix")
@@ -101,9 +102,9 @@ def sizes_table(args):
     print(f"chain: {args.chain}; cc -std=c99 -O2 -c; ns per call of {', '.join(TIMED)}\n")
     print("| n | code | generate [s] | lines | compile CPU [s] | compile wall [s] | " + " | ".join(TIMED) + " |")
     print("|---|---|---|---|---|---|" + "---|" * len(TIMED))
-    for n in args.sizes:
+    for n in [7] if args.chain == "panda" else args.sizes:
         rng = np.random.default_rng(n)
-        chain = random_chain(n, rng) if args.chain == "random" else dh_chain(n, rng)
+        chain = {"random": random_chain, "dh": dh_chain, "panda": lambda n, rng: panda()}[args.chain](n, rng)
         eom = sd.derive(chain)
         for loops in (False, True):
             if not loops and n > args.straight_up_to:
@@ -114,10 +115,13 @@ def sizes_table(args):
                   f"{wall:.1f} | " + " | ".join(f"{x:.0f}" for x in ns) + " |", flush=True)
 
 
+def panda():
+    return sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", tip="panda_hand")
+
+
 def emitters_table():
     """Ours against casadi.CodeGenerator on the Panda's recursive tau and I."""
-    robots = Path(__import__("pin_oracle").EXAMPLE_ROBOTS)
-    chain = sd.from_urdf(robots / "panda_description/urdf/panda.urdf", tip="panda_hand")
+    chain = panda()
     eom = sd.derive(chain)
     functions = {"inverse_dynamics": ca.Function("tau", [eom.theta, eom.dtheta, eom.ddtheta],
                                                  [newton_euler.tau(chain, eom.theta, eom.dtheta, eom.ddtheta)]),
@@ -153,7 +157,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[4, 8, 16, 32, 64])
     parser.add_argument("--straight-up-to", type=int, default=32)
-    parser.add_argument("--chain", choices=("random", "dh"), default="random")
+    parser.add_argument("--chain", choices=("random", "dh", "panda"), default="random")
     parser.add_argument("--emitters", action="store_true", help="only the emitter comparison")
     args = parser.parse_args()
     if args.emitters:

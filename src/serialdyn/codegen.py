@@ -314,7 +314,7 @@ class Statements:
 
     def __init__(self, function, inputs, output, joints, params):
         self.inputs, self.output, self.joints, self.params = inputs, output, joints, params
-        self.sources = {}       # local -> (C expression, the input it reads)
+        self.sources = {}       # local -> (C expression, the input it reads, where it is declared)
         self.statements = []    # (text, names of the inputs and locals it reads, slot written, slots read)
         value, angle, reads = {}, {}, {}
         for k in range(function.n_instructions()):
@@ -401,14 +401,15 @@ class Statements:
         return first_reads
 
     def _gather(self, statements):
-        """(their texts, the locals they read in order of first use, the arguments they use)."""
-        used, read = {}, set()
+        """(their texts, the locals they read: parameters, then cos and sin joint by joint,
+        and the arguments they use)."""
+        used, read = set(), set()
         for text, names, _, _ in statements:
-            used.update((name, None) for name in names if name in self.sources)
+            used.update(name for name in names if name in self.sources)
             read.update(name for name in names if name in self.inputs)
             if text.startswith(f"{self.output}["):
                 read.add(self.output)
-        return [s[0] for s in statements], list(used), read
+        return [s[0] for s in statements], sorted(used, key=lambda x: self.sources[x][2]), read
 
     def _emit(self, text, operands, reads, slot):
         names = set()
@@ -422,14 +423,14 @@ class Statements:
         if self.inputs[index] != "params":
             return f"{self.inputs[index]}[{nz}]"
         local = f"p_{self.params[nz]}"
-        self.sources[local] = (f"params[{nz}]", "params")
+        self.sources[local] = (f"params[{nz}]", "params", (-1, nz))
         return local
 
     def _trig(self, op, joint, sign, reads):
         """c_<joint> or s_<joint> (negated for a negative angle's sine)."""
         kind, function = ("c", "cos") if op == ca.OP_COS else ("s", "sin")
         local = f"{kind}_{self.joints[joint]}"
-        self.sources[local] = (f"{function}(theta[{joint}])", "theta")
+        self.sources[local] = (f"{function}(theta[{joint}])", "theta", (joint, kind))
         text = f"(-{local})" if sign and kind == "s" else local
         reads[text] = {local}
         return text
