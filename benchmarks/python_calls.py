@@ -34,7 +34,7 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 import serialdyn as sd  # noqa: E402
-from serialdyn import compiled  # noqa: E402
+from serialdyn import cache, compiled  # noqa: E402
 from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
 
 PANDA = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"
@@ -175,7 +175,7 @@ def summary(single, batch):
 def machine():
     lscpu = [line for line in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()[:20]
              if not line.startswith("Flags")]
-    compiler = subprocess.run([compiled.compiler_command()[0], "--version"], capture_output=True,
+    compiler = subprocess.run([cache.compiler_command()[0], "--version"], capture_output=True,
                               text=True).stdout.splitlines()[0]
     versions = (f"python {platform.python_version()}, numpy {np.__version__}, casadi {ca.__version__}, "
                 f"pin {pin.__version__}, {compiler}")

@@ -1,0 +1,160 @@
+"""The per-user cache of compiled libraries: the compiler, the key, atomic publication.
+
+An entry is a directory named by the SHA-256 of what decides the library's bytes (the code,
+the compiler, its flags). A build happens in a private directory that is then renamed into
+place in one step (os.replace), so processes building the same library at once never see
+half of it; an entry is used only after its sidecar ``meta.json`` confirms the key and the
+SHA-256 of the library's bytes, and rebuilt otherwise.
+"""
+
+import hashlib
+import json
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import tempfile
+import uuid
+import warnings
+from pathlib import Path
+
+from .errors import SerialdynError, describe
+
+LIBRARY = "library.so"
+LAYOUT = "serialdyn-cache-1"    # changes when what an entry holds changes
+_WARNED = set()
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed on code serialdyn generated (a bug, or a broken compiler)."""
+
+
+def compiler_command(compiler=None):
+    """The compiler as an argument list: ``compiler``, else $CC, else cc, gcc or clang; None if absent."""
+    if compiler is not None:
+        words = shlex.split(compiler) if isinstance(compiler, str) else None
+        if not words or shutil.which(words[0]) is None:
+            raise SerialdynError(f"compiler: {describe(compiler)} is not a command found on PATH; "
+                                 "expected e.g. 'cc', 'gcc' or a path to a C compiler")
+        return [shutil.which(words[0])] + words[1:]
+    if os.environ.get("CC"):
+        words = shlex.split(os.environ["CC"])
+        return [shutil.which(words[0])] + words[1:] if shutil.which(words[0]) else None
+    found = next((shutil.which(c) for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
+    return [found] if found else None
+
+
+def flag_list(flags):
+    if isinstance(flags, str) or not all(isinstance(f, str) for f in flags):
+        raise SerialdynError(f"flags: {describe(flags)}; expected a list of strings such as ['-O2']")
+    return list(flags)
+
+
+def cache_directory(cache=None):
+    """``cache``, else $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or ~/.cache/serialdyn."""
+    default = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "serialdyn"
+    directory = Path(cache if cache is not None else os.environ.get("SERIALDYN_CACHE") or default)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise SerialdynError(f"cache: {str(directory)!r} cannot be created ({error.strerror}); expected a "
+                             "writable directory (the cache= argument or $SERIALDYN_CACHE)") from None
+    if not os.access(directory, os.W_OK):
+        raise SerialdynError(f"cache: {str(directory)!r} is not writable; expected a writable directory "
+                             "(the cache= argument or $SERIALDYN_CACHE)")
+    return directory
+
+
+def cache_key(command, flags, sources, identity=()):
+    """SHA-256 of what decides the library's bytes: the compiler (its file's identity, not a
+    subprocess), the flags, the host CPU under -march=native, and the sources without their
+    opening comment (which carries the generation date)."""
+    digest = hashlib.sha256(LAYOUT.encode())
+    executable = os.stat(os.path.realpath(command[0]))
+    parts = [os.path.realpath(command[0]), str(executable.st_size), str(executable.st_mtime_ns), *command[1:],
+             "\0", *flags, "\0", platform.machine(), *identity]
+    if "-march=native" in flags:
+        parts.append(_host_cpu())
+    for name, text in sorted(sources.items()):
+        body = text.split(" */\n", 1)[1] if text.startswith("/*\n") else text
+        parts += ["\0", name, "\0", body]
+    for part in parts:
+        digest.update(part.encode() + b"\0")
+    return digest.hexdigest()
+
+
+def _host_cpu():
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return platform.processor()
+    return "\n".join(sorted({x for x in lines if x.startswith(("model name", "flags"))}))
+
+
+def cached_library(directory, command, flags, sources, libraries=(), identity=()):
+    """The path of the valid library built from ``sources``, compiling only if none is cached;
+    ``identity``: what else the library's bytes depend on."""
+    key = cache_key(command, flags + list(libraries), sources, identity)
+    entry = directory / key
+    if not valid_entry(entry, key):
+        build(directory, key, command, flags, sources, libraries)
+    return entry / LIBRARY
+
+
+def valid_entry(entry, key):
+    """Whether ``entry`` holds a library whose sidecar names ``key`` and the library's SHA-256."""
+    try:
+        meta = json.loads((entry / "meta.json").read_text())
+        return meta["key"] == key and meta["sha256"] == hashlib.sha256((entry / LIBRARY).read_bytes()).hexdigest()
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def build(directory, key, command, flags, sources, libraries):
+    """Compile in a private directory, then rename it to ``key`` in one step."""
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=directory))
+    try:
+        for name, text in sources.items():
+            (work / name).write_text(text)
+        # Relative names: the library's bytes then do not depend on the private directory's name.
+        arguments = [*command, *flags, "-o", LIBRARY, *(n for n in sources if n.endswith(".c")), *libraries]
+        result = subprocess.run(arguments, capture_output=True, text=True, cwd=work)
+        if result.returncode != 0:
+            raise CompileError(f"{shlex.join(arguments)} failed:\n{result.stderr[-4000:]}")
+        digest = hashlib.sha256((work / LIBRARY).read_bytes()).hexdigest()
+        (work / "meta.json").write_text(json.dumps({"key": key, "sha256": digest, "command": arguments}, indent=1))
+        publish(work, directory / key, key)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def publish(work, entry, key):
+    """Rename ``work`` to ``entry``; an entry already there is kept if valid (another process
+    built it first) or moved aside and deleted if not."""
+    for _ in range(5):
+        try:
+            os.replace(work, entry)
+            return
+        except OSError:
+            if valid_entry(entry, key):
+                return
+        aside = entry.with_name(f".stale-{uuid.uuid4().hex}")
+        try:
+            os.replace(entry, aside)
+        except FileNotFoundError:
+            continue
+        if aside.is_dir():
+            shutil.rmtree(aside, ignore_errors=True)
+        else:
+            aside.unlink()
+    raise CompileError(f"cache: could not put a library at {str(entry)!r}")
+
+
+def warn_once(message, stacklevel):
+    """warnings.warn, once per process; stacklevel points at the user's eom.compile()."""
+    if message not in _WARNED:
+        _WARNED.add(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=stacklevel)
+
+
