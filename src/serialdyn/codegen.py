@@ -230,8 +230,9 @@ class Unit:
                 "        m[1] = f[1] + child[11] * g[0] - child[9] * g[2];",
                 "        m[2] = f[2] + child[9] * g[1] - child[10] * g[0];",
                 "        for (r = 0; r < 3; ++r) f[r] = g[r];",
-                f"        I[k * {n} + j] = I[j * {n} + k] = joint[12] * m[0] + joint[13] * m[1] + joint[14] * m[2]"
-                " + joint[15] * f[0] + joint[16] * f[1] + joint[17] * f[2];",
+                "        I[k * %d + j] = joint[12] * m[0] + joint[13] * m[1] + joint[14] * m[2]"
+                " + joint[15] * f[0] + joint[16] * f[1] + joint[17] * f[2];" % n,
+                f"        I[j * {n} + k] = I[k * {n} + j];",
                 "    }", "}", "return 0;"]
         operations = table.operations + 12 * n + 53 * n * (n - 1) // 2
         args = ["const double *theta", "const double *params", "double *I"]
