@@ -108,8 +108,9 @@ class Oracle:
         return pin.aba(self.model, self.data, self.q(theta), dtheta, tau - self.friction(dtheta)).copy()
 
     def kinetic_energy(self, theta, dtheta):
-        rotors = 0.5 * np.dot(self.model.armature * dtheta, dtheta)
-        return pin.computeKineticEnergy(self.model, self.data, self.q(theta), dtheta) + rotors
+        """½ θ̇ᵀ I θ̇ with crba's I: computeKineticEnergy counts the armature of some joint
+        types and not of others (Pinocchio 4.1), crba of all."""
+        return 0.5 * dtheta @ self.mass_matrix(theta) @ dtheta
 
     def potential_energy(self, theta):
         return pin.computePotentialEnergy(self.model, self.data, self.q(theta))

@@ -97,20 +97,11 @@ def test_every_function_matches_the_lagrangian_terms(build, name):
             assert_close(library(suffix, *args.values(), params=robot.params), expected)
 
 
-class RotorOracle(Oracle):
-    """T = ½ θ̇ᵀ I θ̇ with Pinocchio's crba: Pinocchio 4.1's computeKineticEnergy counts the
-    armature of prismatic joints only, so the oracle's T (computeKineticEnergy + ½ Σ J θ̇²)
-    is off for chains with armature."""
-
-    def kinetic_energy(self, theta, dtheta):
-        return 0.5 * dtheta @ self.mass_matrix(theta) @ dtheta
-
-
 @pytest.mark.parametrize("name", ["panda", "panda_loops", "xarm", "random"])
 def test_every_function_matches_pinocchio(build, name):
     _, table, libraries = build
     robot = table[name]
-    oracle = (RotorOracle.from_chain(robot.chain) if name == "random"
+    oracle = (Oracle.from_chain(robot.chain) if name == "random"
               else Oracle.from_urdf(PANDA if name.startswith("panda") else XARM,
                                     "panda_hand" if name.startswith("panda") else "link7"))
     assert_agrees(libraries[name], oracle, states(robot, seed=1))

@@ -45,6 +45,12 @@ def test_bad_inertias(inertia, message):
         sd.dh([ROW], bodies=[sd.Body(1.0, [0, 0, 0], inertia)])
 
 
+def test_round_off_asymmetry_is_accepted_and_removed():
+    chain = sd.dh([ROW], bodies=[sd.Body(1.0, [0, 0, 0], [[0.1, 1e-19, 0], [0, 0.1, 0], [0, 0, 0.1]])])
+    inertia = chain.bodies[0].inertia
+    assert float(inertia[0, 1]) == float(inertia[1, 0]) == 0.5e-19
+
+
 def test_symbolic_inertia_must_still_be_symmetric():
     with raises(r"expected a symmetric matrix"):
         sd.dh([ROW], bodies=[sd.Body(1.0, [0, 0, 0], [["Ixx", "Ixy", 0], [0, "Iyy", 0], [0, 0, "Izz"]])])

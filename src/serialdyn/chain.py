@@ -133,21 +133,23 @@ def validated_body(body, symbols, field, massless=False):
         m = float(mass)
         if not (m > 0 or (massless and m == 0)):
             raise SerialdynError(f"{field}.mass: {m!r} is not a mass; expected a positive number")
-    _check_inertia(inertia, f"{field}.inertia")
-    return Body(mass, com, inertia)
+    return Body(mass, com, _checked_inertia(inertia, f"{field}.inertia"))
 
 
-def _check_inertia(inertia, field):
+def _checked_inertia(inertia, field):
+    """The inertia, if symmetric (exactly for symbols, to round-off for numbers, then made
+    exactly symmetric), positive semidefinite and obeying the triangle inequality."""
+    values = np.array(ca.DM(inertia)) if inertia.is_constant() else None
+    scale = float(np.abs(values).max()) or 1.0 if values is not None else 1.0
     for r, c in ((0, 1), (0, 2), (1, 2)):
-        if not ca.is_equal(ca.simplify(inertia[r, c] - inertia[c, r]), ca.SX(0)):
+        gap = inertia[r, c] - inertia[c, r]
+        if not (abs(float(gap)) <= 1e-12 * scale if gap.is_constant() else ca.is_equal(ca.simplify(gap), ca.SX(0))):
             raise SerialdynError(
                 f"{field}: entries [{r}][{c}] = {inertia[r, c]} and [{c}][{r}] = {inertia[c, r]} differ; "
                 "expected a symmetric matrix"
             )
-    if not inertia.is_constant():
-        return
-    values = np.array(ca.DM(inertia))
-    scale = max(1.0, float(np.abs(values).max()))
+    if values is None:
+        return inertia
     moments = np.linalg.eigvalsh(values)
     if moments.min() < -1e-12 * scale:
         raise SerialdynError(
@@ -160,6 +162,7 @@ def _check_inertia(inertia, field):
             f"{field}: principal moments {moments.tolist()} violate the triangle inequality "
             "(the largest exceeds the sum of the other two); expected a physical rigid body"
         )
+    return ca.SX(ca.DM((values + values.T) / 2))
 
 
 def nonnegative(value, symbols, field):
