@@ -1,13 +1,10 @@
 """Standalone C for controllers: NAME.h and NAME.c from an EquationsOfMotion.
 
-Each function is C99 emitted from the instruction list of a CasADi SX Function, one statement
-per operation: inputs read in place, constants as literals, the sine and cosine of each joint
-computed once and named after the joint (``c_panda_joint2``), each parameter named after itself
-(``p_m1``), intermediates in local doubles. GCC's register allocation and alias analysis take
-time superlinear in a function's length, so past ``CHUNK`` statements a function becomes
-static parts of ``CHUNK`` statements each, which pass the values live across parts in a work
-array on the stack. Nothing is allocated, nothing global written; exported symbols start
-with NAME, the rest is static.
+Each function is C99 emitted from the instruction list of a CasADi SX Function by
+c_statements.py: one statement per operation, the sine and cosine of each joint computed once
+and named after the joint (``c_panda_joint2``), each parameter named after itself (``p_m1``),
+long functions cut into static parts. Nothing is allocated, nothing global written; exported
+symbols start with NAME, the rest is static.
 
 Formulations: "recursive" (the default) takes each term from the cheapest verified algorithm
 (Newton–Euler for τ, h - ½γ and C, composite rigid bodies for I and ∂V/∂θ); "lagrange" from
@@ -21,7 +18,6 @@ I likewise from I v in the "lagrange" formulation). The ABI is described in docs
 """
 
 import datetime
-import math
 import os
 import re
 from dataclasses import dataclass
@@ -30,11 +26,11 @@ from pathlib import Path
 import casadi as ca
 
 from . import crba, newton_euler
+from .c_statements import CHUNK, Statements, wrap
 from .errors import SerialdynError, describe
 from .numeric import TERMS
 
 FORMULATIONS = ("recursive", "lagrange")
-CHUNK = 1000
 LOOPS_FROM = 16
 
 # C name suffix -> (term, output argument, what the output holds)
@@ -130,7 +126,7 @@ class CFunction:
     parts: str = ""     # the static functions it calls, emitted before it
 
     def prototype(self):
-        return _wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
+        return wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
 
     def text(self):
         return (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.prototype()
@@ -302,169 +298,6 @@ def batch_function(name, n, single):
                      single.size, single.work)
 
 
-class Statements:
-    """An SX Function's instruction list as C statements, one per operation.
-
-    Instruction k writes work slot o from slots i; a computed slot is the local double
-    ``w<o>``. Inputs, constants, ±θ_i and each joint's sine and cosine are used in place, the
-    last two through locals (``c_joint1``, ``p_m1``) declared only where read. Past ``CHUNK``
-    statements the function becomes static parts of ``CHUNK`` statements each: a part keeps
-    its slots in locals and passes only the slots live across parts in the work array w, so
-    that each part is short and reads little memory (both cost GCC superlinear time).
-    """
-
-    def __init__(self, function, inputs, output, joints, params):
-        self.inputs, self.output, self.joints, self.params = inputs, output, joints, params
-        self.sources = {}       # local -> (C expression, the input it reads, where it is declared)
-        self.statements = []    # (text, names of the inputs and locals it reads, slot written, slots read)
-        value, angle, reads = {}, {}, {}
-        for k in range(function.n_instructions()):
-            op, args, out = (function.instruction_id(k), function.instruction_input(k),
-                             function.instruction_output(k))
-            operands = [value[a] for a in args] if op not in (ca.OP_INPUT, ca.OP_CONST) else []
-            if op == ca.OP_INPUT:
-                text = self._input(*args)
-                value[out[0]], reads[text] = text, {self.inputs[args[0]] if text[-1] == "]" else text}
-                if self.inputs[args[0]] == "theta":
-                    angle[text] = (args[1], "")
-            elif op == ca.OP_CONST:
-                value[out[0]] = literal(function.instruction_constant(k))
-            elif op == ca.OP_OUTPUT:
-                self._emit(f"{output}[{out[1]}] = {operands[0]};", operands, reads, None)
-            elif op == ca.OP_NEG and operands[0] in angle:
-                joint, sign = angle[operands[0]]
-                value[out[0]] = f"(-{operands[0]})"
-                angle[value[out[0]]], reads[value[out[0]]] = (joint, "" if sign else "-"), reads[operands[0]]
-            elif op in (ca.OP_SIN, ca.OP_COS) and operands[0] in angle:
-                value[out[0]] = self._trig(op, *angle[operands[0]], reads)
-            else:
-                self._emit(f"w{out[0]} = {_OPERATIONS[op].format(*operands)};", operands, reads, out[0])
-                value[out[0]] = f"w{out[0]}"
-                reads[value[out[0]]] = {out[0]}
-        self.size = function.sz_w()
-
-    @property
-    def operations(self):
-        """Arithmetic per call: the computed statements and the joints' sines and cosines."""
-        _, used, _ = self._gather(self.statements)
-        return (sum(1 for s in self.statements if s[2] is not None)
-                + sum(1 for local in used if local[:2] in ("c_", "s_")))
-
-    def local_body(self):
-        """The whole function in one body: its locals, then the statements."""
-        return self._part(self.statements, {}, set(), set())
-
-    def chunked(self, cname, args):
-        """(the static parts, the body that calls them, doubles of work): the body computes
-        the joints' cos and sin into w once, then runs the parts on w in turn."""
-        _, used, _ = self._gather(self.statements)
-        table = {local: self.size + k for k, local in enumerate(x for x in used if x[:2] in ("c_", "s_"))}
-        count = -(-len(self.statements) // CHUNK)
-        chunks = [self.statements[k * len(self.statements) // count:(k + 1) * len(self.statements) // count]
-                  for k in range(count)]
-        live, ends = set(), []      # slots a later part reads before writing them
-        for chunk in reversed(chunks):
-            ends.append(live)
-            live = self._live_in(chunk) | (live - {s[2] for s in chunk})
-        names = [a.split("*")[-1] for a in args]
-        parts, body = [], [f"double w[{self.size + len(table)}];"]
-        body += [f"w[{slot}] = {self.sources[local][0]};  /* {local} */" for local, slot in table.items()]
-        for k, (chunk, live_out) in enumerate(zip(chunks, reversed(ends))):
-            part = f"{cname}_part{k}"
-            lines = self._part(chunk, table, self._live_in(chunk), live_out)
-            parts.append(_wrap(f"static void {part}(", args + ["double *w"], ")") + "\n{\n"
-                         + "".join(f"    {line}\n" for line in lines) + "}\n\n")
-            body.append(f"{part}({', '.join(names + ['w'])});")
-        return "".join(parts), body, self.size + len(table)
-
-    def _part(self, statements, table, live_in, live_out):
-        """Locals (trig from ``table`` in w), loads of ``live_in``, statements, stores of
-        ``live_out`` slots they write."""
-        texts, used, read = self._gather(statements)
-        slots = sorted({x for _, _, slot, reads in statements for x in (slot, *reads) if x is not None})
-        written = {slot for _, _, slot, _ in statements if slot is not None}
-        lines = [f"const double {local} = " + (f"w[{table[local]}];" if local in table else f"{self.sources[local][0]};")
-                 for local in used]
-        lines += ["double " + ", ".join(f"w{x}" for x in slots[k:k + 16]) + ";" for k in range(0, len(slots), 16)]
-        read |= {self.sources[local][1] for local in used if local not in table}
-        lines += [f"(void){x};" for x in self.inputs + (self.output,) if x not in read]
-        lines += [f"w{x} = w[{x}];" for x in sorted(live_in)]
-        return lines + texts + [f"w[{x}] = w{x};" for x in sorted(written & live_out)]
-
-    @staticmethod
-    def _live_in(statements):
-        """The slots these statements read before they write them."""
-        written, first_reads = set(), set()
-        for _, _, slot, slots in statements:
-            first_reads.update(x for x in slots if x not in written)
-            if slot is not None:
-                written.add(slot)
-        return first_reads
-
-    def _gather(self, statements):
-        """(their texts, the locals they read: parameters, then cos and sin joint by joint,
-        and the arguments they use)."""
-        used, read = set(), set()
-        for text, names, _, _ in statements:
-            used.update(name for name in names if name in self.sources)
-            read.update(name for name in names if name in self.inputs)
-            if text.startswith(f"{self.output}["):
-                read.add(self.output)
-        return [s[0] for s in statements], sorted(used, key=lambda x: self.sources[x][2]), read
-
-    def _emit(self, text, operands, reads, slot):
-        names = set()
-        for operand in operands:
-            names.update(reads.get(operand, ()))
-        self.statements.append((text, {x for x in names if not isinstance(x, int)}, slot,
-                                tuple(x for x in names if isinstance(x, int))))
-
-    def _input(self, index, nz):
-        """The operand of entry ``nz`` of input ``index``: theta[nz], or p_<name> for params."""
-        if self.inputs[index] != "params":
-            return f"{self.inputs[index]}[{nz}]"
-        local = f"p_{self.params[nz]}"
-        self.sources[local] = (f"params[{nz}]", "params", (-1, nz))
-        return local
-
-    def _trig(self, op, joint, sign, reads):
-        """c_<joint> or s_<joint> (negated for a negative angle's sine)."""
-        kind, function = ("c", "cos") if op == ca.OP_COS else ("s", "sin")
-        local = f"{kind}_{self.joints[joint]}"
-        self.sources[local] = (f"{function}(theta[{joint}])", "theta", (joint, kind))
-        text = f"(-{local})" if sign and kind == "s" else local
-        reads[text] = {local}
-        return text
-
-
-# C for each CasADi operation; operands are atomic (names, array entries, parenthesized literals).
-_OPERATIONS = {
-    ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",
-    ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "2.0 * {0}", ca.OP_INV: "1.0 / {0}",
-    ca.OP_SQRT: "sqrt({0})", ca.OP_SIN: "sin({0})", ca.OP_COS: "cos({0})", ca.OP_TAN: "tan({0})",
-    ca.OP_ASIN: "asin({0})", ca.OP_ACOS: "acos({0})", ca.OP_ATAN: "atan({0})",
-    ca.OP_ATAN2: "atan2({0}, {1})", ca.OP_SINH: "sinh({0})", ca.OP_COSH: "cosh({0})",
-    ca.OP_TANH: "tanh({0})", ca.OP_EXP: "exp({0})", ca.OP_LOG: "log({0})",
-    ca.OP_POW: "pow({0}, {1})", ca.OP_CONSTPOW: "pow({0}, {1})", ca.OP_FABS: "fabs({0})",
-    ca.OP_SIGN: "(double)(({0} > 0) - ({0} < 0))", ca.OP_COPYSIGN: "copysign({0}, {1})",
-    ca.OP_FMIN: "fmin({0}, {1})", ca.OP_FMAX: "fmax({0}, {1})", ca.OP_FLOOR: "floor({0})",
-    ca.OP_CEIL: "ceil({0})", ca.OP_FMOD: "fmod({0}, {1})", ca.OP_HYPOT: "hypot({0}, {1})",
-    ca.OP_LT: "(double)({0} < {1})", ca.OP_LE: "(double)({0} <= {1})", ca.OP_EQ: "(double)({0} == {1})",
-    ca.OP_NE: "(double)({0} != {1})", ca.OP_NOT: "(double)!{0}", ca.OP_AND: "(double)({0} && {1})",
-    ca.OP_OR: "(double)({0} || {1})", ca.OP_IF_ELSE_ZERO: "({0} != 0 ? {1} : 0.0)",
-}
-
-
-def literal(x):
-    """A C double literal that reads back exactly; negative ones parenthesized."""
-    if math.isnan(x):
-        return "NAN"
-    if math.isinf(x):
-        return "HUGE_VAL" if x > 0 else "(-HUGE_VAL)"
-    text = repr(float(x))
-    return f"({text})" if text.startswith("-") else text
-
-
 def joint_identifiers(chain):
     """Each joint's name as a C identifier, unique within the chain."""
     out = []
@@ -512,19 +345,6 @@ def header_text(unit, stamp):
             " * unless said otherwise. */\n\n"
             + "\n".join(declarations)
             + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
-
-
-def _wrap(opening, args, closing):
-    """A C prototype, its arguments wrapped at 100 columns under the opening parenthesis."""
-    pad = " " * len(opening)
-    lines, line = [], opening
-    for k, arg in enumerate(args):
-        piece = arg + (", " if k + 1 < len(args) else closing)
-        if len(line) + len(piece) > 100 and line != opening:
-            lines.append(line.rstrip())
-            line = pad
-        line += piece
-    return "\n".join(lines + [line])
 
 
 def _ascii(text):
