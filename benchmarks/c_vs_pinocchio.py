@@ -2,7 +2,7 @@
 
     python benchmarks/c_vs_pinocchio.py [--robots panda ur5 ...] [--flags "-O3 -march=native"]
         [--flags=-O2] [--rounds 11] [--reps 30] [--formulation recursive] [--loops]
-        [--ours-extra -ffast-math] [--std c99] [--snap 1e-10] [--trig branchless] [--json PATH]
+        [--ours-extra -ffast-math] [--std c99] [--snap 1e-10] [--trig libm] [--json PATH]
 
 Robots: the Panda (fingers locked), UR5, Kinova JACO2, xArm7 and Z1 (7 joints, as Pinocchio's
 ``z1``) of example-robot-data, read by ``sd.from_urdf(..., friction=False)``: Pinocchio's
@@ -14,9 +14,9 @@ ISO C (``--std c99``) forbids.
 
 Variants, each reported as such: ``--std c99``; ``--ours-extra`` flags for our side only;
 ``--snap`` (``sd.from_urdf(snap=...)``: rotations near right angles made exact, a slightly
-different robot from Pinocchio's, so ``--check-tol`` may need loosening); ``--trig
-branchless``, a prototype for the generator: the generated sin(theta[k]) and cos(theta[k])
-rewritten to call ``c_harness/fast_trig.h``.
+different robot from Pinocchio's, so ``--check-tol`` may need loosening); ``--trig libm``:
+the generated sd_sin(theta[k]) and sd_cos(theta[k]) (branch-free, the generator's default)
+rewritten to call libm's sin and cos, as the generator did before.
 
 States: the very states Pinocchio is timed on (``pin_bench check MODEL 1000 1`` prints the
 ones ``measure(..., n=1000, seed=1)`` uses), Pinocchio's q turned into joint angles (a
@@ -51,7 +51,6 @@ import serialdyn as sd
 
 HERE = Path(__file__).resolve().parent
 HARNESS = HERE / "c_harness" / "bench.c"
-FAST_TRIG = HERE / "c_harness" / "fast_trig.h"
 BUILD = HERE / "c_harness" / "build"
 CC = "gcc"
 
@@ -94,10 +93,9 @@ def _run(command, **kw):
     return result.stdout
 
 
-def branchless_trig(source):
-    """The generated C with each joint's sin and cos from fast_trig.h instead of libm."""
-    source = re.sub(r"\b(sin|cos)\(theta\[", r"sd_\1(theta[", source)
-    return source.replace("#include <math.h>\n", f'#include <math.h>\n#include "{FAST_TRIG}"\n', 1)
+def libm_trig(source):
+    """The generated C with each joint's sin and cos from libm instead of its branch-free sd_sincos."""
+    return re.sub(r"\bsd_(sin|cos)\(theta\[", r"\1(theta[", source)
 
 
 def build(robot, eom, flags, formulation, loops, trig):
@@ -106,8 +104,8 @@ def build(robot, eom, flags, formulation, loops, trig):
     with tempfile.TemporaryDirectory() as tmp:
         sd.generate_c(eom, tmp, robot, formulation=formulation, loops=loops)
         header, source = (Path(tmp) / f"{robot}.{ext}" for ext in ("h", "c"))
-        code = source.read_text() if trig == "libm" else branchless_trig(source.read_text())
-        texts = [header.read_text(), code, HARNESS.read_text(), FAST_TRIG.read_text(), json.dumps(flags),
+        code = source.read_text() if trig == "branchless" else libm_trig(source.read_text())
+        texts = [header.read_text(), code, HARNESS.read_text(), json.dumps(flags),
                  _run([CC, "--version"])]
         key = hashlib.sha256("\0".join(texts).encode()).hexdigest()[:10]
         out = BUILD / f"{robot}-{formulation}-{re.sub(r'[^A-Za-z0-9]+', '', ''.join(flags))}-{key}"
@@ -290,7 +288,7 @@ def main(argv=None):
     ap.add_argument("--ours-extra", default="", help="flags added to our compile only, e.g. -ffast-math")
     ap.add_argument("--std", help="a C dialect for our side, e.g. c99 (default: GCC's)")
     ap.add_argument("--snap", type=float, help="sd.from_urdf(snap=...): a slightly different robot")
-    ap.add_argument("--trig", default="libm", choices=("libm", "branchless"))
+    ap.add_argument("--trig", default="branchless", choices=("libm", "branchless"))
     ap.add_argument("--check-tol", type=float, default=CHECK_TOL)
     ap.add_argument("--json", type=Path, default=BUILD / "results.json")
     args = ap.parse_args(argv)

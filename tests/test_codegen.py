@@ -23,6 +23,7 @@ from random_chains import random_chain
 from test_newton_euler import assert_close, chain_for
 
 import serialdyn as sd
+from serialdyn.c_statements import TRIG_SOURCE
 from serialdyn.codegen import FUNCTIONS
 from serialdyn.numeric import TERMS
 
@@ -222,12 +223,13 @@ def test_code_is_readable_and_says_where_it_comes_from(build):
         assert line in source.split("*/")[0]
     for suffix in FUNCTIONS:
         assert re.search(rf"\* +panda_{suffix} +\d+\n", source), suffix
-    for function in re.split(r"\n(?=int |static )", source):
+    assert TRIG_SOURCE in source
+    for function in re.split(r"\n(?=int |static )", source.replace(TRIG_SOURCE, "")):
         # sin and cos only of joint angles, each once per function, into a local named after
         # the joint (or, in a function split into parts, into its work array for the parts)
-        calls = re.findall(r"(sin|cos)\(([^)]*)\)", function)
+        calls = re.findall(r"\b(sd_sin|sd_cos|sin|cos)\(([^)]*)\)", function)
         assert all(re.fullmatch(r"theta\[\d\]", x) for _, x in calls) and len(set(calls)) == len(calls), calls
-        named = re.findall(r"const double ([cs])_panda_joint(\d) = (sin|cos)\(theta\[(\d)\]\);", function)
+        named = re.findall(r"const double ([cs])_panda_joint(\d) = sd_(sin|cos)\(theta\[(\d)\]\);", function)
         assert all(kind == f[0] and int(joint) == int(k) + 1 for kind, joint, f, k in named), named
         if calls:
             assert re.search(r"\b[cs]_panda_joint\d\b", function)

@@ -141,7 +141,7 @@ class Statements:
 
     def _trig(self, op, joint, sign, reads):
         """c_<joint> or s_<joint> (negated for a negative angle's sine)."""
-        kind, function = ("c", "cos") if op == ca.OP_COS else ("s", "sin")
+        kind, function = ("c", "sd_cos") if op == ca.OP_COS else ("s", "sd_sin")
         local = f"{kind}_{self.joints[joint]}"
         self.sources[local] = (f"{function}(theta[{joint}])", "theta", (joint, kind))
         text = f"(-{local})" if sign and kind == "s" else local
@@ -188,3 +188,54 @@ def wrap(opening, args, closing):
             line = pad
         line += piece
     return "\n".join(lines + [line])
+
+
+# The sine and cosine of joint angles, written into every NAME.c. libm's sin and cos branch on
+# the argument's range and quadrant, which random joint angles mispredict: 20-35 ns a pair,
+# most of the time of gravity or inverse dynamics on a 7-joint arm. This reduces by pi/2 in
+# three parts (Cody-Waite; k times each part is exact for |x| < 1e6, libm beyond and for
+# NaN and infinities), evaluates fdlibm's kernels on [-pi/4, pi/4] and applies the quadrant
+# with bit masks, so the same instructions run for every angle. Inlined, GCC shares the
+# reduction between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1
+# near the zeros of sin at large angles (tests/test_c_trig.py).
+TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
+typedef union { double d; uint64_t u; } sd_bits;
+
+/* Inlined into each caller, so that GCC computes the reduction of an angle once. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void sd_sincos(double x, double *s, double *c)
+{
+    const double shifter = 6755399441055744.0;   /* 1.5 * 2^52: adding it rounds to an integer */
+    sd_bits t, sn, cs, out;
+    double k, r, z, ps, pc, hz, w;
+    uint64_t odd;
+    if (!(fabs(x) < 1e6)) {
+        *s = sin(x);
+        *c = cos(x);
+        return;
+    }
+    t.d = x * 0.63661977236758134308 + shifter;   /* the low bits of t hold k mod 4 */
+    k = t.d - shifter;
+    r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11)
+        - k * 2.02226624871116645580e-21;
+    z = r * r;
+    ps = -1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
+         + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
+    sn.d = r + r * z * ps;
+    pc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+         + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+    hz = 0.5 * z;
+    w = 1.0 - hz;
+    cs.d = w + (((1.0 - w) - hz) + z * pc);
+    odd = -(t.u & 1u);                             /* all ones in quadrants 1 and 3: swap */
+    out.u = ((sn.u & ~odd) | (cs.u & odd)) ^ ((t.u & 2u) << 62);
+    *s = out.d;
+    out.u = ((cs.u & ~odd) | (sn.u & odd)) ^ (((t.u + 1u) & 2u) << 62);
+    *c = out.d;
+}
+
+static inline double sd_sin(double x) { double s, c; sd_sincos(x, &s, &c); return s; }
+static inline double sd_cos(double x) { double s, c; sd_sincos(x, &s, &c); return c; }
+"""

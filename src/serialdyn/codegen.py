@@ -26,7 +26,7 @@ from pathlib import Path
 import casadi as ca
 
 from . import crba, newton_euler
-from .c_statements import CHUNK, Statements, wrap
+from .c_statements import CHUNK, TRIG_SOURCE, Statements, wrap
 from .errors import SerialdynError, describe
 from .numeric import TERMS
 
@@ -106,8 +106,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     stamp = provenance(unit)
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     header.write_text(header_text(unit, stamp))
-    source.write_text(stamp + f"#include <math.h>\n\n#include \"{name}.h\"\n\n"
-                      + "\n".join(f.text() for f in unit.functions.values()))
+    source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
+                      + TRIG_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
     return [str(header), str(source)]
 
 

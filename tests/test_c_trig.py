@@ -1,0 +1,67 @@
+"""The generated code's branch-free sine and cosine against libm, angle by angle."""
+
+import ctypes
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from serialdyn.c_statements import TRIG_SOURCE
+
+HARNESS = """#include <math.h>
+#include <stdint.h>
+%s
+void trig(int count, const double *x, double *s, double *c)
+{
+    int k;
+    for (k = 0; k < count; ++k) {
+        s[k] = sd_sin(x[k]);
+        c[k] = sd_cos(x[k]);
+    }
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def trig(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("trig")
+    (folder / "trig.c").write_text(HARNESS % TRIG_SOURCE)
+    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-fPIC", "-shared",
+                    "-o", "trig.so", "trig.c", "-lm"], cwd=folder, check=True)
+    library = ctypes.CDLL(str(folder / "trig.so"))
+
+    def evaluate(x):
+        x = np.ascontiguousarray(x, dtype=float)
+        s, c = np.empty_like(x), np.empty_like(x)
+        library.trig(ctypes.c_int(x.size), *(a.ctypes.data_as(ctypes.c_void_p) for a in (x, s, c)))
+        return s, c
+
+    return evaluate
+
+
+def angles():
+    rng = np.random.default_rng(0)
+    quadrants = np.arange(-4000, 4001) * (math.pi / 4)
+    near = np.concatenate([np.nextafter(quadrants, np.inf), np.nextafter(quadrants, -np.inf)])
+    return np.concatenate([rng.uniform(-4, 4, 100000), rng.uniform(-1e6, 1e6, 20000), quadrants, near,
+                           [0.0, -0.0, 5e-324, 1e-300, 1e-8, 999999.9, -999999.9, 1e6, 3e7, -1e300]])
+
+
+def test_close_to_libm(trig):
+    """Within 2 ulp of libm where the value is not tiny; everywhere within 2 ulp of 1, which
+    is all a sum of link lengths times sines can resolve (near the zeros of sin at large
+    multiples of pi the reduction is exact to about 1e-28, not to the ulp of 1e-16)."""
+    x = angles()
+    s, c = trig(x)
+    for ours, theirs in ((s, np.sin(x)), (c, np.cos(x))):
+        error = np.abs(ours - theirs)
+        assert error.max() <= 2 * np.spacing(1.0)
+        large = np.abs(theirs) >= 1e-3
+        assert np.max(error[large] / np.spacing(np.abs(theirs[large]))) <= 2
+
+
+def test_nan_and_infinity_fall_back_to_libm(trig):
+    assert trig([-0.0])[1][0] == 1.0
+    s, c = trig([np.nan, np.inf, -np.inf])
+    assert np.all(np.isnan(s)) and np.all(np.isnan(c))
