@@ -21,6 +21,23 @@ def test_show_prints_every_term():
     assert "m3" in result.stdout and "theta2" in result.stdout
 
 
+def test_shown_text_reads_back_as_formulas_the_checker_accepts():
+    import serialdyn as sd
+
+    result = run("show", EXAMPLES / "planar3r.toml")
+    formulas = dict(line.split(" = ", 1) for line in result.stdout.splitlines())
+    assert formulas["I[3,3]"] == "I3 + 1/4 m3 a3^2"
+    report = sd.check(sd.derive(sd.load(EXAMPLES / "planar3r.toml")), formulas)
+    assert report.wrong == [] and len(report.ok) == len(formulas)
+
+
+def test_show_raw_and_latex():
+    raw = run("show", EXAMPLES / "planar3r.toml", "I[3,3]", "--raw")
+    assert raw.returncode == 0 and "@" in raw.stdout
+    latex = run("show", EXAMPLES / "planar3r.toml", "I[3,3]", "--latex")
+    assert latex.stdout.strip() == r"I[3,3] = I_{3} + \frac{1}{4} m_{3} a_{3}^{2}"
+
+
 def test_show_one_entry():
     result = run("show", EXAMPLES / "planar3r.toml", "I[3,3]")
     assert result.returncode == 0, result.stderr
@@ -44,8 +61,8 @@ def test_show_a_urdf_with_tip_and_snap():
     from pin_oracle import EXAMPLE_ROBOTS
 
     kinova = EXAMPLE_ROBOTS / "kinova_description/robots/kinova.urdf"
-    exact = run("show", kinova, "T", "--tip", "j2s6s200_link_6")
-    snapped = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--snap", "1e-5")
+    exact = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--raw")
+    snapped = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--snap", "1e-5", "--raw")
     assert exact.returncode == 0 and snapped.returncode == 0, exact.stderr + snapped.stderr
     # Kinova writes right angles as 1.57079632679: snapping them removes operations.
     assert len(snapped.stdout) < len(exact.stdout)

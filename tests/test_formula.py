@@ -122,3 +122,7 @@ def test_formulas_that_would_not_finish_are_refused(names, text, message):
 def test_sympy_formulas_are_bounded_too(names):
     with pytest.raises(sd.SerialdynError, match=r"divides by zero"):
         from_sympy(a1 / sympy.Integer(0), names, "formulas['x']")
+
+
+def test_sign_reads_as_in_printed_friction(names):
+    assert read("b sign(dtheta1)".replace("b", "m1"), names) == m1 * sympy.sign(d1)

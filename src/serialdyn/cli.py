@@ -28,12 +28,17 @@ def main(argv=None):
     show.add_argument("--tip", help="URDF: the link the chain ends at")
     show.add_argument("--snap", type=float, help="URDF: round angles within TOL of a right angle (changes the model slightly)")
     show.add_argument("--latex", action="store_true", help="print LaTeX in textbook notation")
+    show.add_argument("--raw", action="store_true", help="print CasADi's expression graphs, unsimplified (fast)")
     args = parser.parse_args(argv)
     try:
         return _derive(args) if args.command == "derive" else _show(args)
     except SerialdynError as error:
         print(f"serialdyn: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader (head, less) has closed the pipe: stop quietly, as Unix tools do.
+        sys.stderr.close()
+        return 0
 
 
 def _equations(args):
@@ -62,7 +67,9 @@ def _derive(args):
 
 
 def _show(args):
+    """Each entry on a line, in the textbook notation that sd.check reads back (c23, dtheta1)."""
     from .entries import entry, entry_names
+    from .printing import plain
 
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)
@@ -71,7 +78,8 @@ def _show(args):
             print(f"{term} = {eom.latex(term)}")
             continue
         for name in entry_names(eom, term):
-            print(f"{name} = {' '.join(str(entry(eom, name)).split())}")
+            text = " ".join(str(entry(eom, name)).split()) if args.raw else plain(eom, name)
+            print(f"{name} = {text}")
     return 0
 
 

@@ -20,7 +20,7 @@ from .to_sympy import number, symbol
 _TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
                     r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
 _OPEN = {"(": ")", "[": "]", "{": "}"}
-_FUNCTIONS = {"sin": sympy.sin, "cos": sympy.cos, "sqrt": sympy.sqrt}
+_FUNCTIONS = {"sin": sympy.sin, "cos": sympy.cos, "sqrt": sympy.sqrt, "sign": sympy.sign}
 _JOINT = re.compile(r"(dd|d)?theta(\d+)$")
 _SHORTHAND = re.compile(r"([cs])([1-9]+)$")
 
@@ -53,7 +53,7 @@ class Names:
         params = ", ".join(self.params) or "none"
         shorthands = ", ".join(["c1", "s12", "c123"][:min(self.n, 3)])
         return (f"the chain's parameters ({params}), theta1..theta{self.n}, dtheta1.., ddtheta1.., "
-                f"{shorthands} (cos, sin of sums of joint angles), sin, cos, sqrt, pi")
+                f"{shorthands} (cos, sin of sums of joint angles), sin, cos, sqrt, sign, pi")
 
     def split(self, word):
         """The names a run of letters and digits is made of, when it splits one way only.

@@ -435,3 +435,26 @@ def repr_html(eom):
 
 def _html(text):
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+# LaTeX of the printer -> the plain text sd.check reads back (c23, dtheta1, a1^2, 1/4 m1).
+_PLAIN = [
+    (re.compile(r"\\(dd|d)ot\{\\theta\}_\{(\d+)\}"), lambda m: f"{m[1]}theta{m[2]}"),
+    (re.compile(r"\\theta_\{(\d+)\}"), r"theta\1"),
+    (re.compile(r"\\frac\{([^{}]*)\}\{([^{}]*)\}"), r"(\1)/(\2)"),
+    (re.compile(r"\\left\(|\\left\||\\right\)|\\right\|"), lambda m: m[0][-1]),
+    (re.compile(r"\\operatorname\{(\w+)\}\{\(([^()]*)\s*\)\}"), r"\1(\2)"),
+    (re.compile(r"\\(sin|cos)\b"), r"\1"),
+    (re.compile(r"([A-Za-z]+)_\{(\w+)\}"), r"\1\2"),
+    (re.compile(r"\{([^{}]*)\}\^\{(-?\d+)\}"), r"(\1)^\2"),
+    (re.compile(r"\^\{(-?\d+)\}"), r"^\1"),
+    (re.compile(r"\((\d+)\)/\((\d+)\)"), r"\1/\2"),
+]
+
+
+def plain(eom, name):
+    """One entry in plain text, in the notation of ``latex`` and of ``sd.check``'s formulas."""
+    text = latex(eom, name)
+    for pattern, replacement in _PLAIN:
+        text = pattern.sub(replacement, text)
+    return " ".join(text.split())
