@@ -125,4 +125,4 @@ def test_sympy_formulas_are_bounded_too(names):
 
 
 def test_sign_reads_as_in_printed_friction(names):
-    assert read("b sign(dtheta1)".replace("b", "m1"), names) == m1 * sympy.sign(d1)
+    assert read("m1 sign(dtheta1)", names) == m1 * sympy.sign(d1)
