@@ -25,9 +25,9 @@ with Pinocchio's C++ at every one of those states and with the ``pin`` wheel at 
 
 Pairs: inverse_dynamics / rnea, mass_matrix / crba, gravity / computeGeneralizedGravity,
 coriolis + gravity (two calls and the sum) / nonLinearEffects, forward_dynamics / aba,
-coriolis_matrix / computeCoriolisMatrix; also "bias" (inverse_dynamics at zero acceleration,
-the same C dtheta + g in one call) / nonLinearEffects and joint_trig (the n sine-cosine pairs
-alone). Rounds alternate our harness and Pinocchio's ``measure()`` (which goes first
+coriolis_matrix / computeCoriolisMatrix; also "bias" (``NAME_bias``, the same C dtheta + g
+in one call, as nonLinearEffects is one call) / nonLinearEffects and joint_trig (the n
+sine-cosine pairs alone). Rounds alternate our harness and Pinocchio's ``measure()`` (which goes first
 alternates too); each side times 30 batches of 1000 states per function, thread CPU time.
 The ratio of a cell is the median over rounds of (our median / Pinocchio's median).
 """

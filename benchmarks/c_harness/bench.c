@@ -55,7 +55,6 @@ static const char *const FUNCTIONS[] = {
 /* Function number `which` once on every state; returns a sum of outputs. */
 static double run_batch(int which, const struct states *s)
 {
-    static const double zero[N];
     double out[N * N], g[N], sink = 0.0;
     int i, k;
     switch (which) {
@@ -85,9 +84,9 @@ static double run_batch(int which, const struct states *s)
             sink += out[0];
         }
         break;
-    case 4: /* the same in one call: inverse dynamics at ddtheta = 0 (no friction here) */
+    case 4: /* the same in one call, NAME_bias (no friction here) */
         for (i = 0; i < s->count; ++i) {
-            F(inverse_dynamics)(theta(s, i), dtheta(s, i), zero, NULL, out);
+            F(bias)(theta(s, i), dtheta(s, i), NULL, out);
             sink += out[0];
         }
         break;
@@ -142,7 +141,6 @@ static void print_values(const double *x, int count)
 /* Per state: tau, I (column-major), g, c + g, ddtheta, C (column-major). */
 static int check(const struct states *s)
 {
-    static const double zero[N];
     double out[N * N], g[N];
     int i, k;
     for (i = 0; i < s->count; ++i) {
@@ -155,7 +153,7 @@ static int check(const struct states *s)
         F(coriolis)(theta(s, i), dtheta(s, i), NULL, out);
         for (k = 0; k < N; ++k) out[k] += g[k];
         print_values(out, N);
-        F(inverse_dynamics)(theta(s, i), dtheta(s, i), zero, NULL, out);
+        F(bias)(theta(s, i), dtheta(s, i), NULL, out);
         print_values(out, N);
         if (F(forward_dynamics)(theta(s, i), dtheta(s, i), tau(s, i), NULL, out) != 0) return 1;
         print_values(out, N);

@@ -39,6 +39,8 @@ FUNCTIONS = {
     "inverse_dynamics": ("tau", "tau", "tau = I ddtheta + h - gamma/2 + dV/dtheta + friction"),
     "gravity": ("gravity", "g", "dV/dtheta"),
     "coriolis": ("coriolis", "c", "h - gamma/2 = C dtheta"),
+    "bias": ("bias", "b", "h - gamma/2 + dV/dtheta + friction: tau at ddtheta = 0 in one call "
+                          "(Pinocchio's nonLinearEffects, with friction)"),
     "forward_dynamics": ("forward_dynamics", "ddtheta",
                          "ddtheta = I^-1 (tau - h + gamma/2 - dV/dtheta - friction); "
                          "returns 1 if I is not positive definite"),
@@ -61,6 +63,7 @@ RECURSIVE = {
     "tau": lambda eom, v: newton_euler.tau(eom.chain, eom.theta, eom.dtheta, eom.ddtheta),
     "gravity": lambda eom, v: crba.gravity(eom.chain, eom.theta),
     "coriolis": lambda eom, v: newton_euler.coriolis(eom.chain, eom.theta, eom.dtheta),
+    "bias": lambda eom, v: newton_euler.tau(eom.chain, eom.theta, eom.dtheta, ca.SX.zeros(eom.n)),
     "C": lambda eom, v: newton_euler.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
     "link_table": lambda eom, v: crba.link_table(eom.chain, eom.theta),
     "coriolis_matrix_times": lambda eom, v: newton_euler.coriolis_matrix_times(eom.chain, eom.theta, eom.dtheta, v),

@@ -105,6 +105,10 @@ class Compiled:
         """C θ̇ = h - ½ γ."""
         return self._call("coriolis", params, out, theta, dtheta)
 
+    def bias(self, theta, dtheta, params=None, out=None):
+        """h - ½ γ + ∂V/∂θ + friction: τ at θ̈ = 0 (Pinocchio's nonLinearEffects)."""
+        return self._call("bias", params, out, theta, dtheta)
+
     def h(self, theta, dtheta, params=None, out=None):
         """h = İ θ̇."""
         return self._call("h", params, out, theta, dtheta)

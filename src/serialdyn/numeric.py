@@ -15,6 +15,7 @@ TERMS = {
     "gravity": ("theta",),
     "C": ("theta", "dtheta"),
     "coriolis": ("theta", "dtheta"),
+    "bias": ("theta", "dtheta"),
     "friction": ("dtheta",),
     "tau": ("theta", "dtheta", "ddtheta"),
     "T": ("theta", "dtheta"),
