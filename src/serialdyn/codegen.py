@@ -192,19 +192,17 @@ class Unit:
                          work, exported, parts)
 
     def forward_dynamics(self, cname, note):
-        """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from
-        NAME_inverse_dynamics at θ̈ = 0 (some operations on zeros, no code of its own)."""
+        """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias."""
         n = self.eom.n
-        mass, bias, solve = self.export("mass_matrix"), self.export("inverse_dynamics"), self.cholesky()
-        body = [f"double inertia[{n * n}], zero[{n}];", "int k;",
-                f"for (k = 0; k < {n}; ++k) zero[k] = 0.0;",
+        mass, bias, solve = self.export("mass_matrix"), self.export("bias"), self.cholesky()
+        body = [f"double inertia[{n * n}];", "int k;",
                 f"{mass.cname}(theta, params, inertia);",
-                f"{bias.cname}(theta, dtheta, zero, params, ddtheta);",
+                f"{bias.cname}(theta, dtheta, params, ddtheta);",
                 f"for (k = 0; k < {n}; ++k) ddtheta[k] = tau[k] - ddtheta[k];",
                 f"return {solve.cname}(inertia, ddtheta);"]
         operations = mass.operations + bias.operations + solve.operations + n
         args = [f"const double *{x}" for x in ("theta", "dtheta", "tau", "params")] + ["double *ddtheta"]
-        return CFunction(cname, args, body, note, operations, n, n * n + n + max(mass.work, bias.work))
+        return CFunction(cname, args, body, note, operations, n, n * n + max(mass.work, bias.work))
 
     def composite_columns(self, cname, note):
         """I by the composite-rigid-body recursion as C loops over crba.link_table:
