@@ -26,6 +26,7 @@ and optionally ``com``, ``viscous``, ``coulomb``, ``armature`` (the arguments of
 """
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from .chain import Body
@@ -105,6 +106,4 @@ def _only(data, allowed, field):
 
 
 def _with_source(chain, source):
-    from dataclasses import replace
-
     return replace(chain, source=source) if source else chain

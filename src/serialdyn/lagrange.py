@@ -12,6 +12,8 @@ from functools import cached_property
 import casadi as ca
 
 from . import energy
+from .chain import Chain
+from .errors import SerialdynError, describe
 from .kinematics import links
 from .linalg import cholesky_solve
 from .numeric import Evaluator
@@ -187,9 +189,6 @@ def _symbols(name, n):
 
 def derive(chain):
     """The equations of motion of a Chain (terms are built lazily, on first use)."""
-    from .chain import Chain
-    from .errors import SerialdynError, describe
-
     if not isinstance(chain, Chain):
         raise SerialdynError(f"chain: {describe(chain)} is not a serialdyn.Chain; expected sd.planar, sd.dh, sd.load...")
     return EquationsOfMotion(chain)
