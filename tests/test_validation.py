@@ -210,3 +210,15 @@ def test_bad_entry_names():
         entry(eom, "I[1,3]")
     with raises(r"name: 'q1' is not a term or entry"):
         entry(eom, "q1")
+
+
+def test_entry_names_of_a_one_joint_chain():
+    """n = 1: I is still a matrix (I11, I[1,1]) and h a vector (h1), though both are 1x1."""
+    from serialdyn.entries import entry_names, parse
+
+    eom = sd.derive(sd.planar(1))
+    assert parse(eom, "I11") == ("I", 0, 0) and parse(eom, "I[1,1]") == ("I", 0, 0)
+    assert parse(eom, "h1") == ("h", 0, 0)
+    assert entry_names(eom, "I") == ["I[1,1]"] and entry_names(eom, "h") == ["h1"]
+    assert entry_names(eom, "T") == ["T"]
+    assert sd.check(eom, {"I11": "I1 + 1/4 m1 a1^2"}).ok == ["I11"]

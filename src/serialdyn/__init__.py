@@ -5,7 +5,6 @@ Pipeline: description (planar, dh, from_urdf, load) -> Chain -> derive -> Equati
 """
 
 from .chain import Body, Chain
-from .check import CheckReport, check
 from .codegen import generate_c
 from .dh import dh
 from .errors import SerialdynError
@@ -15,6 +14,19 @@ from .planar import planar
 from .urdf import from_urdf
 
 __version__ = "0.1.0"
+
+# sd.check and sd.CheckReport bring SymPy along (0.3 s); they are imported on first use.
+_LAZY = {"check": "checking", "CheckReport": "checking"}
+
+
+def __getattr__(name):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'serialdyn' has no attribute {name!r}")
+    from importlib import import_module
+
+    value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value
+    return value
 
 __all__ = [
     "Body", "Chain", "CheckReport", "EquationsOfMotion", "SerialdynError",

@@ -8,7 +8,7 @@ the energies.
 import re
 
 from .errors import SerialdynError, describe
-from .numeric import TERMS
+from .numeric import MATRICES, SCALARS, TERMS
 
 # People's names for terms, where they differ from the attribute.
 ALIASES = {"dVdtheta": "gravity", "M": "I"}
@@ -25,9 +25,10 @@ def parse(eom, name):
         )
     term = ALIASES.get(match["term"], match["term"])
     rows, cols = eom.expression(term).shape
+    matrix = term in MATRICES
     if match["digits"]:
         digits = match["digits"]
-        if cols == 1:
+        if not matrix:
             index = (int(digits),)
         elif len(digits) == 2:
             index = (int(digits[0]), int(digits[1]))
@@ -39,7 +40,7 @@ def parse(eom, name):
         index = (int(match["i"]),) + ((int(match["j"]),) if match["j"] else ())
     else:
         return term, None, None
-    expected = 1 if cols == 1 else 2
+    expected = 2 if matrix else 1
     if len(index) != expected or not all(1 <= k <= size for k, size in zip(index, (rows, cols))):
         raise SerialdynError(
             f"name: {name!r} is not an entry of {term}, which is {rows}x{cols}; "
@@ -61,8 +62,8 @@ def entry_names(eom, name):
     if row is not None:
         return [name]
     rows, cols = eom.expression(term).shape
-    if rows * cols == 1:
+    if term in SCALARS:
         return [term]
-    if cols == 1:
+    if term not in MATRICES:
         return [f"{term}{i + 1}" for i in range(rows)]
     return [f"{term}[{i + 1},{j + 1}]" for i in range(rows) for j in range(cols)]
