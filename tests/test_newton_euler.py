@@ -1,5 +1,6 @@
-"""The recursive formulations (Newton–Euler, composite rigid bodies) against the Lagrangian
-expressions of the core and against Pinocchio, on random chains (also used by the C tests).
+"""The recursive formulations (Newton–Euler, composite rigid bodies, the Coriolis matrix's
+composites) against the Lagrangian expressions of the core and against Pinocchio, on random
+chains (also used by the C tests).
 """
 
 import dataclasses
@@ -11,7 +12,7 @@ from pin_oracle import Oracle
 from random_chains import random_chain
 
 import serialdyn as sd
-from serialdyn import crba, newton_euler
+from serialdyn import christoffel, crba, newton_euler
 
 SEEDS = range(6)
 
@@ -57,7 +58,7 @@ def test_recursions_match_the_lagrangian_expressions(seed):
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     recursive = [newton_euler.tau(chain, th, dth, ddth), newton_euler.coriolis(chain, th, dth),
                  crba.gravity(chain, th), crba.mass_matrix(chain, th),
-                 newton_euler.coriolis_matrix(chain, th, dth), newton_euler.coriolis_matrix_times(chain, th, dth, ddth)]
+                 christoffel.coriolis_matrix(chain, th, dth), newton_euler.coriolis_matrix_times(chain, th, dth, ddth)]
     lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C, eom.C @ ddth]
     rng = np.random.default_rng(100 + seed)
     for _ in range(5):
@@ -103,7 +104,7 @@ def test_recursions_match_pinocchio(seed):
     eom = sd.derive(chain)
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     ours = [newton_euler.tau(chain, th, dth, ddth), crba.mass_matrix(chain, th), crba.gravity(chain, th),
-            newton_euler.coriolis(chain, th, dth), newton_euler.coriolis_matrix(chain, th, dth)]
+            newton_euler.coriolis(chain, th, dth), christoffel.coriolis_matrix(chain, th, dth)]
     rng = np.random.default_rng(11)
     for _ in range(3):
         q, dq, ddq = state(rng, chain.n)

@@ -7,7 +7,7 @@ long functions cut into static parts. Nothing is allocated, nothing global writt
 symbols start with NAME, the rest is static.
 
 Formulations: "recursive" (the default) takes each term from the cheapest verified algorithm
-(Newton–Euler for τ, h - ½γ and C, composite rigid bodies for I and ∂V/∂θ); "lagrange" from
+(Newton–Euler for τ and h - ½γ, composite rigid bodies for I, ∂V/∂θ and C); "lagrange" from
 the Euler–Lagrange expressions of the core (eom.tau, eom.I, ...). Both solve the forward
 dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops.
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from . import crba, newton_euler
+from . import christoffel, crba, newton_euler
 from .c_statements import CHUNK, TRIG_SOURCE, Statements, wrap
 from .errors import SerialdynError, describe
 from .numeric import TERMS
@@ -64,7 +64,7 @@ RECURSIVE = {
     "gravity": lambda eom, v: crba.gravity(eom.chain, eom.theta),
     "coriolis": lambda eom, v: newton_euler.coriolis(eom.chain, eom.theta, eom.dtheta),
     "bias": lambda eom, v: newton_euler.tau(eom.chain, eom.theta, eom.dtheta, ca.SX.zeros(eom.n)),
-    "C": lambda eom, v: newton_euler.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
+    "C": lambda eom, v: christoffel.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
     "link_table": lambda eom, v: crba.link_table(eom.chain, eom.theta),
     "coriolis_matrix_times": lambda eom, v: newton_euler.coriolis_matrix_times(eom.chain, eom.theta, eom.dtheta, v),
 }

@@ -81,7 +81,7 @@ def composites(chain, placements):
 def mass_matrix(chain, theta):
     """I_kk = S_kᵀ C_k S_k + J_k (armature), I_jk = I_kj = S_jᵀ X_{j→k}ᵀ (C_k S_k) for j < k.
 
-    X_{j→k}ᵀ carries a wrench from frame k to frame j: n' = R n + p × R f, f' = R f.
+    X_{j→k}ᵀ carries a wrench from frame k to frame j, one joint at a time (``carry``).
     """
     placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
     inertia = ca.SX.zeros(chain.n, chain.n)
@@ -89,14 +89,23 @@ def mass_matrix(chain, theta):
         moment, force = composite.wrench(*motion_subspace(chain.joints[k]))
         for j in reversed(range(k + 1)):
             if j < k:
-                rotation, translation = placements[j + 1]
-                force = rotation @ force
-                moment = rotation @ moment + ca.cross(translation, force)
-            spin, slide = motion_subspace(chain.joints[j])
-            inertia[j, k] = ca.dot(spin, moment) + ca.dot(slide, force)
+                moment, force = carry(*placements[j + 1], moment, force)
+            inertia[j, k] = pairing(motion_subspace(chain.joints[j]), moment, force)
             inertia[k, j] = inertia[j, k]
         inertia[k, k] += chain.joints[k].armature
     return inertia
+
+
+def carry(rotation, translation, moment, force):
+    """A wrench from frame i+1 to frame i: n' = R n + p × R f, f' = R f."""
+    force = rotation @ force
+    return rotation @ moment + ca.cross(translation, force), force
+
+
+def pairing(motion, moment, force):
+    """The power of a wrench (n, f) on a twist (spin, slide): spin · n + slide · f."""
+    spin, slide = motion
+    return ca.dot(spin, moment) + ca.dot(slide, force)
 
 
 def gravity(chain, theta):
@@ -110,8 +119,7 @@ def gravity(chain, theta):
     g, torques = chain.gravity, []
     for joint, (rotation, _), composite in zip(chain.joints, placements, composites(chain, placements)):
         g = rotation.T @ g
-        spin, slide = motion_subspace(joint)
-        torques.append(-(ca.dot(spin, ca.cross(composite.moment, g)) + ca.dot(slide, composite.mass * g)))
+        torques.append(-pairing(motion_subspace(joint), ca.cross(composite.moment, g), composite.mass * g))
     return ca.vertcat(*torques)
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .crba import body_composite
+from .crba import body_composite, carry
 from .energy import friction_torque
 from .kinematics import joint_placement, joint_rate
 
@@ -90,9 +90,7 @@ def joint_wrenches(chain, moving):
     out = [None] * chain.n
     for i in reversed(range(chain.n)):
         if i + 1 < chain.n:
-            child = moving[i + 1]
-            force = child.rotation @ force
-            moment = child.rotation @ moment + ca.cross(child.translation, force)
+            moment, force = carry(moving[i + 1].rotation, moving[i + 1].translation, moment, force)
         n_body, f_body = body_wrench(chain.bodies[i], moving[i])
         moment, force = moment + n_body, force + f_body
         out[i] = (moment, force)
@@ -122,15 +120,10 @@ def coriolis(chain, theta, dtheta):
     return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3))
 
 
-def coriolis_matrix(chain, theta, dtheta):
-    """C = ½ ∂(h - ½ γ)/∂θ̇, the Christoffel C.
+def coriolis_matrix_times(chain, theta, dtheta, v):
+    """C v = ½ ∂(h - ½ γ)/∂θ̇ · v: one forward derivative of the recursion, O(n).
 
     (h - ½ γ)_k = Σ_ij Γ_kij θ̇_i θ̇_j with Γ_kij = ½ (∂I_kj/∂θ_i + ∂I_ki/∂θ_j - ∂I_ij/∂θ_k)
-    symmetric in i and j, so ∂(h - ½ γ)_k/∂θ̇_j = 2 Σ_i Γ_kij θ̇_i = 2 C_kj.
+    symmetric in i and j, so ∂(h - ½ γ)_k/∂θ̇_j = 2 Σ_i Γ_kij θ̇_i = 2 C_kj, the Christoffel C.
     """
-    return 0.5 * ca.jacobian(coriolis(chain, theta, dtheta), dtheta)
-
-
-def coriolis_matrix_times(chain, theta, dtheta, v):
-    """C v = ½ ∂(h - ½ γ)/∂θ̇ · v: one forward derivative of the recursion, O(n)."""
     return 0.5 * ca.jtimes(coriolis(chain, theta, dtheta), dtheta, v)
