@@ -2,11 +2,13 @@
 
     python benchmarks/snap_urdf.py
 
-For each arm of example-robot-data, the chain is read twice: with the default (only
-float noise within 1e-12 made exact) and with snap=1e-5 (rpy angles within 1e-5 rad of a
+For each arm of example-robot-data, the chain is read three times: with snap=0 (the file's
+digits; only float noise within 1e-12 made exact), with the default (snap=1e-10: pi/2 written
+to eleven or more digits made exact) and with snap=1e-5 (rpy angles within 1e-5 rad of a
 multiple of pi/2, and axis components within 1e-5 of 0, rounded). Printed: the number of
-instructions of each term's casadi.Function, both ways, and how much the rounding changes
-the model (largest relative change of I and tau over random states).
+instructions of each term's casadi.Function, the three ways, and how much the rounding
+changes the model against the file's digits (largest relative change of I and tau over
+random states).
 """
 
 import importlib.metadata
@@ -48,18 +50,23 @@ def model_change(default, snapped, rng, states=20):
     return worst
 
 
+SNAPS = (("file's digits", 0), ("default", None), ("snap=1e-5", 1e-5))
+
+
 def main():
     rng = np.random.default_rng(0)
-    print("| arm | n | " + " | ".join(f"{t} default → snap" for t in TERMS) + " | total change | model change |")
+    print("| arm | n | " + " | ".join(f"{t}: " + " → ".join(label for label, _ in SNAPS) for t in TERMS)
+          + " | all terms, default / 1e-5 | model change, default / 1e-5 |")
     print("|---|---|" + "---|" * (len(TERMS) + 2))
     for label, path, tip in ARMS:
-        default = sd.derive(sd.from_urdf(ROBOTS / path, tip=tip))
-        snapped = sd.derive(sd.from_urdf(ROBOTS / path, tip=tip, snap=1e-5))
-        before, after = instructions(default), instructions(snapped)
-        cells = [f"{before[t]} → {after[t]}" for t in TERMS]
-        total = sum(after.values()) / sum(before.values()) - 1
-        print(f"| {label} | {default.n} | " + " | ".join(cells)
-              + f" | {total:+.0%} | {model_change(default, snapped, rng):.1e} |")
+        eoms = [sd.derive(sd.from_urdf(ROBOTS / path, tip=tip, snap=snap)) for _, snap in SNAPS]
+        counts = [instructions(eom) for eom in eoms]
+        cells = [" → ".join(str(c[t]) for c in counts) for t in TERMS]
+        totals = [sum(c.values()) / sum(counts[0].values()) - 1 for c in counts[1:]]
+        changes = [model_change(eoms[0], eom, rng) for eom in eoms[1:]]
+        print(f"| {label} | {eoms[0].n} | " + " | ".join(cells)
+              + " | " + " / ".join(f"{x:+.0%}" for x in totals)
+              + " | " + " / ".join(f"{x:.1e}" for x in changes) + " |")
     return 0
 
 

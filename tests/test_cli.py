@@ -60,9 +60,9 @@ def test_bad_input_is_one_line_and_status_2(tmp_path):
 def test_show_a_urdf_with_tip_and_snap():
     from pin_oracle import EXAMPLE_ROBOTS
 
-    kinova = EXAMPLE_ROBOTS / "kinova_description/robots/kinova.urdf"
-    exact = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--raw")
-    snapped = run("show", kinova, "T", "--tip", "j2s6s200_link_6", "--snap", "1e-5", "--raw")
+    xarm = EXAMPLE_ROBOTS / "xarm_description/urdf/xarm7.urdf"
+    exact = run("show", xarm, "T", "--tip", "link5", "--raw")
+    snapped = run("show", xarm, "T", "--tip", "link5", "--snap", "1e-5", "--raw")
     assert exact.returncode == 0 and snapped.returncode == 0, exact.stderr + snapped.stderr
-    # Kinova writes right angles as 1.57079632679: snapping them removes operations.
+    # The xArm writes right angles as 1.5708: snapping them removes operations.
     assert len(snapped.stdout) < len(exact.stdout)

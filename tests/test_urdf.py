@@ -135,9 +135,15 @@ def test_snap_on_a_real_arm_costs_fewer_operations_and_stays_close():
     assert 0 < change < 1e-4 * np.abs(default.mass_matrix(theta)).max()
 
 
-def test_snap_zero_is_the_default(write):
-    path = write(two_link().replace('rpy="0 0 0"', 'rpy="1.5708 0 0"', 1))
-    np.testing.assert_array_equal(rotation(sd.from_urdf(path, snap=0).joints[0]), rotation(sd.from_urdf(path).joints[0]))
+def test_the_default_takes_pi_over_2_to_nine_digits_and_snap_zero_keeps_the_digits(write):
+    """1.57079632679 (4.9e-12 off) is a right angle by default, not with snap=0; 1.570796325
+    (1.8e-9 off) and 1.5708 (3.7e-6 off) stay as written unless snap says otherwise."""
+    path = write(two_link().replace('rpy="0 0 0"', 'rpy="1.57079632679 0 0"', 1))
+    np.testing.assert_array_equal(rotation(sd.from_urdf(path).joints[0]), [[1, 0, 0], [0, 0, -1], [0, 1, 0]])
+    assert np.abs(rotation(sd.from_urdf(path, snap=0).joints[0])[1, 1]) == pytest.approx(4.9e-12, rel=0.05)
+    for angle in ("1.570796325", "1.5708"):
+        path = write(two_link().replace('rpy="0 0 0"', f'rpy="{angle} 0 0"', 1))
+        np.testing.assert_array_equal(rotation(sd.from_urdf(path, snap=0).joints[0]), rotation(sd.from_urdf(path).joints[0]))
 
 
 @pytest.mark.parametrize("snap", [-1e-6, 0.5, "1e-5", True])

@@ -27,6 +27,10 @@ from .symbols import Symbols
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 KINDS = tuple(MOVABLE) + ("fixed",)
 MAX_SNAP = 1e-2
+# The default snap: pi/2 as a URDF writes it to eleven or more digits is pi/2 (the Kinova's
+# 1.57079632679 is 4.9e-12 off); the model moves by ~1e-11. The UR3 gripper's 1.570796325
+# (1.8e-9 off) stays: rounded, it would move that arm's I by 1e-9 relative.
+DIGITS = 1e-10
 
 
 @dataclass(frozen=True)
@@ -80,12 +84,12 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
     """The serial chain from a URDF's root link to ``tip``.
 
     tip: a link name; by default the end of the chain of movable joints, when only one
-    link ends it. Rotation entries within 1e-12 of 0 or ±1 are always made exact (float
-    noise). snap: a tolerance in radians that also rounds <origin rpy> angles near a
-    multiple of pi/2 onto it and unit-axis components near 0 onto 0; 1e-5 rounds
-    rpy="1.5708 0 0" to a right angle, which changes the model slightly. gravity: in the
-    root link's frame. friction: import <dynamics damping friction> as viscous and Coulomb
-    joint friction.
+    link ends it. snap: a tolerance in radians that rounds <origin rpy> angles near a
+    multiple of pi/2 onto it and unit-axis components near 0 onto 0. The default, 1e-10,
+    takes pi/2 written to eleven or more digits (1.57079632679) as pi/2; 0 keeps
+    the file's digits (only float noise within 1e-12 is made exact); 1e-5 also rounds
+    rpy="1.5708 0 0", which changes the model slightly. gravity: in the root link's frame.
+    friction: import <dynamics damping friction> as viscous and Coulomb joint friction.
     """
     tree = read_tree(path, _tolerance(snap))
     tip = default_tip(tree) if tip is None else _known_tip(tree, tip)
@@ -116,9 +120,9 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
 
 
 def _tolerance(snap):
-    """The rounding tolerance for angles and axes: never below EXACT (float noise)."""
+    """The rounding tolerance for angles and axes: DIGITS by default, never below EXACT."""
     if snap is None:
-        return EXACT
+        return DIGITS
     if isinstance(snap, bool) or not isinstance(snap, (int, float)) or not 0 <= snap <= MAX_SNAP:
         raise SerialdynError(
             f"snap: {describe(snap)} is not a tolerance; expected a number of radians from 0 to {MAX_SNAP}, e.g. 1e-5"
