@@ -12,7 +12,7 @@ from pin_oracle import Oracle
 from random_chains import random_chain
 
 import serialdyn as sd
-from serialdyn import christoffel, crba, newton_euler
+from serialdyn import christoffel, crba, newton_euler, spatial
 
 SEEDS = range(6)
 
@@ -114,3 +114,19 @@ def test_recursions_match_pinocchio(seed):
         assert_close(gravity.reshape(-1), oracle.gravity(q), 1e-10)
         assert_close(coriolis.reshape(-1), oracle.coriolis(q, dq), 1e-10)
         assert_close(C, oracle.C(q, dq), 1e-10)
+
+
+@pytest.mark.parametrize("rot", [spatial.rot_x, spatial.rot_y, spatial.rot_z])
+def test_the_double_angle_congruence_is_r_s_r_transposed(rot):
+    """spatial.congruence by double angles, for a symbolic angle and a float-noise right angle,
+    against the products; a signed permutation is left to the products, which cost nothing."""
+    q, entries = ca.SX.sym("q"), ca.SX.sym("s", 6)
+    S = ca.blockcat([[entries[0], entries[3], entries[4]], [entries[3], entries[1], entries[5]],
+                     [entries[4], entries[5], entries[2]]])
+    values = [0.7, np.random.default_rng(0).uniform(-1, 1, 6)]
+    for R in (rot(q), rot(ca.SX(1.5708))):
+        assert spatial.turning_plane(R) is not None
+        got, want = evaluate([q, entries], [spatial.congruence(R, S), R @ S @ R.T], values)
+        assert_close(got, want, 1e-15)
+    assert spatial.turning_plane(rot(ca.SX(np.pi / 2))) is None
+    assert spatial.turning_plane(ca.SX(ca.DM(np.linalg.qr(np.random.default_rng(1).normal(size=(3, 3)))[0]))) is None

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .crba import body_composite, carry, composites, motion_subspace, pairing, symmetric
-from .kinematics import links
-from .spatial import skew
+from .crba import body_composite, carry, composites, motion_subspace, pairing, rotated
+from .kinematics import joint_rotations, links
+from .spatial import skew, symmetric
 
 
 @dataclass(frozen=True)
@@ -61,25 +61,30 @@ def body_coriolis(body, omega, velocity):
     return Coriolis(symmetric(0.5 * (product + product.T)), -0.5 * moment, -force)
 
 
-def to_parent(coriolis, rotation, translation):
+def to_parent(coriolis, rotation, translation, factors):
     """B seen from the parent's frame (X* B X⁻¹), p the child's origin in the parent's frame:
 
         q' = R q,   ν' = R ν + ½ p × q',   G' = R G Rᵀ + ½ (q' pᵀ + p q'ᵀ) - (p · q') 1
+
+    R G Rᵀ one factor of R at a time, as for the composite inertia.
     """
     q = rotation @ coriolis.q
     shift = 0.5 * (q @ translation.T + translation @ q.T) - ca.dot(translation, q) * ca.SX.eye(3)
-    return Coriolis(symmetric(rotation @ coriolis.symmetric @ rotation.T + shift),
+    return Coriolis(rotated(factors, coriolis.symmetric) + symmetric(shift),
                     rotation @ coriolis.nu + 0.5 * ca.cross(translation, q), q)
 
 
-def coriolis_composites(chain, moving):
+def coriolis_composites(chain, theta, moving):
     """B_j^C = B_j + Σ of the composites beyond, each moved into frame j."""
     out = [None] * chain.n
     beyond = None
     for j in reversed(range(chain.n)):
         own = body_coriolis(chain.bodies[j], moving[j].omega, moving[j].velocity)
-        out[j] = own if beyond is None else own + to_parent(beyond, moving[j + 1].rotation, moving[j + 1].translation)
-        beyond = out[j]
+        if beyond is not None:
+            child = moving[j + 1]
+            own = own + to_parent(beyond, child.rotation, child.translation,
+                                  joint_rotations(chain.joints[j + 1], theta[j + 1]))
+        out[j] = beyond = own
     return out
 
 
@@ -96,8 +101,8 @@ def coriolis_matrix(chain, theta, dtheta):
         C_ij = S_iᵀ X*(M_j^C Ṡ_j + B_j^C S_j),   C_ji = Ṡ_iᵀ X*(M_j^C S_j) + S_iᵀ X*(B_j^Cᵀ S_j)
     """
     moving = links(chain, theta, dtheta)
-    inertias = composites(chain, [(link.rotation, link.translation) for link in moving])
-    biases = coriolis_composites(chain, moving)
+    inertias = composites(chain, theta, [(link.rotation, link.translation) for link in moving])
+    biases = coriolis_composites(chain, theta, moving)
     axes = [motion_subspace(joint) for joint in chain.joints]
     rates = [axis_rate(joint, link) for joint, link in zip(chain.joints, moving)]
     C = ca.SX.zeros(chain.n, chain.n)

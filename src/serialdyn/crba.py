@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .kinematics import joint_placement
-from .spatial import skew
+from .kinematics import joint_placement, joint_rotations
+from .spatial import congruence, skew, symmetric
 
 
 @dataclass(frozen=True)
@@ -44,21 +44,24 @@ def body_composite(body):
     return Composite(body.mass, body.mass * body.com, body.inertia + body.mass * (c @ c.T))
 
 
-def to_parent(composite, rotation, translation):
+def to_parent(composite, rotation, translation, factors):
     """The composite seen from the parent's frame, whose origin is at -p from this one's:
 
         h' = R h + m p,   J' = R J Rᵀ + [p]x [R h]xᵀ + [R h]x [p]xᵀ + m [p]x [p]xᵀ
+
+    R J Rᵀ one factor of R at a time (``factors``, see ``spatial.congruence``).
     """
     moment = rotation @ composite.moment
     p, h = skew(translation), skew(moment)
-    inertia = symmetric(rotation @ composite.inertia @ rotation.T
-                        + p @ h.T + h @ p.T + composite.mass * (p @ p.T))
-    return Composite(composite.mass, moment + composite.mass * translation, inertia)
+    return Composite(composite.mass, moment + composite.mass * translation,
+                     rotated(factors, composite.inertia) + symmetric(p @ h.T + h @ p.T + composite.mass * (p @ p.T)))
 
 
-def symmetric(matrix):
-    """The upper triangle mirrored: the same matrix, without computing its lower half twice."""
-    return ca.triu(matrix) + ca.triu(matrix, False).T
+def rotated(factors, matrix):
+    """R S Rᵀ for R = factors[0] @ factors[1] @ ..., innermost factor first."""
+    for factor in reversed(factors):
+        matrix = congruence(factor, matrix)
+    return matrix
 
 
 def motion_subspace(joint):
@@ -67,14 +70,15 @@ def motion_subspace(joint):
     return (joint.axis, zero) if joint.kind == "revolute" else (zero, joint.axis)
 
 
-def composites(chain, placements):
+def composites(chain, theta, placements):
     """C_i = M_i^o + Σ of the composites beyond, each moved into frame i."""
     out = [None] * chain.n
     beyond = None
     for i in reversed(range(chain.n)):
         own = body_composite(chain.bodies[i])
-        out[i] = own if beyond is None else own + to_parent(beyond, *placements[i + 1])
-        beyond = out[i]
+        if beyond is not None:
+            own = own + to_parent(beyond, *placements[i + 1], joint_rotations(chain.joints[i + 1], theta[i + 1]))
+        out[i] = beyond = own
     return out
 
 
@@ -85,7 +89,7 @@ def mass_matrix(chain, theta):
     """
     placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
     inertia = ca.SX.zeros(chain.n, chain.n)
-    for k, composite in enumerate(composites(chain, placements)):
+    for k, composite in enumerate(composites(chain, theta, placements)):
         moment, force = composite.wrench(*motion_subspace(chain.joints[k]))
         for j in reversed(range(k + 1)):
             if j < k:
@@ -117,7 +121,7 @@ def gravity(chain, theta):
     """
     placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
     g, torques = chain.gravity, []
-    for joint, (rotation, _), composite in zip(chain.joints, placements, composites(chain, placements)):
+    for joint, (rotation, _), composite in zip(chain.joints, placements, composites(chain, theta, placements)):
         g = rotation.T @ g
         torques.append(-pairing(motion_subspace(joint), ca.cross(composite.moment, g), composite.mass * g))
     return ca.vertcat(*torques)
@@ -136,7 +140,7 @@ def link_table(chain, theta):
     """
     placements = [joint_placement(joint, theta[i]) for i, joint in enumerate(chain.joints)]
     table = []
-    for joint, (rotation, translation), composite in zip(chain.joints, placements, composites(chain, placements)):
+    for joint, (rotation, translation), composite in zip(chain.joints, placements, composites(chain, theta, placements)):
         spin, slide = motion_subspace(joint)
         table += [ca.vec(rotation), translation, spin, slide, *composite.wrench(spin, slide), joint.armature]
     return ca.vertcat(*table)

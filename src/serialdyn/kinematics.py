@@ -39,8 +39,16 @@ class Link:
 def joint_placement(joint, q):
     """Frame i relative to frame i-1: (R_i, p_i) = placement · motion(q_i)."""
     if joint.kind == "revolute":
-        return joint.rotation @ axis_rotation(joint.axis, q), joint.translation
+        fixed, motion = joint_rotations(joint, q)
+        return fixed @ motion, joint.translation
     return joint.rotation, joint.translation + joint.rotation @ (joint.axis * q)
+
+
+def joint_rotations(joint, q):
+    """R_i as its factors, the fixed placement and then the motion (a revolute joint's only)."""
+    if joint.kind == "revolute":
+        return joint.rotation, axis_rotation(joint.axis, q)
+    return (joint.rotation,)
 
 
 def joint_rate(joint, dq):
