@@ -24,21 +24,18 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .crba import body_composite, carry, composites, motion_subspace, pairing, rotated
-from .kinematics import joint_rotations, links
+from .crba import Additive, body_composite, carry, composites, motion_subspace, pairing, rotated, summed_beyond
+from .kinematics import links
 from .spatial import skew, symmetric
 
 
 @dataclass(frozen=True)
-class Coriolis:
+class Coriolis(Additive):
     """B = [[G + [ν]x, 0], [[q]x, 0]] in one frame: G symmetric, ν and q vectors."""
 
     symmetric: ca.SX
     nu: ca.SX
     q: ca.SX
-
-    def __add__(self, other):
-        return Coriolis(self.symmetric + other.symmetric, self.nu + other.nu, self.q + other.q)
 
     def times(self, spin, slide):
         """B [spin; slide] = (G spin + ν × spin, q × spin): a wrench (moment, force)."""
@@ -76,16 +73,13 @@ def to_parent(coriolis, rotation, translation, factors):
 
 def coriolis_composites(chain, theta, moving):
     """B_j^C = B_j + Σ of the composites beyond, each moved into frame j."""
-    out = [None] * chain.n
-    beyond = None
-    for j in reversed(range(chain.n)):
-        own = body_coriolis(chain.bodies[j], moving[j].omega, moving[j].velocity)
-        if beyond is not None:
-            child = moving[j + 1]
-            own = own + to_parent(beyond, child.rotation, child.translation,
-                                  joint_rotations(chain.joints[j + 1], theta[j + 1]))
-        out[j] = beyond = own
-    return out
+    return summed_beyond(chain, theta, placements(moving),
+                         lambda j: body_coriolis(chain.bodies[j], moving[j].omega, moving[j].velocity), to_parent)
+
+
+def placements(moving):
+    """(R_i, p_i) of each link."""
+    return [(link.rotation, link.translation) for link in moving]
 
 
 def axis_rate(joint, link):
@@ -101,7 +95,7 @@ def coriolis_matrix(chain, theta, dtheta):
         C_ij = S_iᵀ X*(M_j^C Ṡ_j + B_j^C S_j),   C_ji = Ṡ_iᵀ X*(M_j^C S_j) + S_iᵀ X*(B_j^Cᵀ S_j)
     """
     moving = links(chain, theta, dtheta)
-    inertias = composites(chain, theta, [(link.rotation, link.translation) for link in moving])
+    inertias = composites(chain, theta, placements(moving))
     biases = coriolis_composites(chain, theta, moving)
     axes = [motion_subspace(joint) for joint in chain.joints]
     rates = [axis_rate(joint, link) for joint, link in zip(chain.joints, moving)]

@@ -13,7 +13,7 @@ after moving to the parent's frame; then the wrench of composite k's unit motion
 joint by joint towards the base, gives column k of I.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import casadi as ca
 
@@ -21,16 +21,20 @@ from .kinematics import joint_placement, joint_rotations
 from .spatial import congruence, skew, symmetric
 
 
+class Additive:
+    """A dataclass of SX whose sum is the sum field by field: what composites are made of."""
+
+    def __add__(self, other):
+        return type(self)(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
+
+
 @dataclass(frozen=True)
-class Composite:
+class Composite(Additive):
     """Mass m, first moment h = m c and inertia J about the frame origin, in one frame."""
 
     mass: ca.SX
     moment: ca.SX
     inertia: ca.SX
-
-    def __add__(self, other):
-        return Composite(self.mass + other.mass, self.moment + other.moment, self.inertia + other.inertia)
 
     def wrench(self, spin, slide):
         """M^o [spin; slide] = (J spin + h × slide, spin × h + m slide): (moment, force)."""
@@ -72,13 +76,19 @@ def motion_subspace(joint):
 
 def composites(chain, theta, placements):
     """C_i = M_i^o + Σ of the composites beyond, each moved into frame i."""
+    return summed_beyond(chain, theta, placements, lambda i: body_composite(chain.bodies[i]), to_parent)
+
+
+def summed_beyond(chain, theta, placements, own, move):
+    """Tip to base, X_i = own(i) + move(X_{i+1}, R_{i+1}, p_{i+1}, R_{i+1}'s factors): what
+    bodies i…n make together, in frame i."""
     out = [None] * chain.n
     beyond = None
     for i in reversed(range(chain.n)):
-        own = body_composite(chain.bodies[i])
+        here = own(i)
         if beyond is not None:
-            own = own + to_parent(beyond, *placements[i + 1], joint_rotations(chain.joints[i + 1], theta[i + 1]))
-        out[i] = beyond = own
+            here = here + move(beyond, *placements[i + 1], joint_rotations(chain.joints[i + 1], theta[i + 1]))
+        out[i] = beyond = here
     return out
 
 
