@@ -7,6 +7,7 @@ Every robot is generated and compiled once per session, all into one shared obje
 
 import ctypes
 import datetime
+import platform
 import re
 import subprocess
 import sys
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cbuild import LIBM, SANITIZE, Library, compile_c, driver, run_driver, symbols
+from cbuild import CC, LIBM, SANITIZE, Library, compile_c, driver, run_driver, symbols
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states
 from random_chains import random_chain
 from test_newton_euler import assert_close, chain_for
@@ -184,6 +185,21 @@ def test_two_robots_link_into_one_c_and_one_cxx_program(build, tmp_path):
                           f"-I{directory}", "-o", str(tmp_path / "two++"), str(main), "-x", "none",
                           *map(str, objects), "-lm"], capture_output=True, text=True)
     assert cxx.returncode == 0, cxx.stderr
+
+
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="AVX is x86's")
+def test_with_avx_i_and_c_ask_gcc_for_scalar_code_and_still_compile_strictly(build, tmp_path):
+    """SD_SCALAR: GCC's SLP vectorizer off for I and C (and the parts of a long C) under AVX only."""
+    directory, _, _ = build
+    source = directory / "xarm.c"
+    expanded = {flag: subprocess.run([CC, "-E", *flag.split(), str(source)], capture_output=True, text=True,
+                                     check=True).stdout for flag in ("-O2", "-O3 -mavx2 -mfma")}
+    assert 'optimize("no-tree-slp-vectorize")' not in expanded["-O2"]
+    marked = re.findall(r'optimize\("no-tree-slp-vectorize"\)\)\)\s*(?:static void|int) (\w+)\(', expanded["-O3 -mavx2 -mfma"])
+    assert "xarm_mass_matrix" in marked and "xarm_coriolis_matrix" in marked
+    assert any(name.startswith("xarm_coriolis_matrix_part") for name in marked)
+    assert not {"xarm_inverse_dynamics", "xarm_bias", "xarm_gravity"} & set(marked)
+    compile_c([source], tmp_path / "xarm.o", ["-O3", "-mavx2", "-mfma", "-c"], link=False)
 
 
 @pytest.mark.parametrize("name", ["panda", "panda_loops", "planar", "random"])

@@ -66,9 +66,10 @@ class Statements:
         """The whole function in one body: its locals, then the statements."""
         return self._part(self.statements, {}, set(), set())
 
-    def chunked(self, cname, args):
+    def chunked(self, cname, args, attribute=""):
         """(the static parts, the body that calls them, doubles of work): the body computes
-        the joints' cos and sin into w once, then runs the parts on w in turn."""
+        the joints' cos and sin into w once, then runs the parts on w in turn. ``attribute``:
+        a line to put before each part."""
         _, used, _ = self._gather(self.statements)
         table = {local: self.size + k for k, local in enumerate(x for x in used if x[:2] in ("c_", "s_"))}
         count = -(-len(self.statements) // CHUNK)
@@ -84,7 +85,7 @@ class Statements:
         for k, (chunk, live_out) in enumerate(zip(chunks, reversed(ends))):
             part = f"{cname}_part{k}"
             lines = self._part(chunk, table, self._live_in(chunk), live_out)
-            parts.append(wrap(f"static void {part}(", args + ["double *w"], ")") + "\n{\n"
+            parts.append(attribute + wrap(f"static void {part}(", args + ["double *w"], ")") + "\n{\n"
                          + "".join(f"    {line}\n" for line in lines) + "}\n\n")
             body.append(f"{part}({', '.join(names + ['w'])});")
         return "".join(parts), body, self.size + len(table)
@@ -198,6 +199,17 @@ def wrap(opening, args, closing):
 # with bit masks, so the same instructions run for every angle. Inlined, GCC shares the
 # reduction between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1
 # near the zeros of sin at large angles (tests/test_c_trig.py).
+# Marks the functions that GCC's SLP vectorizer slows down when AVX is on: it packs the
+# straight-line I and C into vectors, and they ran 15-30 % slower than as scalars at
+# -O3 -march=native (docs/performance.md); without AVX it made no difference.
+SCALAR_SOURCE = r"""/* GCC with AVX: I and C run faster as scalar code (see serialdyn's c_statements.py). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVX__)
+#define SD_SCALAR __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define SD_SCALAR
+#endif
+"""
+
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 typedef union { double d; uint64_t u; } sd_bits;
 

@@ -26,12 +26,13 @@ from pathlib import Path
 import casadi as ca
 
 from . import christoffel, crba, newton_euler
-from .c_statements import CHUNK, TRIG_SOURCE, Statements, wrap
+from .c_statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 from .errors import SerialdynError, describe
 from .numeric import TERMS
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
+SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 
 # C name suffix -> (term, output argument, what the output holds)
 FUNCTIONS = {
@@ -110,7 +111,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     header.write_text(header_text(unit, stamp))
     source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                      + TRIG_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
+                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
     return [str(header), str(source)]
 
 
@@ -127,13 +128,14 @@ class CFunction:
     work: int = 0
     exported: bool = True
     parts: str = ""     # the static functions it calls, emitted before it
+    attribute: str = ""     # a line before the definition
 
     def prototype(self):
         return wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
 
     def text(self):
-        return (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.prototype()
-                + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
+        return (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
+                + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
 
 
 class Unit:
@@ -169,7 +171,8 @@ class Unit:
         if self.loops and suffix in ("mass_matrix", "coriolis_matrix"):
             helper = self.helper("inertia_times" if term == "I" else "coriolis_matrix_times")
             return self.add(columns(cname, inputs, output, note, helper, self.eom.n))
-        return self.add(self.straight(cname, inputs, output, self.expression(term), note))
+        scalar = "SD_SCALAR\n" if suffix in SCALAR else ""
+        return self.add(self.straight(cname, inputs, output, self.expression(term), note, attribute=scalar))
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
@@ -179,17 +182,17 @@ class Unit:
             self.add(self.straight(cname, inputs + ("params",), "out", self.expression(term), note, False))
         return self.functions[cname]
 
-    def straight(self, cname, inputs, output, expression, note, exported=True):
+    def straight(self, cname, inputs, output, expression, note, exported=True, attribute=""):
         """Straight-line C of one SX expression: one statement per operation."""
         function = ca.Function(cname, [self.symbols[x] for x in inputs], [ca.densify(expression)])
         code = Statements(function, inputs, output, self.joints, self.eom.param_names)
         args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
         if len(code.statements) <= CHUNK:
             return CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations,
-                             expression.numel(), exported=exported)
-        parts, body, work = code.chunked(cname, args)
+                             expression.numel(), exported=exported, attribute=attribute)
+        parts, body, work = code.chunked(cname, args, attribute)
         return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(),
-                         work, exported, parts)
+                         work, exported, parts, attribute)
 
     def forward_dynamics(self, cname, note):
         """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias."""
