@@ -59,6 +59,7 @@ def robots():
         Robot("xarm", sd.from_urdf(XARM)),
         Robot("planar", sd.planar(3), planar),
         Robot("random", chain_for(2)),   # prismatic joints, a -z axis, friction and armature
+        Robot("random_loops", chain_for(2), loops=True),
         Robot("random_lagrange_loops", chain_for(2), formulation="lagrange", loops=True),
         # one joint, no gravity: functions of nothing but constants, loops of one column
         Robot("wheel", sd.planar(lengths=[1.0], masses=[2.0], inertias=[0.1], gravity=0.0), loops=True, batch=True),
@@ -86,7 +87,7 @@ def states(robot, count=3, seed=0):
 
 
 @pytest.mark.parametrize("name", ["panda", "panda_lagrange", "panda_loops", "xarm", "planar", "random",
-                                  "random_lagrange_loops", "wheel"])
+                                  "random_loops", "random_lagrange_loops", "wheel"])
 def test_every_function_matches_the_lagrangian_terms(build, name):
     """The C of each formulation against the core's Euler-Lagrange expressions (CasADi)."""
     _, table, libraries = build

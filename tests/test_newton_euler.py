@@ -58,8 +58,8 @@ def test_recursions_match_the_lagrangian_expressions(seed):
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     recursive = [newton_euler.tau(chain, th, dth, ddth), newton_euler.coriolis(chain, th, dth),
                  crba.gravity(chain, th), crba.mass_matrix(chain, th),
-                 christoffel.coriolis_matrix(chain, th, dth), newton_euler.coriolis_matrix_times(chain, th, dth, ddth)]
-    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C, eom.C @ ddth]
+                 christoffel.coriolis_matrix(chain, th, dth)]
+    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C]
     rng = np.random.default_rng(100 + seed)
     for _ in range(5):
         values = state(rng, chain.n)

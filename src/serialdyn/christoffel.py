@@ -94,18 +94,9 @@ def coriolis_matrix(chain, theta, dtheta):
         C_jj = S_jᵀ (M_j^C Ṡ_j + B_j^C S_j), then towards the base, for i < j,
         C_ij = S_iᵀ X*(M_j^C Ṡ_j + B_j^C S_j),   C_ji = Ṡ_iᵀ X*(M_j^C S_j) + S_iᵀ X*(B_j^Cᵀ S_j)
     """
-    moving = links(chain, theta, dtheta)
-    inertias = composites(chain, theta, placements(moving))
-    biases = coriolis_composites(chain, theta, moving)
-    axes = [motion_subspace(joint) for joint in chain.joints]
-    rates = [axis_rate(joint, link) for joint, link in zip(chain.joints, moving)]
+    moving, axes, rates, wrenches = composite_wrenches(chain, theta, dtheta)
     C = ca.SX.zeros(chain.n, chain.n)
-    for j in range(chain.n):
-        moment, force = inertias[j].wrench(*rates[j])
-        extra_moment, extra_force = biases[j].times(*axes[j])
-        moment, force = moment + extra_moment, force + extra_force
-        inertia_moment, inertia_force = inertias[j].wrench(*axes[j])
-        transposed = biases[j].transpose_times(*axes[j])
+    for j, (moment, force, inertia_moment, inertia_force, transposed) in enumerate(wrenches):
         C[j, j] = pairing(axes[j], moment, force)
         for i in reversed(range(j)):
             rotation, translation = moving[i + 1].rotation, moving[i + 1].translation
@@ -116,3 +107,39 @@ def coriolis_matrix(chain, theta, dtheta):
             C[j, i] = pairing(rates[i], inertia_moment, inertia_force) + ca.dot(axes[i][0], transposed)
     return C
 
+
+def composite_wrenches(chain, theta, dtheta):
+    """(links, S_j, Ṡ_j, and per joint j the three wrenches C needs in frame j):
+
+        M_j^C Ṡ_j + B_j^C S_j (moment, force),  M_j^C S_j (moment, force),  B_j^Cᵀ S_j (moment)
+    """
+    moving = links(chain, theta, dtheta)
+    inertias = composites(chain, theta, placements(moving))
+    biases = coriolis_composites(chain, theta, moving)
+    axes = [motion_subspace(joint) for joint in chain.joints]
+    rates = [axis_rate(joint, link) for joint, link in zip(chain.joints, moving)]
+    wrenches = []
+    for inertia, bias, axis, rate in zip(inertias, biases, axes, rates):
+        moment, force = inertia.wrench(*rate)
+        extra_moment, extra_force = bias.times(*axis)
+        wrenches.append((moment + extra_moment, force + extra_force, *inertia.wrench(*axis),
+                         bias.transpose_times(*axis)))
+    return moving, axes, rates, wrenches
+
+
+LINK_TABLE = 39   # numbers per link in link_table
+
+
+def link_table(chain, theta, dtheta):
+    """Per link j the 39 numbers a loop needs to form C, O(n) in all:
+
+        R_j (9, column-major) and p_j (3): frame j in frame j-1;  S_j and Ṡ_j (6 each);
+        M_j^C Ṡ_j + B_j^C S_j and M_j^C S_j (6 each);  B_j^Cᵀ S_j (its moment, 3).
+
+    Then C as in ``coriolis_matrix``, the wrenches carried joint by joint.
+    """
+    moving, axes, rates, wrenches = composite_wrenches(chain, theta, dtheta)
+    table = []
+    for link, axis, rate, wrench in zip(moving, axes, rates, wrenches):
+        table += [ca.vec(link.rotation), link.translation, *axis, *rate, *wrench]
+    return ca.vertcat(*table)

@@ -12,9 +12,10 @@ the Euler–Lagrange expressions of the core (eom.tau, eom.I, ...). Both solve t
 dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops.
 
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
-they become C loops over O(n) straight-line code: I by the composite-rigid-body recursion over
-a table of link data (``crba.link_table``), C column by column from C v at unit vectors v (and
-I likewise from I v in the "lagrange" formulation). The ABI is described in docs/c-code.md.
+they become C loops over O(n) straight-line code: I and C by their composite-body recursions
+over tables of link data (``crba.link_table``, ``christoffel.link_table``); in the "lagrange"
+formulation, column by column from I v and C v at unit vectors v. The ABI is described in
+docs/c-code.md.
 """
 
 import datetime
@@ -56,6 +57,7 @@ FUNCTIONS = {
 # Terms that only the generated code needs: their inputs and what they are.
 HELPERS = {
     "link_table": (("theta",), f"per link the {crba.LINK_TABLE} numbers of crba.link_table"),
+    "coriolis_table": (("theta", "dtheta"), f"per link the {christoffel.LINK_TABLE} numbers of christoffel.link_table"),
     "inertia_times": (("theta", "v"), "I(theta) v"),
     "coriolis_matrix_times": (("theta", "dtheta", "v"), "C(theta, dtheta) v"),
 }
@@ -67,7 +69,7 @@ RECURSIVE = {
     "bias": lambda eom, v: newton_euler.tau(eom.chain, eom.theta, eom.dtheta, ca.SX.zeros(eom.n)),
     "C": lambda eom, v: christoffel.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
     "link_table": lambda eom, v: crba.link_table(eom.chain, eom.theta),
-    "coriolis_matrix_times": lambda eom, v: newton_euler.coriolis_matrix_times(eom.chain, eom.theta, eom.dtheta, v),
+    "coriolis_table": lambda eom, v: christoffel.link_table(eom.chain, eom.theta, eom.dtheta),
 }
 LAGRANGE = {
     "inertia_times": lambda eom, v: ca.jtimes(eom.p, eom.dtheta, v),   # ∂(I θ̇)/∂θ̇ v
@@ -168,6 +170,8 @@ class Unit:
             return self.add(self.forward_dynamics(cname, note))
         if self.loops and suffix == "mass_matrix" and self.formulation == "recursive":
             return self.add(self.composite_columns(cname, note))
+        if self.loops and suffix == "coriolis_matrix" and self.formulation == "recursive":
+            return self.add(self.coriolis_columns(cname, note))
         if self.loops and suffix in ("mass_matrix", "coriolis_matrix"):
             helper = self.helper("inertia_times" if term == "I" else "coriolis_matrix_times")
             return self.add(columns(cname, inputs, output, note, helper, self.eom.n))
@@ -210,34 +214,83 @@ class Unit:
     def composite_columns(self, cname, note):
         """I by the composite-rigid-body recursion as C loops over crba.link_table:
 
-            I_kk = S_k . F + J_k,  then for j = k-1 ... 0:  f <- R_{j+1} f,
-            n <- R_{j+1} n + p_{j+1} x f,  I_jk = I_kj = S_j . (n, f),  F = (n, f) = C_k S_k
+            I_kk = S_k . F + J_k,  then for j = k-1 ... 0:  (n, f) <- X*_{j+1} (n, f),
+            I_jk = I_kj = S_j . (n, f),  F = (n, f) = C_k S_k
         """
         n, size = self.eom.n, crba.LINK_TABLE
-        table = self.helper("link_table")
-        body = [f"double t[{n * size}], f[3], m[3], g[3];", "int j, k, r;",
+        table, carry = self.helper("link_table"), self.carry()
+        body = [f"double t[{n * size}], m[3], f[3];", "int j, k, r;",
                 f"{table.cname}(theta, params, t);",
                 f"for (k = 0; k < {n}; ++k) {{",
                 f"    const double *link = t + {size} * k;",
                 "    for (r = 0; r < 3; ++r) { m[r] = link[18 + r]; f[r] = link[21 + r]; }",
-                f"    I[k * {n} + k] = link[12] * m[0] + link[13] * m[1] + link[14] * m[2]"
-                " + link[15] * f[0] + link[16] * f[1] + link[17] * f[2] + link[24];",
+                f"    I[k * {n} + k] = {power('link', 12, 'm', 'f')} + link[24];",
                 "    for (j = k - 1; j >= 0; --j) {",
-                f"        const double *child = t + {size} * (j + 1), *joint = t + {size} * j;",
-                "        for (r = 0; r < 3; ++r) g[r] = child[r] * f[0] + child[3 + r] * f[1] + child[6 + r] * f[2];",
-                "        for (r = 0; r < 3; ++r) f[r] = child[r] * m[0] + child[3 + r] * m[1] + child[6 + r] * m[2];",
-                "        m[0] = f[0] + child[10] * g[2] - child[11] * g[1];",
-                "        m[1] = f[1] + child[11] * g[0] - child[9] * g[2];",
-                "        m[2] = f[2] + child[9] * g[1] - child[10] * g[0];",
-                "        for (r = 0; r < 3; ++r) f[r] = g[r];",
-                "        I[k * %d + j] = joint[12] * m[0] + joint[13] * m[1] + joint[14] * m[2]"
-                " + joint[15] * f[0] + joint[16] * f[1] + joint[17] * f[2];" % n,
+                f"        const double *joint = t + {size} * j;",
+                f"        {carry.cname}(joint + {size}, m, f);",
+                f"        I[k * {n} + j] = {power('joint', 12, 'm', 'f')};",
                 f"        I[j * {n} + k] = I[k * {n} + j];",
                 "    }", "}", "return 0;"]
         operations = table.operations + 12 * n + 53 * n * (n - 1) // 2
         args = ["const double *theta", "const double *params", "double *I"]
         return CFunction(cname, args, body, f"{note}; composite rigid bodies in loops", operations, n * n,
-                         n * size + 9 + table.work)
+                         n * size + 6 + table.work)
+
+    def coriolis_columns(self, cname, note):
+        """C by composite bodies as C loops over christoffel.link_table (see its docstring):
+
+            C_jj = S_j . W1, then for i = j-1 ... 0, each wrench carried by X*_{i+1}:
+            C_ij = S_i . W1,  C_ji = Ṡ_i . W2 + S_i . W3
+        """
+        n, size = self.eom.n, christoffel.LINK_TABLE
+        table, carry, rotate = self.helper("coriolis_table"), self.carry(), self.rotate()
+        body = [f"double t[{n * size}], m1[3], f1[3], m2[3], f2[3], m3[3];",
+                "int i, j, r;",
+                f"{table.cname}(theta, dtheta, params, t);",
+                f"for (j = 0; j < {n}; ++j) {{",
+                f"    const double *link = t + {size} * j;",
+                "    for (r = 0; r < 3; ++r) {",
+                "        m1[r] = link[24 + r]; f1[r] = link[27 + r];",
+                "        m2[r] = link[30 + r]; f2[r] = link[33 + r]; m3[r] = link[36 + r];",
+                "    }",
+                f"    C[j * {n} + j] = {power('link', 12, 'm1', 'f1')};",
+                "    for (i = j - 1; i >= 0; --i) {",
+                f"        const double *child = t + {size} * (i + 1), *joint = t + {size} * i;",
+                f"        {carry.cname}(child, m1, f1);",
+                f"        {carry.cname}(child, m2, f2);",
+                f"        {rotate.cname}(child, m3);",
+                f"        C[j * {n} + i] = {power('joint', 12, 'm1', 'f1')};",
+                f"        C[i * {n} + j] = {power('joint', 18, 'm2', 'f2')} + {power('joint', 12, 'm3')};",
+                "    }", "}", "return 0;"]
+        operations = table.operations + 11 * n + 126 * n * (n - 1) // 2
+        args = ["const double *theta", "const double *dtheta", "const double *params", "double *C"]
+        return CFunction(cname, args, body, f"{note}; composite bodies in loops", operations, n * n,
+                         n * size + 18 + table.work)
+
+    def rotate(self):
+        """v <- R v, R column-major at the start of a link table's row."""
+        cname = f"{self.name}_rotate"
+        if cname not in self.functions:
+            body = ["const double x = v[0], y = v[1], z = v[2];", "int r;",
+                    "for (r = 0; r < 3; ++r) v[r] = link[r] * x + link[3 + r] * y + link[6 + r] * z;",
+                    "return 0;"]
+            self.add(CFunction(cname, ["const double *link", "double *v"], body,
+                               "v <- R v (link: R column-major, then p)", 15, 3, exported=False))
+        return self.functions[cname]
+
+    def carry(self):
+        """A wrench (m, f) from frame k to frame k-1: f <- R f, m <- R m + p x f."""
+        cname = f"{self.name}_carry"
+        if cname not in self.functions:
+            rotate = self.rotate().cname
+            body = [f"{rotate}(link, f);", f"{rotate}(link, m);",
+                    "m[0] += link[10] * f[2] - link[11] * f[1];",
+                    "m[1] += link[11] * f[0] - link[9] * f[2];",
+                    "m[2] += link[9] * f[1] - link[10] * f[0];", "return 0;"]
+            self.add(CFunction(cname, ["const double *link", "double *m", "double *f"], body,
+                               "(m, f) <- (R m + p x R f, R f) (link: R column-major, then p)", 42, 6,
+                               exported=False))
+        return self.functions[cname]
 
     def cholesky(self):
         """x <- A⁻¹ x by A = L Lᵀ, L over A's lower triangle: n³/3 + 2n² operations."""
@@ -269,6 +322,13 @@ class Unit:
             self.add(CFunction(cname, ["double *A", "double *x"], body, note,
                                n ** 3 // 3 + 2 * n * n, n, exported=False))
         return self.functions[cname]
+
+
+def power(link, at, moment, force=None):
+    """C for the twist link[at..at+5] on the wrench (moment, force): its spin . moment + slide
+    . force (without force, the first part only)."""
+    return " + ".join([f"{link}[{at + r}] * {moment}[{r}]" for r in range(3)]
+                      + [f"{link}[{at + 3 + r}] * {force}[{r}]" for r in range(3) if force])
 
 
 def columns(cname, inputs, output, note, helper, n):
