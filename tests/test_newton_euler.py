@@ -58,8 +58,8 @@ def test_recursions_match_the_lagrangian_expressions(seed):
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     recursive = [newton_euler.tau(chain, th, dth, ddth), newton_euler.coriolis(chain, th, dth),
                  crba.gravity(chain, th), crba.mass_matrix(chain, th),
-                 christoffel.coriolis_matrix(chain, th, dth)]
-    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C]
+                 christoffel.coriolis_matrix(chain, th, dth), newton_euler.coriolis_matrix(chain, th, dth)]
+    lagrangian = [eom.tau, eom.coriolis, eom.gravity, eom.I, eom.C, eom.C]
     rng = np.random.default_rng(100 + seed)
     for _ in range(5):
         values = state(rng, chain.n)
@@ -104,11 +104,13 @@ def test_recursions_match_pinocchio(seed):
     eom = sd.derive(chain)
     th, dth, ddth = eom.theta, eom.dtheta, eom.ddtheta
     ours = [newton_euler.tau(chain, th, dth, ddth), crba.mass_matrix(chain, th), crba.gravity(chain, th),
-            newton_euler.coriolis(chain, th, dth), christoffel.coriolis_matrix(chain, th, dth)]
+            newton_euler.coriolis(chain, th, dth), christoffel.coriolis_matrix(chain, th, dth),
+            newton_euler.coriolis_matrix(chain, th, dth)]
     rng = np.random.default_rng(11)
     for _ in range(3):
         q, dq, ddq = state(rng, chain.n)
-        tau, inertia, gravity, coriolis, C = evaluate([th, dth, ddth], ours, [q, dq, ddq])
+        tau, inertia, gravity, coriolis, C, C_by_jacobian = evaluate([th, dth, ddth], ours, [q, dq, ddq])
+        assert_close(C_by_jacobian, oracle.C(q, dq), 1e-10)
         assert_close(tau.reshape(-1), oracle.inverse_dynamics(q, dq, ddq), 1e-10)
         assert_close(inertia, oracle.mass_matrix(q), 1e-10)
         assert_close(gravity.reshape(-1), oracle.gravity(q), 1e-10)

@@ -67,7 +67,8 @@ RECURSIVE = {
     "gravity": lambda eom, v: crba.gravity(eom.chain, eom.theta),
     "coriolis": lambda eom, v: newton_euler.coriolis(eom.chain, eom.theta, eom.dtheta),
     "bias": lambda eom, v: newton_euler.tau(eom.chain, eom.theta, eom.dtheta, ca.SX.zeros(eom.n)),
-    "C": lambda eom, v: christoffel.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
+    "C": lambda eom, v: smallest(eom, christoffel.coriolis_matrix(eom.chain, eom.theta, eom.dtheta),
+                                 newton_euler.coriolis_matrix(eom.chain, eom.theta, eom.dtheta)),
     "link_table": lambda eom, v: crba.link_table(eom.chain, eom.theta),
     "coriolis_table": lambda eom, v: christoffel.link_table(eom.chain, eom.theta, eom.dtheta),
 }
@@ -75,6 +76,16 @@ LAGRANGE = {
     "inertia_times": lambda eom, v: ca.jtimes(eom.p, eom.dtheta, v),   # ∂(I θ̇)/∂θ̇ v
     "coriolis_matrix_times": lambda eom, v: 0.5 * ca.jtimes(eom.coriolis, eom.dtheta, v),
 }
+
+
+def smallest(eom, *expressions):
+    """The expression of the fewest CasADi instructions. For C the two algorithms trade places:
+    composite bodies win on coordinate-axis joints (real arms: 35-45 % fewer), the Jacobian
+    of h - ½γ on short chains with general axes (a random 4-joint chain: 861 against 1251)."""
+    inputs = [eom.theta, eom.dtheta, eom.params]
+    return min(expressions, key=lambda e: ca.Function("size", inputs, [e]).n_instructions())
+
+
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -85,7 +96,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...), all by default; those a function
     calls come along. batch: also emit NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
-    shared. loops: I and C column by column (default: from LOOPS_FROM joints on).
+    shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
     """
     from .lagrange import EquationsOfMotion
 

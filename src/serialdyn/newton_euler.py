@@ -118,3 +118,12 @@ def tau(chain, theta, dtheta, ddtheta):
 def coriolis(chain, theta, dtheta):
     """h - ½ γ = C θ̇: the torques of motion at θ̈ = 0 without gravity."""
     return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3))
+
+
+def coriolis_matrix(chain, theta, dtheta):
+    """C = ½ ∂(h - ½ γ)/∂θ̇, the Christoffel C.
+
+    (h - ½ γ)_k = Σ_ij Γ_kij θ̇_i θ̇_j with Γ_kij = ½ (∂I_kj/∂θ_i + ∂I_ki/∂θ_j - ∂I_ij/∂θ_k)
+    symmetric in i and j, so ∂(h - ½ γ)_k/∂θ̇_j = 2 Σ_i Γ_kij θ̇_i = 2 C_kj.
+    """
+    return 0.5 * ca.jacobian(coriolis(chain, theta, dtheta), dtheta)
