@@ -199,17 +199,6 @@ def wrap(opening, args, closing):
 # with bit masks, so the same instructions run for every angle. Inlined, GCC shares the
 # reduction between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1
 # near the zeros of sin at large angles (tests/test_c_trig.py).
-# Marks the functions that GCC's SLP vectorizer slows down when AVX is on: it packs the
-# straight-line I and C into vectors, and they ran 15-30 % slower than as scalars at
-# -O3 -march=native (docs/performance.md); without AVX it made no difference.
-SCALAR_SOURCE = r"""/* GCC with AVX: I and C run faster as scalar code (see serialdyn's c_statements.py). */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__AVX__)
-#define SD_SCALAR __attribute__((optimize("no-tree-slp-vectorize")))
-#else
-#define SD_SCALAR
-#endif
-"""
-
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 typedef union { double d; uint64_t u; } sd_bits;
 
@@ -250,4 +239,15 @@ static inline void sd_sincos(double x, double *s, double *c)
 
 static inline double sd_sin(double x) { double s, c; sd_sincos(x, &s, &c); return s; }
 static inline double sd_cos(double x) { double s, c; sd_sincos(x, &s, &c); return c; }
+"""
+
+# Marks the functions that GCC's SLP vectorizer slows down when AVX is on: it packs the
+# straight-line I and C into vectors, and they ran 15-30 % slower than as scalars at
+# -O3 -march=native (docs/performance.md); without AVX it made no difference.
+SCALAR_SOURCE = r"""/* GCC with AVX: I and C run faster as scalar code (see serialdyn's c_statements.py). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__AVX__)
+#define SD_SCALAR __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define SD_SCALAR
+#endif
 """

@@ -72,10 +72,10 @@ def turning_plane(rotation):
     R e_i = c e_i + s e_j, and c and s are not the 0 and ±1 of a right angle; else None."""
     for k in range(3):
         i, j = (k + 1) % 3, (k + 2) % 3
-        entry = lambda a, b: rotation[a, b]   # noqa: E731
-        if not entry(k, k).is_one() or not all(entry(*ab).is_zero() for ab in ((k, i), (k, j), (i, k), (j, k))):
+        keeps_k = rotation[k, k].is_one() and all(rotation[a, b].is_zero() for a, b in ((k, i), (k, j), (i, k), (j, k)))
+        if not keeps_k:
             continue
-        c, s = entry(i, i), entry(j, i)
+        c, s = rotation[i, i], rotation[j, i]
         if c.is_constant() and s.is_constant() and (c.is_zero() or s.is_zero()):
             return None
         return i, j, c, s
