@@ -219,7 +219,7 @@ ERRORS = [
     (two_link(b=inertial(xyz="0 0")), {}, r"link 'b' <inertial> <origin xyz>: '0 0' is not 3 finite numbers separated by spaces"),
     (two_link().replace('rpy="0 0 0"', 'rpy="0 0 nan"', 1), {}, "joint 'ja' <origin rpy>"),
     (two_link(b=inertial(mass=-1)), {}, "link 'b' <inertial> <mass>: -1.0 is negative"),
-    (two_link(b=body_with(ixx="0.01", iyy="0.01", izz="1")), {}, "link 'b'.*triangle inequality"),
+    (two_link(b=body_with(ixx="0.01", iyy="0.01", izz="1")), {"strict": True}, "link 'b'.*triangle inequality"),
     (two_link(link("f"), joint("jf", "base", "f", kind="floating")), {"tip": "b"}, "joint 'jf': type 'floating'"),
     (two_link().replace('type="revolute"', 'type="planar"', 1), {}, "joint 'ja': type 'planar'"),
     (two_link().replace('type="revolute"', 'type="ball"', 1), {}, "joint 'ja': type 'ball'"),

@@ -21,8 +21,7 @@ def test_error_is_a_value_error():
 
 
 @pytest.mark.parametrize("mass, message", [
-    (-1.0, r"bodies\[0\]\.mass: -1\.0 is not a mass; expected a positive number"),
-    (0.0, r"bodies\[0\]\.mass: 0\.0 is not a mass"),
+    (-1.0, r"bodies\[0\]\.mass: -1\.0 is not a mass; expected a number >= 0"),
     (float("nan"), r"bodies\[0\]\.mass: nan is not finite"),
     (float("inf"), r"bodies\[0\]\.mass: inf is not finite"),
     ([1.0], r"bodies\[0\]\.mass: \[1\.0\] is not a parameter; expected a number, a name or a casadi\.SX"),
@@ -36,13 +35,30 @@ def test_bad_masses(mass, message):
 @pytest.mark.parametrize("inertia, message", [
     ([[1, 0.5, 0], [0, 1, 0], [0, 0, 1]], r"bodies\[0\]\.inertia: entries \[0\]\[1\] = 0\.5 and \[1\]\[0\] = 0 differ; expected a symmetric"),
     ([1, 1, -1, 0, 0, 0], r"bodies\[0\]\.inertia: principal moments .* include a negative one"),
-    ([1, 1, 3, 0, 0, 0], r"bodies\[0\]\.inertia: principal moments .* violate the triangle inequality"),
     ([1, 2], r"bodies\[0\]\.inertia: \[1, 2\] is not a 3x3 matrix; expected 3 rows of 3 or the six entries"),
     ([[1, 0], [0, 1], [0, 0]], r"bodies\[0\]\.inertia\[0\]: \[1, 0\] has 2 entries; expected 3"),
 ])
 def test_bad_inertias(inertia, message):
     with raises(message):
         sd.dh([ROW], bodies=[sd.Body(1.0, [0, 0, 0], inertia)])
+
+
+def test_massless_bodies_load_with_or_without_rotational_inertia():
+    # A motor rotor lumped into a link (roboticstoolbox's PUMA 560 link 1) is m = 0, I != 0.
+    chain = sd.dh([ROW, ROW], bodies=[sd.Body(0.0, [0, 0, 0], [0, 0, 0, 0, 0, 0]), BODY])
+    assert float(chain.bodies[0].mass) == 0.0
+    with pytest.warns(sd.PhysicalConsistencyWarning, match=r"moments \[0\.0, 0\.0, 0\.35\]"):
+        chain = sd.dh([ROW, ROW], bodies=[sd.Body(0.0, [0, 0, 0], [0, 0.35, 0, 0, 0, 0]), BODY])
+    assert float(chain.bodies[0].inertia[1, 1]) == 0.35
+
+
+def test_triangle_inequality_warns_and_strict_raises():
+    broken = sd.Body(1.0, [0, 0, 0], [1, 1, 3, 0, 0, 0])
+    with pytest.warns(sd.PhysicalConsistencyWarning, match=r"bodies\[0\]\.inertia: principal moments \[1\.0, 1\.0, 3\.0\] violate the triangle inequality"):
+        sd.dh([ROW], bodies=[broken])
+    with raises(r"bodies\[0\]\.inertia: principal moments .* violate the triangle inequality .*strict=True"):
+        sd.dh([ROW], bodies=[broken], strict=True)
+    assert issubclass(sd.PhysicalConsistencyWarning, UserWarning)
 
 
 def test_round_off_asymmetry_is_accepted_and_removed():

@@ -7,7 +7,7 @@ Pipeline: description (planar, dh, from_urdf, load) -> Chain -> derive -> Equati
 from .chain import Body, Chain
 from .codegen import generate_c
 from .dh import dh
-from .errors import SerialdynError
+from .errors import PhysicalConsistencyWarning, SerialdynError
 from .files import load
 from .lagrange import EquationsOfMotion, derive
 from .planar import planar
@@ -29,6 +29,6 @@ def __getattr__(name):
     return value
 
 __all__ = [
-    "Body", "Chain", "CheckReport", "EquationsOfMotion", "SerialdynError",
+    "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
     "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar",
 ]

@@ -12,11 +12,12 @@ Denavit–Hartenberg and planar descriptions are converted into it.
 """
 
 from dataclasses import dataclass, field
+import warnings
 
 import casadi as ca
 import numpy as np
 
-from .errors import SerialdynError, describe
+from .errors import PhysicalConsistencyWarning, SerialdynError, describe
 
 JOINT_KINDS = ("revolute", "prismatic")
 
@@ -110,11 +111,12 @@ def joint_kind(value, field):
     return value
 
 
-def validated_body(body, symbols, field, massless=False):
+def validated_body(body, symbols, field, strict=False):
     """A user's Body as SX, with every numeric property a rigid body must have.
 
-    Mass > 0 (or exactly zero for a massless link when ``massless``); inertia symmetric,
-    positive semidefinite and obeying the triangle inequality of principal moments.
+    Mass >= 0 (a massless body, with or without rotational inertia, as a motor rotor is);
+    inertia symmetric and positive semidefinite. Principal moments that break the triangle
+    inequality warn (``PhysicalConsistencyWarning``), or raise when ``strict``.
     """
     if not isinstance(body, Body):
         if isinstance(body, dict):
@@ -129,16 +131,15 @@ def validated_body(body, symbols, field, massless=False):
     mass = symbols.scalar(body.mass, f"{field}.mass")
     com = symbols.vector(body.com, 3, f"{field}.com")
     inertia = symbols.matrix(body.inertia, f"{field}.inertia")
-    if mass.is_constant():
-        m = float(mass)
-        if not (m > 0 or (massless and m == 0)):
-            raise SerialdynError(f"{field}.mass: {m!r} is not a mass; expected a positive number")
-    return Body(mass, com, _checked_inertia(inertia, f"{field}.inertia"))
+    if mass.is_constant() and not float(mass) >= 0:
+        raise SerialdynError(f"{field}.mass: {float(mass)!r} is not a mass; expected a number >= 0")
+    return Body(mass, com, _checked_inertia(inertia, f"{field}.inertia", strict))
 
 
-def _checked_inertia(inertia, field):
+def _checked_inertia(inertia, field, strict):
     """The inertia, if symmetric (exactly for symbols, to round-off for numbers, then made
-    exactly symmetric), positive semidefinite and obeying the triangle inequality."""
+    exactly symmetric) and positive semidefinite; the triangle inequality is checked by
+    ``_triangle_inequality``."""
     values = np.array(ca.DM(inertia)) if inertia.is_constant() else None
     scale = float(np.abs(values).max()) or 1.0 if values is not None else 1.0
     for r, c in ((0, 1), (0, 2), (1, 2)):
@@ -156,13 +157,27 @@ def _checked_inertia(inertia, field):
             f"{field}: principal moments {moments.tolist()} include a negative one; "
             "expected a positive semidefinite inertia"
         )
-    a, b, c = moments
-    if c > a + b + 1e-9 * scale:
-        raise SerialdynError(
-            f"{field}: principal moments {moments.tolist()} violate the triangle inequality "
-            "(the largest exceeds the sum of the other two); expected a physical rigid body"
-        )
+    _triangle_inequality(moments, field, scale, strict)
     return ca.SX(ca.DM((values + values.T) / 2))
+
+
+def _triangle_inequality(moments, field, scale, strict):
+    """Principal moments of a rigid body satisfy I_c <= I_a + I_b, since
+    I_a + I_b - I_c = 2 ∫ z^2 dm >= 0 about the principal axes."""
+    a, b, c = moments
+    if c <= a + b + 1e-9 * scale:
+        return
+    message = (
+        f"{field}: principal moments {moments.tolist()} violate the triangle inequality "
+        "(the largest exceeds the sum of the other two)"
+    )
+    if strict:
+        raise SerialdynError(f"{message}; expected a physical rigid body (strict=True)")
+    warnings.warn(
+        f"{message}: no rigid body has this inertia, loaded as given (strict=True refuses it)",
+        PhysicalConsistencyWarning,
+        stacklevel=2,
+    )
 
 
 def nonnegative(value, symbols, field):

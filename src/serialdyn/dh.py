@@ -32,14 +32,15 @@ _OPTIONAL = ("joint", "name", "viscous", "coulomb", "armature")
 _Z = ca.SX([0, 0, 1])
 
 
-def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=None, name="dh"):
+def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=None, name="dh", strict=False):
     """A chain from a DH table.
 
     rows: one mapping per joint with keys a, alpha, d, theta and optionally joint
     ("revolute", the default, or "prismatic"), name, viscous, coulomb, armature.
     bodies: one sd.Body per joint (mass, mass centre and 3x3 centroidal inertia, in link frame
     i of the chosen convention; see the module docstring). gravity: in the world frame.
-    base: optional 4x4 transform of the frame 0 in the world frame.
+    base: optional 4x4 transform of the frame 0 in the world frame. strict: refuse inertias
+    that no rigid body has instead of warning (sd.PhysicalConsistencyWarning).
     """
     if convention not in CONVENTIONS:
         raise SerialdynError(f"convention: {describe(convention)} is unknown; expected one of {CONVENTIONS}")
@@ -69,7 +70,7 @@ def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=Non
             body_frame = after
         joints.append(Joint(row["name"], kind, rotation, translation, _Z,
                             row["viscous"], row["coulomb"], row["armature"]))
-        links.append(_in_joint_frame(validated_body(bodies[k], symbols, f"bodies[{k}]"), *body_frame))
+        links.append(_in_joint_frame(validated_body(bodies[k], symbols, f"bodies[{k}]", strict), *body_frame))
         placement = after
     return make_chain(name, joints, links, g, symbols, source=f"serialdyn.dh({convention})")
 

@@ -1,8 +1,19 @@
-"""The one exception users catch: every problem with what they passed in."""
+"""The one exception users catch, and the one warning they may choose to make an error."""
 
 
 class SerialdynError(ValueError):
     """Bad input: the message names the field, the value and what was expected."""
+
+
+class PhysicalConsistencyWarning(UserWarning):
+    """Published data that no rigid body can have, loaded as published.
+
+    A positive semidefinite inertia whose principal moments break the triangle inequality
+    (the largest exceeds the sum of the other two) gives a positive semidefinite inertia
+    dyad M_i, so the equations of motion stay well defined, but no distribution of
+    non-negative mass has it: such sets usually lump a motor rotor into a link, or were
+    rounded. ``strict=True`` on a description makes this an error.
+    """
 
 
 def describe(value, limit=60):

@@ -45,14 +45,15 @@ _PLANAR_TOP = {"name", "type", "n", "lengths", "masses", "inertias", "com", "gra
 _BODY_KEYS = ("mass", "com", "inertia")
 
 
-def load(path, tip=None, snap=None):
-    """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only)."""
+def load(path, tip=None, snap=None, strict=False):
+    """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only;
+    ``strict``: refuse inertias that no rigid body has instead of warning)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
         from .urdf import from_urdf
 
-        return from_urdf(path, tip=tip, snap=snap)
+        return from_urdf(path, tip=tip, snap=snap, strict=strict)
     if suffix not in (".toml", ".json"):
         raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json or .urdf")
     for option, value in (("tip", tip), ("snap", snap)):
@@ -66,10 +67,10 @@ def load(path, tip=None, snap=None):
         data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
         raise SerialdynError(f"{path.name}: not valid {suffix[1:].upper()} ({error})") from None
-    return from_dict(data, source=str(path), default_name=path.stem)
+    return from_dict(data, source=str(path), default_name=path.stem, strict=strict)
 
 
-def from_dict(data, source="", default_name="chain"):
+def from_dict(data, source="", default_name="chain", strict=False):
     """A Chain from the schema above, already parsed into a dict."""
     if not isinstance(data, dict):
         raise SerialdynError(f"file: top level is {describe(data)}; expected a table of keys")
@@ -78,7 +79,7 @@ def from_dict(data, source="", default_name="chain"):
     if kind == "planar":
         _only(data, _PLANAR_TOP, "file")
         args = {k: v for k, v in data.items() if k not in ("name", "type")}
-        chain = planar(name=name, **args)
+        chain = planar(name=name, strict=strict, **args)
     elif kind == "dh":
         _only(data, _DH_TOP, "file")
         links = data.get("links")
@@ -93,7 +94,7 @@ def from_dict(data, source="", default_name="chain"):
             rows.append({key: v for key, v in link.items() if key not in _BODY_KEYS})
             bodies.append(Body(**{key: link[key] for key in _BODY_KEYS if key in link}))
         chain = dh(rows, convention=data.get("convention", "standard"), bodies=bodies,
-                   gravity=data.get("gravity", (0, 0, -9.81)), base=data.get("base"), name=name)
+                   gravity=data.get("gravity", (0, 0, -9.81)), base=data.get("base"), name=name, strict=strict)
     else:
         raise SerialdynError(f"type: {describe(kind)} is not a chain type; expected 'dh' or 'planar'")
     return _with_source(chain, source)

@@ -12,7 +12,7 @@ MAX_LINKS = 1000
 
 
 def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity=None,
-           viscous=None, coulomb=None, armature=None, name=None):
+           viscous=None, coulomb=None, armature=None, name=None, strict=False):
     """A planar arm of n revolute joints moving in the X–Y plane.
 
     ``sd.planar(3)`` is the seed's example: symbols a1..an (link lengths), m1..mn (masses),
@@ -23,6 +23,8 @@ def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity
     ``g`` when nothing numeric is given, otherwise to 9.81.
 
     Each link is modelled as a slender rod along its x axis: inertia diag(0, I_i, I_i).
+    ``strict`` is accepted for symmetry with the other descriptions (a rod always obeys the
+    triangle inequality).
     """
     given = {k: v for k, v in (("lengths", lengths), ("masses", masses), ("inertias", inertias))
              if v is not None}
@@ -45,7 +47,7 @@ def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity
                             *(e[i] for e in extras)))
         body = Body(masses[i], ca.vertcat(fractions[i] * lengths[i], 0, 0),
                     [[0, 0, 0], [0, inertias[i], 0], [0, 0, inertias[i]]])
-        bodies.append(validated_body(body, symbols, f"bodies[{i}]"))
+        bodies.append(validated_body(body, symbols, f"bodies[{i}]", strict))
     return make_chain(name or f"planar{n}r", joints, bodies, ca.vertcat(0, -g, 0), symbols,
                       source=f"serialdyn.planar({n})")
 

@@ -80,7 +80,7 @@ class Tree:
         return next((j for j in self.joints.values() if j.child == link), None)
 
 
-def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=True):
+def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=True, strict=False):
     """The serial chain from a URDF's root link to ``tip``.
 
     tip: a link name; by default the end of the chain of movable joints, when only one
@@ -90,6 +90,8 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
     the file's digits (only float noise within 1e-12 is made exact); 1e-5 also rounds
     rpy="1.5708 0 0", which changes the model slightly. gravity: in the root link's frame.
     friction: import <dynamics damping friction> as viscous and Coulomb joint friction.
+    strict: refuse inertias that no rigid body has instead of warning
+    (sd.PhysicalConsistencyWarning).
     """
     tree = read_tree(path, _tolerance(snap))
     tip = default_tip(tree) if tip is None else _known_tip(tree, tip)
@@ -113,7 +115,7 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
             nonnegative(damping, symbols, f"joint {joint.name!r} <dynamics damping>"),
             nonnegative(coulomb, symbols, f"joint {joint.name!r} <dynamics friction>"),
         ))
-        bodies.append(_body(joint.child, parts.get(i + 1, []), symbols))
+        bodies.append(_body(joint.child, parts.get(i + 1, []), symbols, strict))
     g = symbols.vector(gravity, 3, "gravity")
     return make_chain(tree.name, joints, bodies, g, symbols,
                       link_names=[j.child for j in movable], source=str(path))
@@ -402,7 +404,7 @@ def _locked_motion(joint):
     return np.array(ca.DM(axis_rotation(ca.SX(joint.axis), ca.SX(joint.mimic_offset)))), np.zeros(3)
 
 
-def _body(link, parts, symbols):
+def _body(link, parts, symbols, strict):
     """Body i: its link and the links frozen onto it, lumped and validated as one rigid body."""
     for part in parts:
         if part.mass < 0:
@@ -410,7 +412,7 @@ def _body(link, parts, symbols):
     others = sorted(part.link for part in parts if part.link != link)
     field = f"link {link!r}" + (f" (with {', '.join(others)} lumped into it)" if others else "")
     body = lumped(link, parts)
-    return validated_body(Body(body.mass, body.com.tolist(), body.inertia.tolist()), symbols, field, massless=True)
+    return validated_body(Body(body.mass, body.com.tolist(), body.inertia.tolist()), symbols, field, strict)
 
 
 def lumped(link, parts):
