@@ -89,6 +89,14 @@ def smallest(eom, *expressions):
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
+def c_name(name, field="name"):
+    """``name`` if it can prefix every identifier and file of the generated C, else an error."""
+    if not isinstance(name, str) or not _IDENTIFIER.match(name):
+        raise SerialdynError(f"{field}: {describe(name)} is not a C identifier; expected letters, digits "
+                             "and _, not starting with a digit")
+    return name
+
+
 def generate_c(eom, directory, name, formulation="recursive", functions=None, batch=False, loops=None):
     """Write ``directory``/NAME.h and NAME.c; return their paths (header first).
 
@@ -102,9 +110,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
 
     if not isinstance(eom, EquationsOfMotion):
         raise SerialdynError(f"eom: {describe(eom)} is not an EquationsOfMotion; expected sd.derive(chain)")
-    if not isinstance(name, str) or not _IDENTIFIER.match(name):
-        raise SerialdynError(f"name: {describe(name)} is not a C identifier; expected letters, digits "
-                             "and _, not starting with a digit")
+    c_name(name)
     if formulation not in FORMULATIONS:
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
     chosen = list(FUNCTIONS) if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
