@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 import serialdyn as sd
-from serialdyn import crba, newton_euler
+from serialdyn.mechanics import crba, newton_euler
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 from pin_oracle import EXAMPLE_ROBOTS  # noqa: E402

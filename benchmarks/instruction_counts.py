@@ -30,8 +30,8 @@ from pathlib import Path
 import casadi as ca
 
 import serialdyn as sd
-from serialdyn import codegen
-from serialdyn.numeric import TERMS
+from serialdyn.c import codegen
+from serialdyn.mechanics.terms import TERMS
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "benchmarks" / "instruction_counts.json"

@@ -34,7 +34,7 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 import serialdyn as sd  # noqa: E402
-from serialdyn import cache, compiled  # noqa: E402
+from serialdyn.evaluation import cache, compiled  # noqa: E402
 from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
 
 PANDA = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"

@@ -12,8 +12,8 @@ import subprocess
 
 import numpy as np
 
-from serialdyn.codegen import FUNCTIONS
-from serialdyn.numeric import TERMS
+from serialdyn.c.codegen import FUNCTIONS
+from serialdyn.mechanics.terms import TERMS
 
 CC = shutil.which("cc") or shutil.which("gcc")
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]

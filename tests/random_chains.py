@@ -3,8 +3,8 @@
 import casadi as ca
 import numpy as np
 
-from serialdyn.chain import Body, Joint, make_chain, validated_body
-from serialdyn.symbols import Symbols
+from serialdyn.descriptions.chain import Body, Joint, make_chain, validated_body
+from serialdyn.descriptions.symbols import Symbols
 
 
 def random_rotation(rng):

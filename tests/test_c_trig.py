@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from serialdyn.c_statements import TRIG_SOURCE
+from serialdyn.c.statements import TRIG_SOURCE
 
 HARNESS = """#include <math.h>
 #include <stdint.h>

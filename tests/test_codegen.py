@@ -24,9 +24,9 @@ from random_chains import random_chain
 from test_newton_euler import assert_close, chain_for
 
 import serialdyn as sd
-from serialdyn.c_statements import TRIG_SOURCE
-from serialdyn.codegen import FUNCTIONS
-from serialdyn.numeric import TERMS
+from serialdyn.c.statements import TRIG_SOURCE
+from serialdyn.c.codegen import FUNCTIONS
+from serialdyn.mechanics.terms import TERMS
 
 PANDA = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"
 XARM = EXAMPLE_ROBOTS / "xarm_description/urdf/xarm7.urdf"

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 import serialdyn as sd
-from serialdyn import cache as library_cache
-from serialdyn import caller
-from serialdyn.codegen import FUNCTIONS
-from serialdyn.numeric import TERMS
+from serialdyn.evaluation import cache as library_cache
+from serialdyn.evaluation import caller
+from serialdyn.c.codegen import FUNCTIONS
+from serialdyn.mechanics.terms import TERMS
 from pin_oracle import EXAMPLE_ROBOTS
 from random_chains import random_chain
 

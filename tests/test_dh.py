@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 import serialdyn as sd
-from serialdyn.files import tomllib
+from serialdyn.descriptions.files import tomllib
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
 

@@ -5,7 +5,7 @@ import pytest
 import sympy
 
 import serialdyn as sd
-from serialdyn.formula import Names, from_sympy, parse
+from serialdyn.notation.formula import Names, from_sympy, parse
 
 t1, t2, t3, d1, d2, dd3, a1, a2, a3, m1, m2, m3, I1, I2, g = sympy.symbols(
     "theta1 theta2 theta3 dtheta1 dtheta2 ddtheta3 a1 a2 a3 m1 m2 m3 I1 I2 g", real=True)

@@ -12,7 +12,8 @@ from pin_oracle import Oracle
 from random_chains import random_chain
 
 import serialdyn as sd
-from serialdyn import christoffel, crba, newton_euler, spatial
+from serialdyn.geometry import rotations
+from serialdyn.mechanics import christoffel, crba, newton_euler, spatial
 
 SEEDS = range(6)
 
@@ -118,7 +119,7 @@ def test_recursions_match_pinocchio(seed):
         assert_close(C, oracle.C(q, dq), 1e-10)
 
 
-@pytest.mark.parametrize("rot", [spatial.rot_x, spatial.rot_y, spatial.rot_z])
+@pytest.mark.parametrize("rot", [rotations.rot_x, rotations.rot_y, rotations.rot_z])
 def test_the_double_angle_congruence_is_r_s_r_transposed(rot):
     """spatial.congruence by double angles, for a symbolic angle and a float-noise right angle,
     against the products; a signed permutation is left to the products, which cost nothing."""

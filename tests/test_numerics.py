@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from serialdyn.files import from_dict
+from serialdyn.descriptions.files import from_dict
 import serialdyn as sd
 from random_chains import random_inertia
 from test_dh import pinocchio_from_table, relative

@@ -8,9 +8,9 @@ import pytest
 import sympy
 
 import serialdyn as sd
-from serialdyn import entries
-from serialdyn.formula import Names, parse
-from serialdyn.printing import repr_html, repr_latex
+from serialdyn.notation import entries
+from serialdyn.notation.formula import Names, parse
+from serialdyn.notation.printing import repr_html, repr_latex
 
 TERMS = ("I", "Idot", "Iprime", "h", "gamma", "gravity", "C", "tau", "T", "V")
 
@@ -26,7 +26,7 @@ def numeric2():
 
 
 def unlatex(tex):
-    """The printed LaTeX as a formula string for serialdyn.formula (an independent reading)."""
+    """The printed LaTeX as a formula string for serialdyn.notation.formula (an independent reading)."""
     rules = [(r"\\left\(", "("), (r"\\right\)", ")"), (r"\\frac\{(\d+)\}\{(\d+)\}", r"(\1/\2)"),
              (r"\\ddot\{\\theta\}_\{(\d+)\}", r"ddtheta\1"), (r"\\dot\{\\theta\}_\{(\d+)\}", r"dtheta\1"),
              (r"\\theta_\{(\d+)\}", r"theta\1"), (r" \\cdot 10\^\{(-?\d+)\}", r"e\1"),

@@ -152,7 +152,7 @@ def test_urdf_files_raise_only_serialdyn_errors(tmp_path_factory, text, tip):
 def test_newton_euler_and_composite_bodies_agree_with_the_lagrangian(chain, seed):
     import casadi as ca
 
-    from serialdyn import crba, newton_euler
+    from serialdyn.mechanics import crba, newton_euler
 
     eom = sd.derive(chain)
     theta, dtheta, ddtheta = state(eom.n, seed)

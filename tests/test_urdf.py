@@ -12,7 +12,7 @@ import pytest
 import serialdyn as sd
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states
 from serialdyn.cli import main
-from serialdyn.urdf import Inertial, lumped
+from serialdyn.descriptions.urdf import Inertial, lumped
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
 EXAMPLES = Path(__file__).parent.parent / "examples"

@@ -216,7 +216,7 @@ def test_missing_file(tmp_path):
 
 def test_bad_entry_names():
     eom = sd.derive(sd.planar(2))
-    from serialdyn.entries import entry
+    from serialdyn.notation.entries import entry
 
     with raises(r"name: 'I3' is ambiguous|name: 'I3' is not an entry"):
         entry(eom, "I3")
@@ -230,7 +230,7 @@ def test_bad_entry_names():
 
 def test_entry_names_of_a_one_joint_chain():
     """n = 1: I is still a matrix (I11, I[1,1]) and h a vector (h1), though both are 1x1."""
-    from serialdyn.entries import entry_names, parse
+    from serialdyn.notation.entries import entry_names, parse
 
     eom = sd.derive(sd.planar(1))
     assert parse(eom, "I11") == ("I", 0, 0) and parse(eom, "I[1,1]") == ("I", 0, 0)

@@ -4,19 +4,19 @@ Pipeline: description (planar, dh, from_urdf, load) -> Chain -> derive -> Equati
 -> numeric evaluation, LaTeX, checking formulas, C code.
 """
 
-from .chain import Body, Chain
-from .codegen import generate_c
-from .dh import dh
+from .c.codegen import generate_c
+from .descriptions.chain import Body, Chain
+from .descriptions.dh import dh
+from .descriptions.files import load
+from .descriptions.planar import planar
+from .descriptions.urdf import from_urdf
+from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
-from .files import load
-from .lagrange import EquationsOfMotion, derive
-from .planar import planar
-from .urdf import from_urdf
 
 __version__ = "0.1.0"
 
 # sd.check and sd.CheckReport bring SymPy along (0.3 s); they are imported on first use.
-_LAZY = {"check": "checking", "CheckReport": "checking"}
+_LAZY = {"check": "notation.checking", "CheckReport": "notation.checking"}
 
 
 def __getattr__(name):

@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 
 from .errors import SerialdynError
-from .numeric import TERMS
+from .mechanics.terms import TERMS
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
 
@@ -48,7 +48,7 @@ def _equations(args):
 
 
 def _derive(args):
-    from .codegen import generate_c
+    from .c.codegen import generate_c
 
     eom = _equations(args)
     name = args.name or Path(args.description).stem
@@ -68,8 +68,8 @@ def _derive(args):
 
 def _show(args):
     """Each entry on a line, in the textbook notation that sd.check reads back (c23, dtheta1)."""
-    from .entries import entry, entry_names
-    from .printing import plain
+    from .notation.entries import entry, entry_names
+    from .notation.printing import plain
 
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)

@@ -7,8 +7,8 @@ the energies.
 
 import re
 
-from .errors import SerialdynError, describe
-from .numeric import MATRICES, SCALARS, TERMS
+from ..errors import SerialdynError, describe
+from ..mechanics.terms import MATRICES, SCALARS, TERMS
 
 # People's names for terms, where they differ from the attribute.
 ALIASES = {"dVdtheta": "gravity", "M": "I"}

@@ -26,10 +26,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from . import christoffel, crba, newton_euler
-from .c_statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
-from .errors import SerialdynError, describe
-from .numeric import TERMS
+from ..errors import SerialdynError, describe
+from ..mechanics import christoffel, crba, newton_euler
+from ..mechanics.lagrange import EulerLagrange
+from ..mechanics.terms import TERMS
+from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
@@ -106,9 +107,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
     shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
     """
-    from .lagrange import EquationsOfMotion
-
-    if not isinstance(eom, EquationsOfMotion):
+    if not isinstance(eom, EulerLagrange):
         raise SerialdynError(f"eom: {describe(eom)} is not an EquationsOfMotion; expected sd.derive(chain)")
     c_name(name)
     if formulation not in FORMULATIONS:
@@ -390,7 +389,7 @@ def joint_identifiers(chain):
 
 def provenance(unit):
     """The comment opening both files: where the code comes from and what each function costs."""
-    from . import __version__
+    from .. import __version__
 
     eom, exported = unit.eom, [f for f in unit.functions.values() if f.exported]
     epoch = os.environ.get("SOURCE_DATE_EPOCH")

@@ -11,16 +11,18 @@ from functools import cached_property
 
 import casadi as ca
 
-from . import energy
-from .chain import Chain
-from .errors import SerialdynError, describe
+from ..descriptions.chain import Chain
+from ..errors import SerialdynError, describe
+from . import energy, terms
 from .kinematics import links
 from .linalg import cholesky_solve
-from .numeric import Evaluator
 
 
-class EquationsOfMotion(Evaluator):
-    """Everything derived from one Chain; terms are built on first access and kept."""
+class EulerLagrange:
+    """Every symbolic term derived from one Chain, built on first access and kept.
+
+    The mechanics only: sd.EquationsOfMotion adds numeric evaluation, printing and C to it.
+    """
 
     def __init__(self, chain):
         self.chain = chain
@@ -155,28 +157,17 @@ class EquationsOfMotion(Evaluator):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
         return cholesky_solve(self.I, self.tau_in - self.bias)
 
-    # People and controllers
-    def latex(self, name):
-        """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-        from .printing import latex
+    # The registry's view of the terms
+    def expression(self, name):
+        """The SX of a term by its name in ``terms.TERMS``."""
+        return terms.expression(self, name)
 
-        return latex(self, name)
-
-    def compile(self, **options):
-        """The numeric methods, backed by generated C compiled once and cached."""
-        from .compiled import compile_eom
-
-        return compile_eom(self, **options)
-
-    def _repr_latex_(self):
-        from .printing import repr_latex
-
-        return repr_latex(self)
-
-    def _repr_html_(self):
-        from .printing import repr_html
-
-        return repr_html(self)
+    def function(self, name):
+        """casadi.Function of one term, inputs named theta, dtheta, ddtheta, tau, params."""
+        cache = self.__dict__.setdefault("_functions", {})
+        if name not in cache:
+            cache[name] = terms.function(self, name)
+        return cache[name]
 
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
@@ -187,8 +178,8 @@ def _symbols(name, n):
     return ca.vertcat(*(ca.SX.sym(f"{name}{i + 1}") for i in range(n)))
 
 
-def derive(chain):
-    """The equations of motion of a Chain (terms are built lazily, on first use)."""
+def checked_chain(chain):
+    """``chain`` if it is a Chain, else an error saying where chains come from."""
     if not isinstance(chain, Chain):
         raise SerialdynError(f"chain: {describe(chain)} is not a serialdyn.Chain; expected sd.planar, sd.dh, sd.load...")
-    return EquationsOfMotion(chain)
+    return chain

@@ -14,7 +14,7 @@ import re
 
 import sympy
 
-from .errors import SerialdynError, describe
+from ..errors import SerialdynError, describe
 from .to_sympy import number, symbol
 
 _TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"

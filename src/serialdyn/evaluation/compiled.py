@@ -18,11 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..c.codegen import FUNCTIONS, generate_c
+from ..errors import SerialdynError, describe
+from ..mechanics.terms import MATRICES, SCALARS, TERMS
 from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
 from .caller import load_caller
-from .codegen import FUNCTIONS, generate_c
-from .errors import SerialdynError, describe
-from .numeric import MATRICES, SCALARS, TERMS, as_params, as_states
+from .numeric import as_params, as_states
 
 NAME = "model"
 DEFAULT_FLAGS = ("-O2",)

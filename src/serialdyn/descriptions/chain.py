@@ -17,7 +17,7 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from .errors import PhysicalConsistencyWarning, SerialdynError, describe
+from ..errors import PhysicalConsistencyWarning, SerialdynError, describe
 
 JOINT_KINDS = ("revolute", "prismatic")
 

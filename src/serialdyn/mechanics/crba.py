@@ -17,8 +17,9 @@ from dataclasses import dataclass, fields
 
 import casadi as ca
 
+from ..geometry.rotations import skew
 from .kinematics import joint_placement, joint_rotations
-from .spatial import congruence, skew, symmetric
+from .spatial import congruence, symmetric
 
 
 class Additive:

@@ -19,7 +19,7 @@ import uuid
 import warnings
 from pathlib import Path
 
-from .errors import SerialdynError, describe
+from ..errors import SerialdynError, describe
 
 LIBRARY = "library.so"
 LAYOUT = "serialdyn-cache-1"    # changes when what an entry holds changes

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .spatial import axis_rotation
+from ..geometry.rotations import axis_rotation
 
 
 @dataclass(frozen=True)

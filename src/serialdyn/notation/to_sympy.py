@@ -17,7 +17,7 @@ from sympy.polys.domains import QQ
 from sympy.polys.orderings import lex
 from sympy.polys.rings import PolyRing
 
-from .errors import SerialdynError
+from ..errors import SerialdynError
 
 _UNARY = {
     ca.OP_NEG: lambda x: -x,

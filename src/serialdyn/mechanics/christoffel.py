@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..geometry.rotations import skew
 from .crba import Additive, body_composite, carry, composites, motion_subspace, pairing, rotated, summed_beyond
 from .kinematics import links
-from .spatial import skew, symmetric
+from .spatial import symmetric
 
 
 @dataclass(frozen=True)

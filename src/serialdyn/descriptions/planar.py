@@ -2,8 +2,8 @@
 
 import casadi as ca
 
+from ..errors import SerialdynError, describe
 from .chain import Body, Joint, make_chain, nonnegative, validated_body
-from .errors import SerialdynError, describe
 from .symbols import Symbols
 
 _Z = ca.SX([0, 0, 1])

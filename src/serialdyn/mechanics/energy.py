@@ -9,7 +9,7 @@
 
 import casadi as ca
 
-from .spatial import skew
+from ..geometry.rotations import skew
 
 
 def inertia_dyad(body):

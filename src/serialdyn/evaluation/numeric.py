@@ -3,95 +3,41 @@
 import casadi as ca
 import numpy as np
 
-from .errors import SerialdynError, describe
-
-# Each term's inputs, in the contract's order (params is appended when the chain has symbols).
-TERMS = {
-    "I": ("theta",),
-    "Idot": ("theta", "dtheta"),
-    "Iprime": ("theta", "dtheta"),
-    "h": ("theta", "dtheta"),
-    "gamma": ("theta", "dtheta"),
-    "gravity": ("theta",),
-    "C": ("theta", "dtheta"),
-    "coriolis": ("theta", "dtheta"),
-    "bias": ("theta", "dtheta"),
-    "friction": ("dtheta",),
-    "tau": ("theta", "dtheta", "ddtheta"),
-    "T": ("theta", "dtheta"),
-    "V": ("theta",),
-    "forward_dynamics": ("theta", "dtheta", "tau"),
-}
-SCALARS = ("T", "V")
-MATRICES = ("I", "Idot", "Iprime", "C")
-_ATTRIBUTE = {"forward_dynamics": "forward_dynamics_expr"}
-_SYMBOL = {"theta": "theta", "dtheta": "dtheta", "ddtheta": "ddtheta", "tau": "tau_in", "params": "params"}
-
-
-def input_names(term, n_params):
-    return TERMS[term] + (("params",) if n_params else ())
+from ..errors import SerialdynError, describe
+from ..mechanics.terms import TERMS, checked, kind
 
 
 class Evaluator:
-    """casadi.Function per term, and numpy evaluation of one state or of N states at once."""
+    """numpy evaluation of one state or of N states at once, of the terms of one
+    equations of motion (held, not inherited: the mechanics know nothing of numpy)."""
 
-    def function(self, name):
-        """casadi.Function of one term, inputs named theta, dtheta, ddtheta, tau, params."""
-        return self._function(name)
-
-    def expression(self, name):
-        """The SX of a term by its name in ``TERMS``."""
-        self._check_term(name)
-        return getattr(self, _ATTRIBUTE.get(name, name))
+    def __init__(self, eom):
+        self.eom = eom
+        self._mapped = {}
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
         """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
+        eom = self.eom
         given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}
         args, count = [], None
-        for key in TERMS[self._check_term(name)]:
-            states, batch = as_states(given[key], self.n, key)
+        for key in TERMS[checked(name)]:
+            states, batch = as_states(given[key], eom.n, key)
             if batch is not None:
                 if count not in (None, batch):
                     raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
                 count = batch
             args.append(states.T)
-        if self.chain.params:
-            args.append(as_params(params, self.param_names))
+        if eom.chain.params:
+            args.append(as_params(params, eom.param_names))
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
-        f = self._function(name) if count is None else self._mapped(name, count)
-        return shape_output(f.call(args)[0], _kind(name), self.n, count)
+        f = eom.function(name) if count is None else self._map(name, count)
+        return shape_output(f.call(args)[0], kind(name), eom.n, count)
 
-    def inverse_dynamics(self, theta, dtheta, ddtheta, params=None):
-        """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
-        return self.evaluate("tau", theta=theta, dtheta=dtheta, ddtheta=ddtheta, params=params)
-
-    def mass_matrix(self, theta, params=None):
-        """I(θ)."""
-        return self.evaluate("I", theta=theta, params=params)
-
-    def forward_dynamics(self, theta, dtheta, tau, params=None):
-        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction)."""
-        return self.evaluate("forward_dynamics", theta=theta, dtheta=dtheta, tau=tau, params=params)
-
-    def _check_term(self, name):
-        if name not in TERMS:
-            raise SerialdynError(f"name: {describe(name)} is not a term; expected one of {sorted(TERMS)}")
-        return name
-
-    def _function(self, name):
-        cache = self.__dict__.setdefault("_functions", {})
-        if name not in cache:
-            names = input_names(self._check_term(name), len(self.param_names))
-            inputs = [getattr(self, _SYMBOL[k]) for k in names]
-            cache[name] = ca.Function(name, inputs, [self.expression(name)], list(names), [name])
-        return cache[name]
-
-    def _mapped(self, name, count):
-        cache = self.__dict__.setdefault("_mapped_functions", {})
-        if (name, count) not in cache:
-            cache[name, count] = self._function(name).map(count)
-        return cache[name, count]
+    def _map(self, name, count):
+        if (name, count) not in self._mapped:
+            self._mapped[name, count] = self.eom.function(name).map(count)
+        return self._mapped[name, count]
 
 
 def as_states(value, n, field):
@@ -135,10 +81,6 @@ def as_params(params, names):
     if not np.all(np.isfinite(array)):
         raise SerialdynError(f"params: {describe(params)} holds NaN or infinity; expected finite values")
     return array
-
-
-def _kind(name):
-    return "scalar" if name in SCALARS else "matrix" if name in MATRICES else "vector"
 
 
 def shape_output(value, kind, n, count):

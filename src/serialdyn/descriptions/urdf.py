@@ -19,9 +19,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..errors import SerialdynError, describe
+from ..geometry.rotations import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
 from .chain import Body, Joint, make_chain, nonnegative, validated_body
-from .errors import SerialdynError, describe
-from .spatial import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
 from .symbols import Symbols
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}

@@ -12,7 +12,7 @@ import re
 import casadi as ca
 import numpy as np
 
-from .errors import SerialdynError, describe
+from ..errors import SerialdynError, describe
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _RESERVED = {"pi", "sin", "cos", "sqrt", "theta", "dtheta", "ddtheta", "tau", "params"}

@@ -29,9 +29,9 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from ..errors import SerialdynError, describe
 from .chain import Body
 from .dh import dh
-from .errors import SerialdynError, describe
 from .planar import planar
 
 try:

@@ -21,9 +21,9 @@ from collections.abc import Mapping
 
 import casadi as ca
 
+from ..errors import SerialdynError, describe
+from ..geometry.rotations import rot_x, rot_z
 from .chain import Body, Joint, joint_kind, make_chain, nonnegative, validated_body
-from .errors import SerialdynError, describe
-from .spatial import rot_x, rot_z
 from .symbols import Symbols
 
 CONVENTIONS = ("standard", "modified")

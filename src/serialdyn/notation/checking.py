@@ -18,8 +18,8 @@ import casadi as ca
 import numpy as np
 import sympy
 
+from ..errors import SerialdynError, describe
 from . import entries
-from .errors import SerialdynError, describe
 from .formula import Names, from_sympy, meaning, parse
 from .printing import Notation, form_tex
 from .to_sympy import TrigPolynomials, number, symbol, to_sympy

@@ -1,0 +1,62 @@
+"""The registry of derived terms: which exist, what each depends on, what shape it has.
+
+Every surface (numeric evaluation, C, printing, the command line) asks this module, so a
+term added here is known to all of them.
+"""
+
+import casadi as ca
+
+from ..errors import SerialdynError, describe
+
+# Each term's inputs, in the contract's order (params is appended when the chain has symbols).
+TERMS = {
+    "I": ("theta",),
+    "Idot": ("theta", "dtheta"),
+    "Iprime": ("theta", "dtheta"),
+    "h": ("theta", "dtheta"),
+    "gamma": ("theta", "dtheta"),
+    "gravity": ("theta",),
+    "C": ("theta", "dtheta"),
+    "coriolis": ("theta", "dtheta"),
+    "bias": ("theta", "dtheta"),
+    "friction": ("dtheta",),
+    "tau": ("theta", "dtheta", "ddtheta"),
+    "T": ("theta", "dtheta"),
+    "V": ("theta",),
+    "forward_dynamics": ("theta", "dtheta", "tau"),
+}
+SCALARS = ("T", "V")
+MATRICES = ("I", "Idot", "Iprime", "C")
+# Terms whose attribute on the equations of motion is not their name.
+_ATTRIBUTE = {"forward_dynamics": "forward_dynamics_expr"}
+# Inputs whose symbol on the equations of motion is not their name.
+_SYMBOL = {"tau": "tau_in"}
+
+
+def input_names(term, n_params):
+    """The inputs of a term's casadi.Function: its TERMS entry, then params if any."""
+    return TERMS[term] + (("params",) if n_params else ())
+
+
+def kind(term):
+    """"scalar", "vector" or "matrix": how a term's value is shaped."""
+    return "scalar" if term in SCALARS else "matrix" if term in MATRICES else "vector"
+
+
+def checked(term):
+    """``term`` if the registry knows it, else an error listing those it knows."""
+    if term not in TERMS:
+        raise SerialdynError(f"name: {describe(term)} is not a term; expected one of {sorted(TERMS)}")
+    return term
+
+
+def expression(eom, term):
+    """The SX of a term of ``eom`` by its registry name."""
+    return getattr(eom, _ATTRIBUTE.get(checked(term), term))
+
+
+def function(eom, term):
+    """casadi.Function of one term, inputs named theta, dtheta, ddtheta, tau, params."""
+    names = input_names(checked(term), len(eom.param_names))
+    inputs = [getattr(eom, _SYMBOL.get(k, k)) for k in names]
+    return ca.Function(term, inputs, [expression(eom, term)], list(names), [term])
