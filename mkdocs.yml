@@ -4,6 +4,7 @@ repo_name: serialdyn
 docs_dir: docs
 theme:
   name: material
+  font: false  # system fonts: the site needs no network
   features:
     - content.code.copy
 markdown_extensions:
@@ -14,6 +15,25 @@ markdown_extensions:
   - pymdownx.arithmatex:
       generic: true
   - pymdownx.superfences
+hooks:
+  - hooks/offline_mathjax.py  # copies MathJax into the site
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - mathjax/tex-mml-chtml.js
+validation:
+  nav:
+    omitted_files: warn  # with --strict, a page left out of nav fails the build
+# The pipeline's order: describe a robot, derive and check its equations, export C.
+nav:
+  - index.md
+  - theory.md
+  - descriptions.md
+  - urdf.md
+  # MJCF goes here, beside URDF.
+  - checking.md
+  - notation.md
+  # Kinematics, derivatives and identification go here, after notation.
+  - c-code.md
+  - compiled.md
+  - performance.md
+  - validation.md
