@@ -1,7 +1,11 @@
 """sd.EquationsOfMotion: the mechanics' terms, with numeric evaluation, printing and C
 attached by composition (the mechanics import none of them)."""
 
-from .evaluation.numeric import Evaluator
+import numpy as np
+
+from .errors import SerialdynError, describe
+from .evaluation import task_space
+from .evaluation.numeric import Evaluator, as_states
 from .mechanics.lagrange import EulerLagrange, checked_chain
 
 
@@ -20,9 +24,16 @@ class EquationsOfMotion(EulerLagrange):
         """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
         return self.evaluator.evaluate(name, theta=theta, dtheta=dtheta, ddtheta=ddtheta, tau=tau, params=params)
 
-    def inverse_dynamics(self, theta, dtheta, ddtheta, params=None):
-        """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
-        return self.evaluate("tau", theta=theta, dtheta=dtheta, ddtheta=ddtheta, params=params)
+    def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, wrenches=None):
+        """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction − Σ J_fᵀ w_f.
+
+        wrenches: {frame: w} of wrenches w = [n; f] (moment first, as the seed's w_i) that the
+        environment exerts on the robot at each frame's origin, on the world's axes.
+        """
+        tau = self.evaluate("tau", theta=theta, dtheta=dtheta, ddtheta=ddtheta, params=params)
+        for frame, wrench in _wrenches(wrenches).items():
+            tau = tau - self.wrench_torques(frame, theta, wrench, params=params)
+        return tau
 
     def mass_matrix(self, theta, params=None):
         """I(θ)."""
@@ -31,6 +42,43 @@ class EquationsOfMotion(EulerLagrange):
     def forward_dynamics(self, theta, dtheta, tau, params=None):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction)."""
         return self.evaluate("forward_dynamics", theta=theta, dtheta=dtheta, tau=tau, params=params)
+
+    # Frames and task space, in numbers
+    def frame_pose(self, frame, theta, params=None):
+        """T_0f: (4, 4), or (N, 4, 4) for N states."""
+        return self.evaluator.call(self.frame_function("pose", frame), "matrix", theta=theta, params=params)
+
+    def frame_jacobian(self, frame, theta, reference="world", params=None):
+        """J (6, n), or (N, 6, n): rows [ω; v] on the world's axes ("world") or the frame's ("local")."""
+        return self.evaluator.call(self.frame_function("jacobian", frame, reference), "matrix", theta=theta,
+                                   params=params)
+
+    def frame_jacobian_dot_dtheta(self, frame, theta, dtheta, reference="world", params=None):
+        """J̇ θ̇ (6,), or (N, 6): the classical acceleration of the frame at θ̈ = 0."""
+        return self.evaluator.call(self.frame_function("jacobian_dot_dtheta", frame, reference), "vector",
+                                   theta=theta, dtheta=dtheta, params=params)
+
+    def wrench_torques(self, frame, theta, wrench, reference="world", params=None):
+        """Jᵀ w: the joint torques that balance a wrench w = [n; f] at the frame's origin."""
+        jacobian = self.frame_jacobian(frame, theta, reference, params)
+        w, batch = as_states(wrench, 6, "wrench")
+        return (np.swapaxes(jacobian, -1, -2) @ w[..., None])[..., 0]
+
+    def operational_space_inertia(self, frame, theta, reference="world", rows=None, damping=0.0, params=None):
+        """Λ = (J I⁻¹ Jᵀ)⁻¹ over the task ``rows`` of [ω; v] (all six by default): an error
+        where J loses rank, unless ``damping`` λ > 0 gives (J I⁻¹ Jᵀ + λ² 1)⁻¹."""
+        jacobian = self.frame_jacobian(frame, theta, reference, params)[..., task_space.task_rows(rows), :]
+        return task_space.operational_space_inertia(jacobian, self.mass_matrix(theta, params), _damping(damping))
+
+    def operational_space_bias(self, frame, theta, dtheta, reference="world", rows=None, damping=0.0, params=None):
+        """μ = Λ (J I⁻¹ b − J̇ θ̇), with Λ ẍ + μ = F for the task wrench F (τ = Jᵀ F)."""
+        chosen = task_space.task_rows(rows)
+        jacobian = self.frame_jacobian(frame, theta, reference, params)[..., chosen, :]
+        inertia = self.mass_matrix(theta, params)
+        lam = task_space.operational_space_inertia(jacobian, inertia, _damping(damping))
+        bias = self.evaluate("bias", theta=theta, dtheta=dtheta, params=params)
+        jdot = self.frame_jacobian_dot_dtheta(frame, theta, dtheta, reference, params)[..., chosen]
+        return task_space.operational_space_bias(lam, jacobian, inertia, bias, jdot)
 
     def latex(self, name):
         """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
@@ -53,6 +101,20 @@ class EquationsOfMotion(EulerLagrange):
         from .notation.printing import repr_html
 
         return repr_html(self)
+
+
+def _wrenches(wrenches):
+    if wrenches is None:
+        return {}
+    if not isinstance(wrenches, dict):
+        raise SerialdynError(f"wrenches: {describe(wrenches)} is not a dict; expected {{frame name: [n; f]}}")
+    return wrenches
+
+
+def _damping(damping):
+    if isinstance(damping, bool) or not isinstance(damping, (int, float)) or not 0 <= damping < float("inf"):
+        raise SerialdynError(f"damping: {describe(damping)}; expected a finite number >= 0")
+    return float(damping)
 
 
 def derive(chain):

@@ -11,7 +11,7 @@ its inertia about the mass centre are given in frame i. This is URDF's conventio
 Denavit–Hartenberg and planar descriptions are converted into it.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import warnings
 
 import casadi as ca
@@ -50,6 +50,17 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class Frame:
+    """A named frame fixed to body ``body`` (0: the base): its rotation and origin in that
+    body's frame. Links, links lumped into a body, and tool points are frames."""
+
+    name: str
+    body: int
+    rotation: ca.SX
+    translation: ca.SX
+
+
+@dataclass(frozen=True)
 class Chain:
     """A validated serial chain: joints, the bodies they move, gravity in the world frame."""
 
@@ -61,6 +72,7 @@ class Chain:
     param_names: tuple
     link_names: tuple
     source: str = ""
+    frames: tuple = ()
 
     @property
     def n(self):
@@ -74,14 +86,39 @@ class Chain:
     def has_friction(self):
         return any(not (j.viscous.is_zero() and j.coulomb.is_zero()) for j in self.joints)
 
+    @property
+    def frame_names(self):
+        return tuple(f.name for f in self.frames)
+
+    def frame(self, name):
+        """The Frame called ``name``, or an error listing the frames there are."""
+        for frame in self.frames:
+            if frame.name == name:
+                return frame
+        raise SerialdynError(f"frame: {describe(name)} is not a frame of {self.name!r}; expected one of {list(self.frame_names)}")
+
+    def with_frame(self, name, on, transform=None):
+        """This chain with a frame ``name`` (a tool centre point, a sensor) fixed to frame
+        ``on`` by the 4x4 ``transform`` (identity by default); a frame of that name is replaced."""
+        if not isinstance(name, str) or not name:
+            raise SerialdynError(f"name: {describe(name)} is not a frame name; expected a non-empty string")
+        parent = self.frame(on)
+        rotation, translation = rigid_transform(transform, "transform")
+        frame = Frame(name, parent.body, parent.rotation @ rotation, parent.translation + parent.rotation @ translation)
+        return replace(self, frames=tuple(f for f in self.frames if f.name != name) + (frame,))
+
     def __repr__(self):
         kinds = "".join("R" if k == "revolute" else "P" for k in self.kinds)
         params = ", ".join(self.param_names) or "none"
         return f"<serialdyn.Chain {self.name!r}: {self.n} joints ({kinds}), parameters: {params}>"
 
 
-def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source=""):
-    """Check a description's pieces against each other and freeze them into a Chain."""
+def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="", frames=(), base="base"):
+    """Check a description's pieces against each other and freeze them into a Chain.
+
+    Its frames: ``base`` (the world frame), each link's frame, then ``frames`` (lumped links,
+    tool points), and "tool" at the last link's frame unless ``frames`` places it.
+    """
     if len(joints) == 0:
         raise SerialdynError(f"{name}: the chain has no joints; expected at least one movable joint")
     if len(bodies) != len(joints):
@@ -93,6 +130,12 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
         if names.index(joint.name) != k:
             raise SerialdynError(f"joints[{k}].name: {joint.name!r} is used twice; expected unique joint names")
     link_names = tuple(link_names or (f"link{k + 1}" for k in range(len(joints))))
+    eye, zero = ca.SX.eye(3), ca.SX.zeros(3)
+    standard = [Frame(base, 0, eye, zero)] + [Frame(link, k + 1, eye, zero) for k, link in enumerate(link_names)]
+    given = {f.name for f in frames}
+    everything = [f for f in standard if f.name not in given] + list(frames)
+    if "tool" not in given | {f.name for f in standard}:
+        everything.append(Frame("tool", len(joints), eye, zero))
     return Chain(
         name=name,
         joints=tuple(joints),
@@ -102,7 +145,29 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
         param_names=symbols.names,
         link_names=link_names,
         source=source,
+        frames=tuple(everything),
     )
+
+
+def rigid_transform(transform, field, tol=1e-9):
+    """(R, p) of a 4x4 rigid transform: R orthonormal with det +1 and bottom row 0 0 0 1,
+    each within ``tol``; None is the identity."""
+    if transform is None:
+        return ca.SX.eye(3), ca.SX.zeros(3)
+    try:
+        array = np.array(transform, dtype=float)
+    except (TypeError, ValueError):
+        raise SerialdynError(f"{field}: {describe(transform)} is not numeric; expected a 4x4 rigid transform") from None
+    if array.shape != (4, 4) or not np.isfinite(array).all():
+        raise SerialdynError(f"{field}: {describe(transform)} is not a finite 4x4 matrix; expected a rigid transform")
+    rotation = array[:3, :3]
+    if (np.abs(array[3] - [0, 0, 0, 1]).max() > tol or np.abs(rotation.T @ rotation - np.eye(3)).max() > tol
+            or np.linalg.det(rotation) < 0):
+        raise SerialdynError(
+            f"{field}: {describe(transform.tolist() if hasattr(transform, 'tolist') else transform)} is not rigid; "
+            f"expected an orthonormal rotation with det +1 and bottom row 0 0 0 1 (within {tol})"
+        )
+    return ca.SX(ca.DM(rotation)), ca.SX(ca.DM(array[:3, 3]))
 
 
 def joint_kind(value, field):

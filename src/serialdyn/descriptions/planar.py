@@ -3,7 +3,7 @@
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from .chain import Body, Joint, make_chain, nonnegative, validated_body
+from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
 from .symbols import Symbols
 
 _Z = ca.SX([0, 0, 1])
@@ -48,8 +48,9 @@ def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity
         body = Body(masses[i], ca.vertcat(fractions[i] * lengths[i], 0, 0),
                     [[0, 0, 0], [0, inertias[i], 0], [0, 0, inertias[i]]])
         bodies.append(validated_body(body, symbols, f"bodies[{i}]", strict))
+    tool = Frame("tool", n, ca.SX.eye(3), ca.vertcat(lengths[-1], 0, 0))   # the end of link n
     return make_chain(name or f"planar{n}r", joints, bodies, ca.vertcat(0, -g, 0), symbols,
-                      source=f"serialdyn.planar({n})")
+                      source=f"serialdyn.planar({n})", frames=[tool])
 
 
 def _count(n, given):

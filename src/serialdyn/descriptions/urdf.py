@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import SerialdynError, describe
 from ..geometry.rotations import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
-from .chain import Body, Joint, make_chain, nonnegative, validated_body
+from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
 from .symbols import Symbols
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
@@ -103,7 +103,7 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
             "expected a tip beyond at least one revolute, continuous or prismatic joint"
         )
     _check_frozen(tree, on_path)
-    placements, parts = _frames(tree, movable)
+    placements, parts, frames = _frames(tree, movable)
     symbols = Symbols()
     joints, bodies = [], []
     for i, joint in enumerate(movable):
@@ -117,8 +117,13 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
         ))
         bodies.append(_body(joint.child, parts.get(i + 1, []), symbols, strict))
     g = symbols.vector(gravity, 3, "gravity")
-    return make_chain(tree.name, joints, bodies, g, symbols,
-                      link_names=[j.child for j in movable], source=str(path))
+    links = [j.child for j in movable]
+    if "tool" not in frames:   # the tool is the tip link, unless a link has that name
+        frames["tool"] = frames[tip]
+    fixed = [Frame(link, body, constant_matrix(R), constant_matrix(p[:, None]))
+             for link, (body, R, p) in frames.items() if link not in links and link != tree.root]
+    return make_chain(tree.name, joints, bodies, g, symbols, link_names=links, source=str(path),
+                      frames=fixed, base=tree.root)
 
 
 def _tolerance(snap):
@@ -360,7 +365,8 @@ def _check_frozen(tree, on_path):
 
 
 def _frames(tree, movable):
-    """Each movable path joint's placement in the frame of the body before it, and each body's parts.
+    """Each movable path joint's placement in the frame of the body before it, each body's
+    parts, and every link's (body, rotation, origin) in its body's frame.
 
     Walks the tree from the root carrying, for every link, the body it rides on (0 is the
     base) and its frame in that body's frame: a movable joint on the path starts a new body,
@@ -382,7 +388,7 @@ def _frames(tree, movable):
         inertial = tree.links[link]
         if body and inertial is not None:
             parts.setdefault(body, []).append(Inertial(link, inertial.mass, R @ inertial.com + p, _rotated(inertial.inertia, R)))
-    return placements, parts
+    return placements, parts, frames
 
 
 def _walk(tree):

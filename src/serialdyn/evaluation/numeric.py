@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SerialdynError, describe
-from ..mechanics.terms import TERMS, checked, kind
+from ..mechanics.terms import checked, kind
 
 
 class Evaluator:
@@ -17,11 +17,19 @@ class Evaluator:
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
         """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
+        return self.call(self.eom.function(checked(name)), kind(name), theta=theta, dtheta=dtheta, ddtheta=ddtheta,
+                         tau=tau, params=params)
+
+    def call(self, function, shape, params=None, **given):
+        """``function`` (inputs named theta, dtheta, ddtheta, tau, params) at one state or N
+        states; its output shaped as ``shape`` says ("scalar", "vector" or "matrix"), with a
+        leading N for N states."""
         eom = self.eom
-        given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}
         args, count = [], None
-        for key in TERMS[checked(name)]:
-            states, batch = as_states(given[key], eom.n, key)
+        for key in function.name_in():
+            if key == "params":
+                continue
+            states, batch = as_states(given.get(key), eom.n, key)
             if batch is not None:
                 if count not in (None, batch):
                     raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
@@ -31,13 +39,14 @@ class Evaluator:
             args.append(as_params(params, eom.param_names))
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
-        f = eom.function(name) if count is None else self._map(name, count)
-        return shape_output(f.call(args)[0], kind(name), eom.n, count)
+        f = function if count is None else self._map(function, count)
+        return shape_output(f.call(args)[0], shape, function.size_out(0), count)
 
-    def _map(self, name, count):
-        if (name, count) not in self._mapped:
-            self._mapped[name, count] = self.eom.function(name).map(count)
-        return self._mapped[name, count]
+    def _map(self, function, count):
+        key = (function.name(), function.size_out(0), count)
+        if key not in self._mapped:
+            self._mapped[key] = function.map(count)
+        return self._mapped[key]
 
 
 def as_states(value, n, field):
@@ -83,15 +92,17 @@ def as_params(params, names):
     return array
 
 
-def shape_output(value, kind, n, count):
-    """CasADi's (rows, cols·N) result as numpy: a float, (n,) or (n, n), with a leading N."""
+def shape_output(value, kind, size, count):
+    """CasADi's (rows, cols·N) result as numpy: a float, (rows,) or (rows, cols) as ``kind``
+    says, with a leading N for N states."""
+    rows, cols = size
     array = np.array(ca.DM(value) if not isinstance(value, np.ndarray) else value)
     if count is None:
         return {"scalar": lambda: float(array.reshape(-1)[0]),
-                "vector": lambda: array.reshape(n),
-                "matrix": lambda: array.reshape(n, n)}[kind]()
+                "vector": lambda: array.reshape(rows),
+                "matrix": lambda: array.reshape(rows, cols)}[kind]()
     if kind == "scalar":
         return array.reshape(count)
     if kind == "vector":
-        return array.reshape(n, count).T.copy()
-    return array.reshape(n, count, n).transpose(1, 0, 2).copy()
+        return array.reshape(rows, count).T.copy()
+    return array.reshape(rows, count, cols).transpose(1, 0, 2).copy()

@@ -13,7 +13,7 @@ import casadi as ca
 
 from ..descriptions.chain import Chain
 from ..errors import SerialdynError, describe
-from . import energy, terms
+from . import energy, frames, terms
 from .kinematics import links
 from .linalg import cholesky_solve
 
@@ -156,6 +156,45 @@ class EulerLagrange:
     def forward_dynamics_expr(self):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
         return cholesky_solve(self.I, self.tau_in - self.bias)
+
+    # Frames and task space
+    @property
+    def frames(self):
+        """The names of the chain's frames: base, every link (lumped ones included), tool."""
+        return self.chain.frame_names
+
+    def pose(self, frame):
+        """T_0f (4 × 4): the frame in the base frame."""
+        return frames.pose(self.links, self.chain.frame(frame))
+
+    def jacobian(self, frame, reference="world"):
+        """J (6 × n), t_f = [ω; v] = J θ̇, on the world's axes at the frame's origin or on the frame's."""
+        return self._frame_term("jacobian", frame, reference)
+
+    def jacobian_dot_dtheta(self, frame, reference="world"):
+        """J̇ θ̇ (6 × 1): the frame's acceleration at θ̈ = 0, with ẍ = J θ̈ + J̇ θ̇."""
+        return self._frame_term("jacobian_dot_dtheta", frame, reference)
+
+    def frame_function(self, kind, frame, reference="world"):
+        """casadi.Function of a frame's "pose" (theta), "jacobian" (theta) or
+        "jacobian_dot_dtheta" (theta, dtheta), with params when the chain has symbols."""
+        cache = self.__dict__.setdefault("_frame_functions", {})
+        key = (kind, frame, reference)
+        if key not in cache:
+            expression = self.pose(frame) if kind == "pose" else self._frame_term(kind, frame, reference)
+            names = terms.frame_inputs(kind, len(self.param_names))
+            cache[key] = ca.Function(f"{kind}_{len(cache)}", [getattr(self, k) for k in names], [expression],
+                                     list(names), [kind])
+        return cache[key]
+
+    def _frame_term(self, kind, frame, reference):
+        cache = self.__dict__.setdefault("_frame_terms", {})
+        key = (kind, frame, reference)
+        if key not in cache:
+            chosen = self.chain.frame(frame)
+            cache[key] = (frames.jacobian(self.links, chosen, reference, self.dtheta) if kind == "jacobian" else
+                          frames.jacobian_dot_dtheta(self.links, chosen, reference, self.theta, self.dtheta))
+        return cache[key]
 
     # The registry's view of the terms
     def expression(self, name):

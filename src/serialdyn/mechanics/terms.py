@@ -27,6 +27,12 @@ TERMS = {
 }
 SCALARS = ("T", "V")
 MATRICES = ("I", "Idot", "Iprime", "C")
+# Terms of one frame (eom.pose(frame), eom.jacobian(frame, reference), ...) and their inputs.
+FRAME_TERMS = {
+    "pose": ("theta",),
+    "jacobian": ("theta",),
+    "jacobian_dot_dtheta": ("theta", "dtheta"),
+}
 # Terms whose attribute on the equations of motion is not their name.
 _ATTRIBUTE = {"forward_dynamics": "forward_dynamics_expr"}
 # Inputs whose symbol on the equations of motion is not their name.
@@ -36,6 +42,13 @@ _SYMBOL = {"tau": "tau_in"}
 def input_names(term, n_params):
     """The inputs of a term's casadi.Function: its TERMS entry, then params if any."""
     return TERMS[term] + (("params",) if n_params else ())
+
+
+def frame_inputs(term, n_params):
+    """The inputs of a frame term's casadi.Function."""
+    if term not in FRAME_TERMS:
+        raise SerialdynError(f"kind: {describe(term)} is not a frame term; expected one of {sorted(FRAME_TERMS)}")
+    return FRAME_TERMS[term] + (("params",) if n_params else ())
 
 
 def kind(term):

@@ -1,0 +1,155 @@
+"""Frames and task space against Pinocchio, finite differences and the planar 3R by hand.
+
+Pinocchio parses each URDF itself (tests/pin_oracle.py). Its Jacobians have rows [v; ω];
+serialdyn follows the seed's twists, [ω; v].
+"""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import serialdyn as sd
+from pin_oracle import EXAMPLE_ROBOTS, Oracle
+
+HERE = __import__("pathlib").Path(__file__).parent
+ROBOTS = [
+    ("panda_description/urdf/panda.urdf", "panda_hand", ["panda_link3", "panda_link7", "panda_hand", "panda_leftfinger", "tool"]),
+    ("ur_description/urdf/ur5_robot.urdf", "wrist_3_link", ["shoulder_link", "wrist_3_link", "ee_link"]),
+    ("kinova_description/robots/kinova.urdf", "j2s6s200_link_6", ["j2s6s200_link_6"]),   # continuous joints
+    ("baxter_description/urdf/baxter.urdf", "left_gripper", ["left_gripper", "left_lower_elbow"]),
+]
+SWAP = [3, 4, 5, 0, 1, 2]   # [v; ω] <-> [ω; v]
+
+
+@pytest.fixture(scope="module", params=ROBOTS, ids=[r[1] for r in ROBOTS])
+def robot(request):
+    path, tip, frames = request.param
+    eom = sd.derive(sd.from_urdf(EXAMPLE_ROBOTS / path, tip=tip, friction=False))
+    return eom, Oracle.from_urdf(EXAMPLE_ROBOTS / path, tip, friction=False), frames, tip
+
+
+def pin_frame(oracle, name):
+    """Pinocchio's frame of a link (its BODY frame, where a joint frame shares the name)."""
+    model = oracle.model
+    ids = [k for k, f in enumerate(model.frames) if f.name == name]
+    bodies = [k for k in ids if model.frames[k].type == pin.FrameType.BODY]
+    return (bodies or ids)[0]
+
+
+def test_frames_name_every_link_and_the_tool(robot):
+    eom, _, frames, _ = robot
+    assert set(frames) <= set(eom.frames)
+    assert eom.frames[0] == eom.chain.frames[0].name and "tool" in eom.frames
+
+
+def test_poses_jacobians_and_accelerations_agree_with_pinocchio(robot):
+    eom, oracle, frames, tip = robot
+    model, data = oracle.model, oracle.data
+    rng = np.random.default_rng(7)
+    for _ in range(2):
+        theta, dtheta = rng.uniform(-np.pi, np.pi, eom.n), rng.uniform(-2, 2, eom.n)
+        q = oracle.q(theta)
+        pin.forwardKinematics(model, data, q, dtheta, np.zeros(eom.n))
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, q)
+        for name in frames:
+            fid = pin_frame(oracle, tip if name == "tool" else name)   # the tool is the tip link
+            # 1e-10: serialdyn reads pi/2 written to 11 digits as pi/2 (URDF snap), Pinocchio does not.
+            np.testing.assert_allclose(eom.frame_pose(name, theta), data.oMf[fid].homogeneous, atol=1e-10)
+            for reference, pin_reference in (("world", pin.LOCAL_WORLD_ALIGNED), ("local", pin.LOCAL)):
+                J = pin.getFrameJacobian(model, data, fid, pin_reference)[SWAP]
+                np.testing.assert_allclose(eom.frame_jacobian(name, theta, reference), J, atol=1e-10)
+                a = pin.getFrameClassicalAcceleration(model, data, fid, pin_reference)
+                np.testing.assert_allclose(eom.frame_jacobian_dot_dtheta(name, theta, dtheta, reference),
+                                           np.concatenate([a.angular, a.linear]), atol=1e-10)
+
+
+def test_jacobian_dot_dtheta_is_the_derivative_of_j_along_the_motion(robot):
+    eom = robot[0]
+    rng = np.random.default_rng(3)
+    theta, dtheta = rng.uniform(-np.pi, np.pi, eom.n), rng.uniform(-2, 2, eom.n)
+    step = 1e-6   # central differences: error ~ step² |J'''| ~ 1e-12, round-off ~ 1e-16 / step ~ 1e-10
+    J = [eom.frame_jacobian("tool", theta + s * step * dtheta) for s in (1, -1)]
+    np.testing.assert_allclose(eom.frame_jacobian_dot_dtheta("tool", theta, dtheta),
+                               (J[0] - J[1]) @ dtheta / (2 * step), atol=1e-7)
+
+
+def test_operational_space_inertia_and_wrenches_agree_with_pinocchio(robot):
+    eom, oracle, _, tip = robot
+    model, data = oracle.model, oracle.data
+    rng = np.random.default_rng(11)
+    theta, dtheta, ddtheta = (rng.uniform(-1, 1, eom.n) for _ in range(3))
+    q, fid = oracle.q(theta), pin_frame(oracle, tip)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[SWAP]
+    I = oracle.mass_matrix(theta)
+    rows = list(range(min(6, eom.n)))
+    want = np.linalg.inv(J[rows] @ np.linalg.solve(I, J[rows].T))
+    np.testing.assert_allclose(eom.operational_space_inertia("tool", theta, rows=rows), want, rtol=1e-9,
+                               atol=1e-9 * np.abs(want).max())
+    # A wrench [n; f] on the robot at the tool, on the world's axes, as Pinocchio's fext on the joint.
+    wrench = rng.uniform(-5, 5, 6)
+    pin.framesForwardKinematics(model, data, q)
+    R = data.oMf[fid].rotation
+    local = pin.Force(R.T @ wrench[3:], R.T @ wrench[:3])
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    fext[model.frames[fid].parentJoint] = model.frames[fid].placement.act(local)
+    np.testing.assert_allclose(eom.inverse_dynamics(theta, dtheta, ddtheta, wrenches={"tool": wrench}),
+                               pin.rnea(model, data, q, dtheta, ddtheta, fext), rtol=1e-10, atol=1e-9)
+
+
+def test_the_planar_3r_jacobian_by_hand():
+    """The seed's 3R, tool at the end of link 3: p = Σ a_i (c_1..i, s_1..i), ω_z = Σ θ̇_i."""
+    a = np.array([1.0, 0.8, 0.5])
+    eom = sd.derive(sd.planar(lengths=a.tolist(), masses=[3, 2, 1], inertias=[0.3, 0.2, 0.1]))
+    theta, dtheta = np.array([0.3, -0.7, 1.1]), np.array([0.4, -1.2, 0.9])
+    angles, rates = np.cumsum(theta), np.cumsum(dtheta)
+    J = np.zeros((6, 3))
+    J[2] = 1
+    for j in range(3):
+        J[3, j] = -np.sum(a[j:] * np.sin(angles[j:]))
+        J[4, j] = np.sum(a[j:] * np.cos(angles[j:]))
+    np.testing.assert_allclose(eom.frame_jacobian("tool", theta), J, atol=1e-14)
+    np.testing.assert_allclose(eom.frame_pose("tool", theta)[:2, 3], [a @ np.cos(angles), a @ np.sin(angles)], atol=1e-14)
+    # ẍ at θ̈ = 0: the centripetal acceleration of each link's end, -a_i ω_i² (c, s) summed.
+    bias = [-np.sum(a * rates ** 2 * np.cos(angles)), -np.sum(a * rates ** 2 * np.sin(angles))]
+    np.testing.assert_allclose(eom.frame_jacobian_dot_dtheta("tool", theta, dtheta)[3:5], bias, atol=1e-13)
+    # Λ over the plane's task (ω_z, v_x, v_y), and Λ ẍ + μ = F reproduces the torques Jᵀ F.
+    rows = [2, 3, 4]
+    lam = eom.operational_space_inertia("tool", theta, rows=rows)
+    np.testing.assert_allclose(lam, np.linalg.inv(J[rows] @ np.linalg.solve(eom.mass_matrix(theta), J[rows].T)))
+    ddtheta = np.array([0.5, -0.2, 0.3])
+    accel = J[rows] @ ddtheta + eom.frame_jacobian_dot_dtheta("tool", theta, dtheta)[rows]
+    force = lam @ accel + eom.operational_space_bias("tool", theta, dtheta, rows=rows)
+    np.testing.assert_allclose(J[rows].T @ force, eom.inverse_dynamics(theta, dtheta, ddtheta), atol=1e-10)
+
+
+def test_symbolic_frames_and_batches():
+    eom = sd.derive(sd.planar(3))
+    assert eom.jacobian("tool").shape == (6, 3) and eom.pose("link2").shape == (4, 4)
+    params = dict(zip(eom.param_names, [1.0, 0.8, 0.5, 3.0, 2.0, 1.0, 0.3, 0.2, 0.1, 9.81]))
+    thetas = np.random.default_rng(0).uniform(-1, 1, (4, 3))
+    batch = eom.frame_jacobian("tool", thetas, params=params)
+    assert batch.shape == (4, 6, 3)
+    np.testing.assert_allclose(batch[2], eom.frame_jacobian("tool", thetas[2], params=params))
+
+
+def test_tool_frames_given_by_the_user():
+    chain = sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1])
+    shifted = chain.with_frame("tcp", "tool", [[1, 0, 0, 0.2], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    eom = sd.derive(shifted)
+    np.testing.assert_allclose(eom.frame_pose("tcp", [0, 0])[:3, 3], [2.2, 0, 0])
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda e: e.jacobian("nope"), r"frame: 'nope' is not a frame of 'planar2r'; expected one of \['base'"),
+    (lambda e: e.jacobian("tool", reference="body"), r"reference: 'body' is unknown; expected one of \('world', 'local'\)"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2]), r"J has lost rank"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[7]), r"rows: \[7\]; expected distinct row indices"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=-1), r"damping: -1; expected"),
+    (lambda e: e.chain.with_frame("x", "tool", np.diag([2.0, 1, 1, 1])), r"transform: .* is not rigid"),
+    (lambda e: e.inverse_dynamics([0, 0], [0, 0], [0, 0], wrenches=[1]), r"wrenches: \[1\] is not a dict"),
+])
+def test_bad_frame_input_is_an_error(call, message):
+    eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
+    with pytest.raises(sd.SerialdynError, match=message):
+        call(eom)
