@@ -153,3 +153,37 @@ def test_bad_frame_input_is_an_error(call, message):
     eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
     with pytest.raises(sd.SerialdynError, match=message):
         call(eom)
+
+
+def test_a_payload_at_the_tool_is_a_point_mass_there():
+    """A point mass m_p at the planar 2R's tool: τ grows by J_vᵀ m_p (J_v θ̈ + J̇_v θ̇ - g)."""
+    chain = sd.planar(lengths=[1, 0.7], masses=[2, 1], inertias=[0.2, 0.1])
+    loaded = chain.with_payload("tool", sd.Body("mp", [0, 0, 0], [0, 0, 0, 0, 0, 0]))
+    assert loaded.param_names == ("mp",)
+    eom, heavy = sd.derive(chain), sd.derive(loaded)
+    theta, dtheta, ddtheta = np.array([0.4, -0.3]), np.array([1.0, 0.5]), np.array([0.2, -0.6])
+    Jv = eom.frame_jacobian("tool", theta)[3:5]
+    accel = Jv @ ddtheta + eom.frame_jacobian_dot_dtheta("tool", theta, dtheta)[3:5]
+    extra = Jv.T @ (1.5 * (accel - [0, -9.81]))
+    np.testing.assert_allclose(heavy.inverse_dynamics(theta, dtheta, ddtheta, params=[1.5]),
+                               eom.inverse_dynamics(theta, dtheta, ddtheta) + extra, rtol=1e-12)
+    # Carried as a wrench instead: the same torques.
+    wrench = np.concatenate([[0, 0, 0], -1.5 * (np.append(accel, 0) - [0, -9.81, 0])])
+    np.testing.assert_allclose(eom.inverse_dynamics(theta, dtheta, ddtheta, wrenches={"tool": wrench}),
+                               eom.inverse_dynamics(theta, dtheta, ddtheta) + extra, rtol=1e-12)
+
+
+def test_a_payload_agrees_with_pinocchio_s_appended_body():
+    path, tip = EXAMPLE_ROBOTS / ROBOTS[0][0], ROBOTS[0][1]
+    payload = sd.Body(0.8, [0.01, -0.02, 0.1], [[0.004, 0.0003, 0], [0.0003, 0.003, 0.0002], [0, 0.0002, 0.002]])
+    eom = sd.derive(sd.from_urdf(path, tip=tip, friction=False).with_payload("tool", payload))
+    oracle = Oracle.from_urdf(path, tip, friction=False)
+    frame = oracle.model.frames[pin_frame(oracle, tip)]
+    inertia = pin.Inertia(0.8, np.array([0.01, -0.02, 0.1]), np.array(payload.inertia))
+    oracle.model.appendBodyToJoint(frame.parentJoint, inertia, frame.placement)
+    oracle.data = oracle.model.createData()
+    rng = np.random.default_rng(5)
+    theta, dtheta, ddtheta = (rng.uniform(-1, 1, 7) for _ in range(3))
+    np.testing.assert_allclose(eom.inverse_dynamics(theta, dtheta, ddtheta),
+                               oracle.inverse_dynamics(theta, dtheta, ddtheta), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(eom.mass_matrix(theta), oracle.mass_matrix(theta), atol=1e-12)

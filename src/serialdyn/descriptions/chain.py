@@ -107,10 +107,43 @@ class Chain:
         frame = Frame(name, parent.body, parent.rotation @ rotation, parent.translation + parent.rotation @ translation)
         return replace(self, frames=tuple(f for f in self.frames if f.name != name) + (frame,))
 
+    def with_payload(self, frame, payload, strict=False):
+        """This chain carrying ``payload`` (an sd.Body: mass, mass centre and inertia about
+        it, on ``frame``'s axes; numbers, names or SX) rigidly at ``frame``: lumped into the
+        body that frame is fixed to. New names become parameters."""
+        from .symbols import Symbols
+
+        fixed = self.frame(frame)
+        if fixed.body == 0:
+            raise SerialdynError(f"frame: {frame!r} is fixed to the base; expected a frame on a moving body")
+        symbols = Symbols(self.param_names, self.params)
+        load = validated_body(payload, symbols, "payload", strict)
+        moved = Body(load.mass, fixed.rotation @ load.com + fixed.translation,
+                     fixed.rotation @ load.inertia @ fixed.rotation.T)
+        bodies = list(self.bodies)
+        bodies[fixed.body - 1] = combined(bodies[fixed.body - 1], moved)
+        return replace(self, bodies=tuple(bodies), params=symbols.symbols, param_names=symbols.names)
+
     def __repr__(self):
         kinds = "".join("R" if k == "revolute" else "P" for k in self.kinds)
         params = ", ".join(self.param_names) or "none"
         return f"<serialdyn.Chain {self.name!r}: {self.n} joints ({kinds}), parameters: {params}>"
+
+
+def combined(first, second):
+    """Two bodies in one frame as one (the parallel-axis theorem), symbols allowed:
+
+        m = m_1 + m_2,  c = (m_1 c_1 + m_2 c_2) / m,  I = Σ [I_k + m_k (|d_k|² 1 - d_k d_kᵀ)],  d_k = c_k - c
+    """
+    mass = first.mass + second.mass
+    if mass.is_constant() and float(mass) == 0:
+        return first
+    com = (first.mass * first.com + second.mass * second.com) / mass
+    inertia = ca.SX.zeros(3, 3)
+    for body in (first, second):
+        d = body.com - com
+        inertia += body.inertia + body.mass * (ca.dot(d, d) * ca.SX.eye(3) - d @ d.T)
+    return Body(mass, com, inertia)
 
 
 def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="", frames=(), base="base"):

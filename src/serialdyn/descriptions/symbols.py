@@ -21,8 +21,8 @@ _RESERVED = {"pi", "sin", "cos", "sqrt", "theta", "dtheta", "ddtheta", "tau", "p
 class Symbols:
     """The registry of a chain's parameter symbols, in order of first use."""
 
-    def __init__(self):
-        self._by_name = {}
+    def __init__(self, names=(), symbols=()):
+        self._by_name = dict(zip(names, symbols))
 
     @property
     def names(self):
