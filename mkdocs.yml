@@ -32,7 +32,8 @@ nav:
   # MJCF goes here, beside URDF.
   - checking.md
   - notation.md
-  # Kinematics, derivatives and identification go here, after notation.
+  - kinematics.md
+  # Derivatives and identification go here, after kinematics.
   - c-code.md
   - compiled.md
   - performance.md
