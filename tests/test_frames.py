@@ -187,3 +187,42 @@ def test_a_payload_agrees_with_pinocchio_s_appended_body():
     np.testing.assert_allclose(eom.inverse_dynamics(theta, dtheta, ddtheta),
                                oracle.inverse_dynamics(theta, dtheta, ddtheta), rtol=1e-10, atol=1e-10)
     np.testing.assert_allclose(eom.mass_matrix(theta), oracle.mass_matrix(theta), atol=1e-12)
+
+
+def test_the_generated_c_of_frames_equals_the_python(tmp_path):
+    import ctypes
+
+    from cbuild import compile_c
+
+    path, tip = EXAMPLE_ROBOTS / ROBOTS[0][0], ROBOTS[0][1]
+    eom = sd.derive(sd.from_urdf(path, tip=tip))
+    frames = ["panda_hand", "panda_link4", "tool"]
+    sources = sd.generate_c(eom, tmp_path, "panda", functions=["gravity"], frames=frames)
+    header = open(sources[0]).read()
+    assert all(f"int panda_{kind}_{f}(" in header for kind in ("pose", "jacobian", "jacobian_dot_dtheta") for f in frames)
+    dll = ctypes.CDLL(str(compile_c(sources[1:], tmp_path / "panda.so", ["-O1", "-fPIC", "-shared"])))
+    pointer = ctypes.POINTER(ctypes.c_double)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        theta, dtheta = rng.uniform(-2, 2, 7), rng.uniform(-2, 2, 7)
+        for frame in frames:
+            for kind, args, want in (("pose", [theta], eom.frame_pose(frame, theta)),
+                                     ("jacobian", [theta], eom.frame_jacobian(frame, theta)),
+                                     ("jacobian_dot_dtheta", [theta, dtheta],
+                                      eom.frame_jacobian_dot_dtheta(frame, theta, dtheta))):
+                out = np.zeros(want.size)
+                status = getattr(dll, f"panda_{kind}_{frame}")(*(a.ctypes.data_as(pointer) for a in args), None,
+                                                             out.ctypes.data_as(pointer))
+                assert status == 0
+                got = out if want.ndim == 1 else out.reshape(want.shape[::-1]).T    # column-major
+                np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_frame_names_become_c_identifiers_that_cannot_clash(tmp_path):
+    chain = sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]).with_frame("a b", "tool")
+    chain = chain.with_frame("a_b", "tool")
+    paths = sd.generate_c(sd.derive(chain), tmp_path, "arm", functions=["gravity"], frames=["a b", "a_b"])
+    header = open(paths[0]).read()
+    assert "int arm_pose_a_b(" in header and "int arm_pose_a_b_2(" in header
+    with pytest.raises(sd.SerialdynError, match=r"frames: 'nope' is not a frame|frame: 'nope'"):
+        sd.generate_c(sd.derive(chain), tmp_path, "arm", frames=["nope"])

@@ -36,6 +36,14 @@ FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 
+# Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
+FRAME_FUNCTIONS = {
+    "pose": (("theta",), "T", "T_0f, 4x4 column-major: the frame in the base frame"),
+    "jacobian": (("theta",), "J", "J, 6*NDOF column-major: rows [omega; v] on the world's axes at the frame's origin"),
+    "jacobian_dot_dtheta": (("theta", "dtheta"), "a",
+                            "dJ/dt dtheta, 6 values [omega; v]: the frame's acceleration at ddtheta = 0"),
+}
+
 # C name suffix -> (term, output argument, what the output holds)
 FUNCTIONS = {
     "mass_matrix": ("I", "I", "I(theta), NDOF*NDOF, column-major"),
@@ -98,7 +106,7 @@ def c_name(name, field="name"):
     return name
 
 
-def generate_c(eom, directory, name, formulation="recursive", functions=None, batch=False, loops=None):
+def generate_c(eom, directory, name, formulation="recursive", functions=None, batch=False, loops=None, frames=()):
     """Write ``directory``/NAME.h and NAME.c; return their paths (header first).
 
     formulation: "recursive" or "lagrange" (see the module docstring). functions: a subset of
@@ -106,6 +114,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     calls come along. batch: also emit NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
     shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
+    frames: names of frames (eom.frames) that get NAME_pose_F, NAME_jacobian_F and
+    NAME_jacobian_dot_dtheta_F, F the frame's name as a C identifier.
     """
     if not isinstance(eom, EulerLagrange):
         raise SerialdynError(f"eom: {describe(eom)} is not an EquationsOfMotion; expected sd.derive(chain)")
@@ -120,6 +130,9 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops))
     for suffix in chosen:
         unit.export(suffix)
+    for frame, identifier in frame_identifiers(eom, frames).items():
+        for kind in FRAME_FUNCTIONS:
+            unit.export_frame(kind, frame, identifier)
     if batch:
         for function in [f for f in unit.functions.values() if f.exported]:
             unit.add(batch_function(name, eom.n, function))
@@ -193,6 +206,17 @@ class Unit:
             return self.add(columns(cname, inputs, output, note, helper, self.eom.n))
         scalar = "SD_SCALAR\n" if suffix in SCALAR else ""
         return self.add(self.straight(cname, inputs, output, self.expression(term), note, attribute=scalar))
+
+    def export_frame(self, kind, frame, identifier):
+        """NAME_<kind>_<identifier>: a frame's pose, Jacobian or J̇ θ̇ (world-aligned)."""
+        inputs, output, note = FRAME_FUNCTIONS[kind]
+        cname = f"{self.name}_{kind}_{identifier}"
+        if cname in self.functions:
+            raise SerialdynError(f"frames: {frame!r} gives the C name {cname}, which another frame's function has; "
+                                 "expected frames whose names differ in C (see docs/c-code.md)")
+        expression = self.eom.pose(frame) if kind == "pose" else getattr(self.eom, kind)(frame, "world")
+        return self.add(self.straight(cname, inputs + ("params",), output,
+                                      expression, f"frame {identifier}: {note}"))
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
@@ -380,11 +404,27 @@ def batch_function(name, n, single):
 
 def joint_identifiers(chain):
     """Each joint's name as a C identifier, unique within the chain."""
+    return identifiers([joint.name for joint in chain.joints])
+
+
+def identifiers(names):
+    """Names as C identifiers, unique among themselves: every character outside [0-9A-Za-z_]
+    becomes _, and the k-th name (1-based) that repeats an earlier one gets _k."""
     out = []
-    for k, joint in enumerate(chain.joints):
-        text = re.sub(r"[^0-9A-Za-z_]", "_", joint.name)
+    for k, name in enumerate(names):
+        text = re.sub(r"[^0-9A-Za-z_]", "_", name)
         out.append(text if text not in out else f"{text}_{k + 1}")
     return out
+
+
+def frame_identifiers(eom, frames):
+    """{frame name: C identifier} for the frames asked for, each a frame of the chain."""
+    if isinstance(frames, str) or not isinstance(frames, (list, tuple)):
+        raise SerialdynError(f"frames: {describe(frames)} is not a list; expected names from eom.frames")
+    for frame in frames:
+        eom.chain.frame(frame)
+    chosen = list(dict.fromkeys(frames))
+    return dict(zip(chosen, identifiers(chosen)))
 
 
 def provenance(unit):
