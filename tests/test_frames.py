@@ -226,3 +226,17 @@ def test_frame_names_become_c_identifiers_that_cannot_clash(tmp_path):
     assert "int arm_pose_a_b(" in header and "int arm_pose_a_b_2(" in header
     with pytest.raises(sd.SerialdynError, match=r"frames: 'nope' is not a frame|frame: 'nope'"):
         sd.generate_c(sd.derive(chain), tmp_path, "arm", frames=["nope"])
+
+
+def test_the_operational_space_example_tracks_its_circle(tmp_path):
+    import re
+    import subprocess
+    import sys
+
+    example = HERE.parent / "examples" / "panda_osc"
+    result = subprocess.run(["make", "-C", str(example), f"BUILD={tmp_path}", f"PYTHON={sys.executable}",
+                             f"SERIALDYN={sys.executable} -m serialdyn.cli", "run"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    errors = [float(x) for x in re.findall(r"^ +[\d.]+ +([\d.e+-]+)$", result.stdout, re.M)]
+    assert errors[0] > 0.05 and len(errors) == 11 and max(errors[2:]) < 1e-4

@@ -22,6 +22,8 @@ def main(argv=None):
     derive.add_argument("--name", help="prefix of the C files and symbols (default: the file's stem)")
     derive.add_argument("--tip", help="URDF: the link the chain ends at")
     derive.add_argument("--snap", type=float, help="URDF: round angles within TOL of a right angle (changes the model slightly)")
+    derive.add_argument("--frame", action="append", default=[], metavar="FRAME",
+                        help="also NAME_pose_FRAME, NAME_jacobian_FRAME, NAME_jacobian_dot_dtheta_FRAME (repeatable)")
     show = commands.add_parser("show", help="print the derived terms")
     show.add_argument("description", help="a .toml / .json chain file or a .urdf")
     show.add_argument("term", nargs="?", help=f"one term or entry, e.g. tau, I[1,2], h2 (terms: {', '.join(TERMS)})")
@@ -57,7 +59,7 @@ def _derive(args):
     # Written beside the target, then moved: a failure leaves nothing half-written.
     staging = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=out))
     try:
-        paths = generate_c(eom, staging, name)
+        paths = generate_c(eom, staging, name, frames=args.frame)
         for path in paths:
             os.replace(path, out / Path(path).name)
             print(out / Path(path).name)
