@@ -1,12 +1,15 @@
 """Every validation rule of the descriptions and the numeric inputs, with its message."""
 
 import json
+from pathlib import Path
+import time
 
 import casadi as ca
 import numpy as np
 import pytest
 
 import serialdyn as sd
+from serialdyn.symbols import MAGNITUDE
 
 ROW = {"a": 0.1, "alpha": 0, "d": 0, "theta": 0}
 BODY = sd.Body(1.0, [0, 0, 0], [0.1, 0.1, 0.1, 0, 0, 0])
@@ -54,8 +57,11 @@ def test_massless_bodies_load_with_or_without_rotational_inertia():
 
 def test_triangle_inequality_warns_and_strict_raises():
     broken = sd.Body(1.0, [0, 0, 0], [1, 1, 3, 0, 0, 0])
-    with pytest.warns(sd.PhysicalConsistencyWarning, match=r"bodies\[0\]\.inertia: principal moments \[1\.0, 1\.0, 3\.0\] violate the triangle inequality"):
+    with pytest.warns(sd.PhysicalConsistencyWarning,
+                      match=r"bodies\[0\]\.inertia: principal moments \[1\.0, 1\.0, 3\.0\] violate the triangle inequality "
+                            r"of a rigid body: the largest, 3\.0, exceeds the sum of the other two, 2\.0") as caught:
         sd.dh([ROW], bodies=[broken])
+    assert caught[0].filename == __file__, "the warning points at the user's call"
     with raises(r"bodies\[0\]\.inertia: principal moments .* violate the triangle inequality .*strict=True"):
         sd.dh([ROW], bodies=[broken], strict=True)
     assert issubclass(sd.PhysicalConsistencyWarning, UserWarning)
@@ -89,6 +95,13 @@ def test_bad_com():
     ([{**ROW, "a": "theta1"}], r"rows\[0\]\.a: 'theta1' is not usable as a parameter name"),
     ([{**ROW, "a": "1e400"}], r"rows\[0\]\.a: '1e400' is not finite"),
     ([{**ROW, "d": "0/0"}], r"rows\[0\]\.d: '0/0' is not finite"),
+    ([{**ROW, "a": 1e51}], r"rows\[0\]\.a: 1e\+51 is beyond ±1e\+50; expected a finite number of magnitude at most 1e\+50"),
+    ([{**ROW, "a": "1e49 * 100"}], r"rows\[0\]\.a: '1e49 \* 100' is beyond ±1e\+50"),
+    ([{**ROW, "d": 10**5000}], r"rows\[0\]\.d: an integer of thousands of digits is beyond ±1e\+50"),
+    ([{**ROW, "a": "ᵃ"}], r"rows\[0\]\.a: 'ᵃ' contains 'ᵃ' \(U\+1D43\); expected ASCII names and numbers"),
+    ([{**ROW, "a": "2 * α"}], r"rows\[0\]\.a: '2 \* α' contains 'α' \(U\+03B1\)"),
+    ([{**ROW, "a": "True + 1"}], r"rows\[0\]\.a: 'True \+ 1' uses 'True'"),
+    ([{**ROW, "name": 3}], r"rows\[0\]\.name: 3 is not a joint name; expected a non-empty string"),
 ])
 def test_bad_dh_rows(rows, message):
     with raises(message):
@@ -109,6 +122,62 @@ def test_bad_gravity_and_base():
         sd.dh([ROW], bodies=[BODY], gravity=[0, 0])
     with raises(r"base: .* is not a 4x4 transform"):
         sd.dh([ROW], bodies=[BODY], base=[[1, 0, 0]])
+
+
+def transform(rotation, translation=(0, 0, 0)):
+    out = np.eye(4, dtype=object)
+    out[:3, :3], out[:3, 3] = rotation, translation
+    return out.tolist()
+
+
+@pytest.mark.parametrize("base, message", [
+    (transform(2 * np.eye(3)), r"base: rotation \[\[2\.0, 0\.0, 0\.0\].* is not orthonormal \(max \|RᵀR - 1\| = 3\); "
+                                r"expected a rotation, orthonormal to 1e-09"),
+    (np.zeros((4, 4)), r"base\[3\]: .* is not the bottom row of a rigid transform; expected \[0, 0, 0, 1\]"),
+    (np.eye(4) + np.diag([0, 0, 0, 1.0]), r"base\[3\]: .* expected \[0, 0, 0, 1\]"),
+    ([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0.5, 1]], r"base\[3\]: "),
+    (transform(np.diag([1, 1, -1])), r"base: rotation .* has determinant -1, a reflection; expected a rotation \(det \+1\)"),
+    (transform([[0.7071, -0.7071, 0], [0.7071, 0.7071, 0], [0, 0, 1]]), r"is not orthonormal \(max \|RᵀR - 1\| = 1\.9e-05\)"),
+    (transform([["c", 0, 0], [0, 1, 0], [0, 0, 1]]), r"base: rotation \[\['c', 0\.0, 0\.0\], .* holds symbols; expected numbers"),
+])
+def test_base_is_a_rigid_transform(base, message):
+    with raises(message):
+        sd.dh([ROW], bodies=[BODY], base=base)
+
+
+def test_rigid_bases_load():
+    """Rotations computed in double precision, and symbolic translations."""
+    c, s = np.cos(0.3), np.sin(0.3)
+    sd.dh([ROW], bodies=[BODY], base=transform([[c, -s, 0], [s, c, 0], [0, 0, 1]], ("h", 0, 1.5)))
+    sd.dh([ROW], bodies=[BODY], base=transform([[0.7071067812, -0.7071067812, 0], [0.7071067812, 0.7071067812, 0], [0, 0, 1]]))
+
+
+def test_dh_lengths_keep_their_signs():
+    chain = sd.dh([{**ROW, "a": -0.25, "d": -0.5}, ROW], bodies=[BODY, BODY])
+    assert np.array(ca.DM(chain.joints[1].translation)).reshape(3).tolist() == [-0.25, 0.0, -0.5]
+
+
+def test_numbers_up_to_the_magnitude_bound_give_finite_dynamics():
+    big = MAGNITUDE
+    eom = sd.derive(sd.planar(lengths=[big] * 3, masses=[big] * 3, inertias=[big] * 3, viscous=[big] * 3,
+                              armature=[big] * 3, gravity=big))
+    rng = np.random.default_rng(3)
+    q, v, a = (rng.uniform(-10, 10, 3) for _ in range(3))
+    for value in (eom.mass_matrix(q), eom.evaluate("gravity", theta=q), eom.inverse_dynamics(q, v, a)):
+        assert np.all(np.isfinite(value))
+
+
+@pytest.mark.parametrize("text", ["-" * 100000 + "1", "a+" * 100000 + "a", "(" * 100000 + "1" + ")" * 100000])
+def test_huge_expressions_are_refused_quickly(text):
+    start = time.perf_counter()
+    with raises(r"rows\[0\]\.a: .* has \d+ characters; expected a name or an expression of at most 200"):
+        sd.dh([{**ROW, "a": text}], bodies=[BODY])
+    assert time.perf_counter() - start < 1.0
+
+
+def test_long_expressions_within_the_bound_evaluate():
+    chain = sd.dh([{**ROW, "a": "-" * 198 + "1", "d": "+".join(["a"] * 100)}], bodies=[BODY])
+    assert chain.param_names == ("a",)
 
 
 def test_duplicate_names_and_mixed_symbols():
@@ -135,7 +204,11 @@ def test_same_name_is_the_same_symbol():
     ({}, r"n: None was given and no lists"),
     ({"n": 3, "lengths": [1, 2]}, r"lengths: 2 entries for 3 links; expected 3"),
     ({"lengths": [1, 2], "masses": [1, 2, 3]}, r"masses: 3 entries for 2 links"),
-    ({"n": 2, "masses": [1, -2]}, r"bodies\[1\]\.mass: -2\.0 is not a mass"),
+    ({"n": 2, "masses": [1, -2]}, r"masses\[1\]: -2\.0 is negative; expected a number >= 0"),
+    ({"lengths": [1, -0.5]}, r"lengths\[1\]: -0\.5 is negative; expected a number >= 0"),
+    ({"n": 2, "inertias": [-1, 1]}, r"inertias\[0\]: -1\.0 is negative"),
+    ({"n": 2, "masses": [10**400, 1]}, r"masses\[0\]: an integer of 401 digits is beyond ±1e\+50"),
+    ({"n": 2, "name": 7}, r"name: 7 is not a name; expected a string"),
     ({"n": 2, "com": [0.5]}, r"com: 1 entries for 2 links"),
     ({"n": 2, "viscous": [0.1, -0.1]}, r"viscous\[1\]: -0\.1 is negative"),
     ({"n": 2, "coulomb": 0.3}, r"coulomb: 0\.3 is not a list; expected 2 values"),
@@ -238,3 +311,73 @@ def test_entry_names_of_a_one_joint_chain():
     assert entry_names(eom, "I") == ["I[1,1]"] and entry_names(eom, "h") == ["h1"]
     assert entry_names(eom, "T") == ["T"]
     assert sd.check(eom, {"I11": "I1 + 1/4 m1 a1^2"}).ok == ["I11"]
+
+
+PUMA_TEXT = (Path(__file__).parent.parent / "examples" / "puma560_standard.toml").read_text()
+
+
+@pytest.mark.parametrize("content, suffix, message", [
+    (b'type = "planar"\nn = 2\nname = "\xff\xfe"\n', ".toml", r"x\.toml: byte 0xff at offset 30 is not UTF-8; expected a UTF-8 text file"),
+    (b"\xc3(", ".json", r"x\.json: byte 0xc3 at offset 0 is not UTF-8"),
+    (b"a = " + b"[" * 100000, ".toml", r"x\.toml: nested too deeply to read; expected a chain file"),
+    (b"[" * 100000, ".json", r"x\.json: nested too deeply to read"),
+    (b'type = "planar"\nn = ' + b"7" * 5000, ".toml", r"x\.toml: holds an integer of more than 4300 digits; expected numbers within ±1e\+50"),
+    (b'{"type": "planar", "n": ' + b"7" * 5000 + b"}", ".json", r"x\.json: holds an integer of more than 4300 digits"),
+    (b'type = "planar"\nlengths = [1, 1]\nmasses = [1' + b"0" * 400 + b', 1]', ".toml",
+     r"masses\[0\]: an integer of 401 digits is beyond ±1e\+50"),
+    (b'type = "planar"\nn = 1' + b"0" * 400, ".toml", r"n: 1000000000.* is not a number of links"),
+    (PUMA_TEXT.replace('alpha = "pi/2"', 'alpha = "' + "-" * 100000 + '1"', 1).encode(), ".toml",
+     r"links\[0\]\.alpha: .* has 100001 characters; expected a name or an expression of at most 200"),
+    (PUMA_TEXT.replace('alpha = "pi/2"', 'alpha = "' + "a+" * 100000 + 'a"', 1).encode(), ".toml",
+     r"links\[0\]\.alpha: .* has 200001 characters"),
+    (PUMA_TEXT.replace("mass = 17.4", "mass = -17.4").encode(), ".toml", r"links\[1\]\.mass: -17\.4 is not a mass"),
+    (PUMA_TEXT.replace('name = "puma560"', "name = 560").encode(), ".toml", r"name: 560 is not a name; expected a string"),
+])
+@pytest.mark.filterwarnings("ignore::serialdyn.PhysicalConsistencyWarning")
+def test_hostile_files(tmp_path, content, suffix, message):
+    path = tmp_path / f"x{suffix}"
+    path.write_bytes(content)
+    start = time.perf_counter()
+    with raises(message):
+        sd.load(path)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_oversized_files(tmp_path, monkeypatch):
+    monkeypatch.setattr(sd.files, "MAX_FILE_BYTES", 100)
+    path = tmp_path / "big.toml"
+    path.write_text('type = "planar"\nn = 2\n' + "#" * 100)
+    with raises(r"big\.toml: larger than 100 bytes; expected a chain file"):
+        sd.load(path)
+
+
+@pytest.mark.parametrize("path", [None, 3, b"arm.toml", ["arm.toml"]])
+def test_load_needs_a_path(path):
+    with raises(r"path: .* is not a path; expected a str or pathlib\.Path"):
+        sd.load(path)
+
+
+def test_a_string_number_is_an_expression_in_descriptions():
+    """Lenient by design: a description's string is an expression, and "9.81" is one."""
+    assert sd.planar(lengths=["1.5"], masses=[2], inertias=[0.1], gravity="9.81").param_names == ()
+
+
+@pytest.mark.parametrize("params, message", [
+    (["1"] * 7, r"params: \['1', '1', .* is not numeric; expected 7 numbers for \['a1', 'a2'"),
+    ({"a1": "1", "a2": 1, "m1": 1, "m2": 1, "I1": 1, "I2": 1, "g": 1}, r"params: \{'a1': '1', .* is not numeric"),
+    (np.ones((7, 1)), r"params: shape \(7, 1\); expected \(7,\), one value for each of \['a1'"),
+    (np.ones(14).reshape(2, 7), r"params: shape \(2, 7\); expected \(7,\)"),
+    ([True] * 7, r"params: \[True, .* is not numeric"),
+    ([1j] * 7, r"is not numeric"),
+    ([[1, 2], [3]], r"is not numeric"),
+    ([1e60] + [1] * 6, r"params: a1 = 1e\+60 is beyond ±1e\+50"),
+])
+def test_params_are_numbers_one_per_name(params, message):
+    eom = sd.derive(sd.planar(2))
+    with raises(message):
+        eom.mass_matrix([0, 0], params=params)
+
+
+def test_one_parameter_may_be_given_as_a_number():
+    eom = sd.derive(sd.planar(lengths=[1], masses=["m"], inertias=[0.1]))
+    assert eom.mass_matrix([0], params=2.0)[0, 0] == eom.mass_matrix([0], params=[2.0])[0, 0] == 0.6

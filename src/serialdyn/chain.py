@@ -12,6 +12,7 @@ Denavit–Hartenberg and planar descriptions are converted into it.
 """
 
 from dataclasses import dataclass, field
+import sys
 import warnings
 
 import casadi as ca
@@ -82,6 +83,8 @@ class Chain:
 
 def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source=""):
     """Check a description's pieces against each other and freeze them into a Chain."""
+    if not isinstance(name, str):
+        raise SerialdynError(f"name: {describe(name)} is not a name; expected a string")
     if len(joints) == 0:
         raise SerialdynError(f"{name}: the chain has no joints; expected at least one movable joint")
     if len(bodies) != len(joints):
@@ -103,6 +106,12 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
         link_names=link_names,
         source=source,
     )
+
+
+def joint_name(value, field):
+    if not isinstance(value, str) or not value:
+        raise SerialdynError(f"{field}: {describe(value)} is not a joint name; expected a non-empty string")
+    return value
 
 
 def joint_kind(value, field):
@@ -164,20 +173,29 @@ def _checked_inertia(inertia, field, strict):
 def _triangle_inequality(moments, field, scale, strict):
     """Principal moments of a rigid body satisfy I_c <= I_a + I_b, since
     I_a + I_b - I_c = 2 ∫ z^2 dm >= 0 about the principal axes."""
-    a, b, c = moments
+    a, b, c = moments.tolist()
     if c <= a + b + 1e-9 * scale:
         return
     message = (
-        f"{field}: principal moments {moments.tolist()} violate the triangle inequality "
-        "(the largest exceeds the sum of the other two)"
+        f"{field}: principal moments {moments.tolist()} violate the triangle inequality of a "
+        f"rigid body: the largest, {c!r}, exceeds the sum of the other two, {a + b!r}"
     )
     if strict:
         raise SerialdynError(f"{message}; expected a physical rigid body (strict=True)")
     warnings.warn(
-        f"{message}: no rigid body has this inertia, loaded as given (strict=True refuses it)",
+        f"{message}: no distribution of mass has this inertia (a lumped motor rotor, moments "
+        "that do not enter the dynamics, or rounding); loaded as given, strict=True refuses it",
         PhysicalConsistencyWarning,
-        stacklevel=2,
+        stacklevel=_caller_outside_serialdyn(),
     )
+
+
+def _caller_outside_serialdyn():
+    """The ``stacklevel`` that makes a warning name the user's call, not serialdyn's code."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_globals.get("__name__", "").partition(".")[0] == "serialdyn":
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def nonnegative(value, symbols, field):

@@ -20,8 +20,9 @@ In both, the joint variable adds to theta_i (revolute) or to d_i (prismatic).
 from collections.abc import Mapping
 
 import casadi as ca
+import numpy as np
 
-from .chain import Body, Joint, joint_kind, make_chain, nonnegative, validated_body
+from .chain import Body, Joint, joint_kind, joint_name, make_chain, nonnegative, validated_body
 from .errors import SerialdynError, describe
 from .spatial import rot_x, rot_z
 from .symbols import Symbols
@@ -30,6 +31,9 @@ CONVENTIONS = ("standard", "modified")
 _REQUIRED = ("a", "alpha", "d", "theta")
 _OPTIONAL = ("joint", "name", "viscous", "coulomb", "armature")
 _Z = ca.SX([0, 0, 1])
+# A base's rotation R must satisfy max |RᵀR - 1| <= RIGID_TOLERANCE: met by any rotation
+# computed in double precision or typed with 10 significant digits, not by a scaling.
+RIGID_TOLERANCE = 1e-9
 
 
 def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=None, name="dh", strict=False):
@@ -39,19 +43,26 @@ def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=Non
     ("revolute", the default, or "prismatic"), name, viscous, coulomb, armature.
     bodies: one sd.Body per joint (mass, mass centre and 3x3 centroidal inertia, in link frame
     i of the chosen convention; see the module docstring). gravity: in the world frame.
-    base: optional 4x4 transform of the frame 0 in the world frame. strict: refuse inertias
-    that no rigid body has instead of warning (sd.PhysicalConsistencyWarning).
+    base: optional 4x4 rigid transform of the frame 0 in the world frame (its rotation in
+    numbers, orthonormal with det +1 to RIGID_TOLERANCE; bottom row 0 0 0 1). strict: refuse
+    inertias that no rigid body has instead of warning (sd.PhysicalConsistencyWarning).
     """
+    return dh_chain(rows, convention, bodies, gravity, base, name, strict)
+
+
+def dh_chain(rows, convention, bodies, gravity, base, name, strict, rows_field="rows", bodies_field="bodies"):
+    """sd.dh, its errors naming the rows and bodies ``rows_field[k]`` and ``bodies_field[k]``
+    (a chain file's are both ``links[k]``)."""
     if convention not in CONVENTIONS:
         raise SerialdynError(f"convention: {describe(convention)} is unknown; expected one of {CONVENTIONS}")
     if not isinstance(rows, (list, tuple)) or not rows:
-        raise SerialdynError(f"rows: {describe(rows)} is not a DH table; expected a non-empty list of rows")
+        raise SerialdynError(f"{rows_field}: {describe(rows)} is not a DH table; expected a non-empty list of rows")
     if not isinstance(bodies, (list, tuple)) or len(bodies) != len(rows):
         raise SerialdynError(
-            f"bodies: {describe(bodies)} does not match the {len(rows)} rows; expected one sd.Body per row"
+            f"{bodies_field}: {describe(bodies)} does not match the {len(rows)} rows; expected one sd.Body per row"
         )
     symbols = Symbols()
-    table = [_row(row, k, symbols) for k, row in enumerate(rows)]
+    table = [_row(row, f"{rows_field}[{k}]", k, symbols) for k, row in enumerate(rows)]
     base_rotation, base_translation = _base(base, symbols)
     g = symbols.vector(gravity, 3, "gravity")
 
@@ -70,13 +81,13 @@ def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=Non
             body_frame = after
         joints.append(Joint(row["name"], kind, rotation, translation, _Z,
                             row["viscous"], row["coulomb"], row["armature"]))
-        links.append(_in_joint_frame(validated_body(bodies[k], symbols, f"bodies[{k}]", strict), *body_frame))
+        body = validated_body(bodies[k], symbols, f"{bodies_field}[{k}]", strict)
+        links.append(_in_joint_frame(body, *body_frame))
         placement = after
     return make_chain(name, joints, links, g, symbols, source=f"serialdyn.dh({convention})")
 
 
-def _row(row, k, symbols):
-    field = f"rows[{k}]"
+def _row(row, field, k, symbols):
     if not isinstance(row, Mapping):
         raise SerialdynError(f"{field}: {describe(row)} is not a mapping; expected keys {_REQUIRED}")
     missing = [key for key in _REQUIRED if key not in row]
@@ -88,7 +99,7 @@ def _row(row, k, symbols):
         )
     out = {key: symbols.scalar(row[key], f"{field}.{key}") for key in _REQUIRED}
     out["joint"] = joint_kind(row.get("joint", "revolute"), f"{field}.joint")
-    out["name"] = str(row.get("name", f"joint{k + 1}"))
+    out["name"] = joint_name(row.get("name", f"joint{k + 1}"), f"{field}.name")
     for key in ("viscous", "coulomb", "armature"):
         out[key] = nonnegative(row.get(key, 0), symbols, f"{field}.{key}")
     return out
@@ -101,7 +112,38 @@ def _base(base, symbols):
     if not isinstance(rows, (list, tuple)) or len(rows) != 4:
         raise SerialdynError(f"base: {describe(base)} is not a 4x4 transform; expected 4 rows of 4")
     matrix = ca.vertcat(*(symbols.vector(r, 4, f"base[{i}]").T for i, r in enumerate(rows)))
+    _rigid(matrix)
     return matrix[:3, :3], matrix[:3, 3]
+
+
+def _rigid(matrix):
+    """A base moves frame 0 rigidly: bottom row 0 0 0 1, rotation R with RᵀR = 1 and det R = +1
+    (to RIGID_TOLERANCE); a scaling would scale every torque, a reflection mirror the arm."""
+    bottom = matrix[3, :]
+    if not bottom.is_constant() or np.array(ca.DM(bottom)).tolist() != [[0.0, 0.0, 0.0, 1.0]]:
+        raise SerialdynError(
+            f"base[3]: {_entries(bottom)[0]} is not the bottom row of a rigid transform; expected [0, 0, 0, 1]"
+        )
+    rotation = matrix[:3, :3]
+    if not rotation.is_constant():
+        raise SerialdynError(
+            f"base: rotation {_entries(rotation)} holds symbols; expected numbers, which can be checked to be a rotation"
+        )
+    R = np.array(ca.DM(rotation))
+    error = np.abs(R.T @ R - np.eye(3)).max()
+    if not error <= RIGID_TOLERANCE:
+        raise SerialdynError(
+            f"base: rotation {R.tolist()} is not orthonormal (max |RᵀR - 1| = {error:.2g}); "
+            f"expected a rotation, orthonormal to {RIGID_TOLERANCE:g}"
+        )
+    if np.linalg.det(R) < 0:
+        raise SerialdynError(f"base: rotation {R.tolist()} has determinant -1, a reflection; expected a rotation (det +1)")
+
+
+def _entries(matrix):
+    """An SX matrix as rows of numbers and names, for a message."""
+    return [[float(e) if e.is_constant() else str(e) for e in (matrix[r, c] for c in range(matrix.shape[1]))]
+            for r in range(matrix.shape[0])]
 
 
 def _in_joint_frame(body, rotation, translation):

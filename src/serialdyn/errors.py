@@ -18,5 +18,8 @@ class PhysicalConsistencyWarning(UserWarning):
 
 def describe(value, limit=60):
     """A short repr of a user's value for an error message."""
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an integer beyond Python's limit for converting integers to text
+        text = f"<an integer of {value.bit_length()} bits>"
     return text if len(text) <= limit else text[: limit - 3] + "..."

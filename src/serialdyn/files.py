@@ -26,13 +26,15 @@ and optionally ``com``, ``viscous``, ``coulomb``, ``armature`` (the arguments of
 """
 
 import json
+import os
 from dataclasses import replace
 from pathlib import Path
 
 from .chain import Body
-from .dh import dh
+from .dh import dh_chain
 from .errors import SerialdynError, describe
 from .planar import planar
+from .symbols import MAGNITUDE
 
 try:
     import tomllib
@@ -43,11 +45,15 @@ _DH_TOP = {"name", "type", "convention", "gravity", "base", "links"}
 _PLANAR_TOP = {"name", "type", "n", "lengths", "masses", "inertias", "com", "gravity",
                "viscous", "coulomb", "armature"}
 _BODY_KEYS = ("mass", "com", "inertia")
+# A 1000-link DH file is 300 kB; a larger file is not a chain description.
+MAX_FILE_BYTES = 16 * 2**20
 
 
 def load(path, tip=None, snap=None, strict=False):
     """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only;
     ``strict``: refuse inertias that no rigid body has instead of warning)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise SerialdynError(f"path: {describe(path)} is not a path; expected a str or pathlib.Path")
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
@@ -59,15 +65,41 @@ def load(path, tip=None, snap=None, strict=False):
     for option, value in (("tip", tip), ("snap", snap)):
         if value is not None:
             raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf")
+    data = _parsed(_text(path), path.name, suffix)
+    return from_dict(data, source=str(path), default_name=path.stem, strict=strict)
+
+
+def _text(path):
+    """The file's text: UTF-8, at most MAX_FILE_BYTES."""
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as file:
+            raw = file.read(MAX_FILE_BYTES + 1)
     except OSError as error:
         raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable file") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise SerialdynError(f"{path.name}: larger than {MAX_FILE_BYTES} bytes; expected a chain file")
     try:
-        data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise SerialdynError(
+            f"{path.name}: byte {raw[error.start]:#04x} at offset {error.start} is not UTF-8; expected a UTF-8 text file"
+        ) from None
+
+
+def _parsed(text, name, suffix):
+    """TOML or JSON as Python data; nesting past Python's recursion limit and integers past its
+    4300 digits for text are refused, as invalid files are."""
+    kind = suffix[1:].upper()
+    try:
+        return tomllib.loads(text) if suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
-        raise SerialdynError(f"{path.name}: not valid {suffix[1:].upper()} ({error})") from None
-    return from_dict(data, source=str(path), default_name=path.stem, strict=strict)
+        raise SerialdynError(f"{name}: not valid {kind} ({error})") from None
+    except RecursionError:
+        raise SerialdynError(f"{name}: nested too deeply to read; expected a chain file") from None
+    except ValueError:  # an integer too long for int(): tomllib and json report no position
+        raise SerialdynError(
+            f"{name}: holds an integer of more than 4300 digits; expected numbers within ±{MAGNITUDE:g}"
+        ) from None
 
 
 def from_dict(data, source="", default_name="chain", strict=False):
@@ -75,7 +107,7 @@ def from_dict(data, source="", default_name="chain", strict=False):
     if not isinstance(data, dict):
         raise SerialdynError(f"file: top level is {describe(data)}; expected a table of keys")
     kind = data.get("type")
-    name = str(data.get("name", default_name))
+    name = data.get("name", default_name)
     if kind == "planar":
         _only(data, _PLANAR_TOP, "file")
         args = {k: v for k, v in data.items() if k not in ("name", "type")}
@@ -93,8 +125,8 @@ def from_dict(data, source="", default_name="chain", strict=False):
                 raise SerialdynError(f"links[{k}].mass: missing; expected the link's mass")
             rows.append({key: v for key, v in link.items() if key not in _BODY_KEYS})
             bodies.append(Body(**{key: link[key] for key in _BODY_KEYS if key in link}))
-        chain = dh(rows, convention=data.get("convention", "standard"), bodies=bodies,
-                   gravity=data.get("gravity", (0, 0, -9.81)), base=data.get("base"), name=name, strict=strict)
+        chain = dh_chain(rows, data.get("convention", "standard"), bodies, data.get("gravity", (0, 0, -9.81)),
+                         data.get("base"), name, strict, rows_field="links", bodies_field="links")
     else:
         raise SerialdynError(f"type: {describe(kind)} is not a chain type; expected 'dh' or 'planar'")
     return _with_source(chain, source)

@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import SerialdynError, describe
+from .symbols import MAGNITUDE
 
 # Each term's inputs, in the contract's order (params is appended when the chain has symbols).
 TERMS = {
@@ -117,9 +118,15 @@ def as_states(value, n, field):
 
 
 def as_params(params, names):
-    """The parameter column, from an array in ``names`` order or a dict name -> value."""
+    """The parameter column, from an array in ``names`` order or a dict name -> value.
+
+    Numbers only (a string such as "9.81" is refused, not read), one value per name: shape
+    (p,), or a plain number when p = 1 (a (2, 5) array is refused, not flattened); each
+    within ±MAGNITUDE, as a description's numbers.
+    """
     if params is None:
         raise SerialdynError(f"params: missing; the chain has symbols {list(names)}, expected their values")
+    given = params
     if isinstance(params, dict):
         unknown = sorted(set(params) - set(names))
         missing = [k for k in names if k not in params]
@@ -127,13 +134,27 @@ def as_params(params, names):
             raise SerialdynError(f"params: unknown names {unknown}, missing {missing}; expected exactly {list(names)}")
         params = [params[k] for k in names]
     try:
-        array = np.asarray(params, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise SerialdynError(f"params: {describe(params)} is not numeric; expected {len(names)} floats") from None
+        array = np.asarray(params)
+    except ValueError:
+        array = np.asarray(params, dtype=object)
+    if array.dtype.kind not in "fiu":
+        raise SerialdynError(
+            f"params: {describe(given)} is not numeric; expected {len(names)} numbers for {list(names)}"
+        )
+    if array.ndim == 0 and len(names) == 1:
+        array = array.reshape(1)
+    if array.ndim != 1:
+        raise SerialdynError(f"params: shape {array.shape}; expected ({len(names)},), one value for each of {list(names)}")
     if array.shape[0] != len(names):
         raise SerialdynError(f"params: {array.shape[0]} values; expected {len(names)}, for {list(names)}")
+    array = array.astype(float)
     if not np.all(np.isfinite(array)):
-        raise SerialdynError(f"params: {describe(params)} holds NaN or infinity; expected finite values")
+        raise SerialdynError(f"params: {describe(given)} holds NaN or infinity; expected finite values")
+    for name, value in zip(names, array):
+        if abs(value) > MAGNITUDE:
+            raise SerialdynError(
+                f"params: {name} = {value:g} is beyond ±{MAGNITUDE:g}; expected a number of magnitude at most {MAGNITUDE:g}"
+            )
     return array
 
 

@@ -30,13 +30,14 @@ def planar(n=None, *, lengths=None, masses=None, inertias=None, com=0.5, gravity
              if v is not None}
     n = _count(n, given)
     symbols = Symbols()
-    lengths = _column(lengths, "a", n, "lengths", symbols)
-    masses = _column(masses, "m", n, "masses", symbols)
-    inertias = _column(inertias, "I", n, "inertias", symbols)
+    # Lengths, masses and moments are >= 0 (unlike DH a and d, which are signed offsets).
+    lengths = _column(lengths, "a", n, "lengths", _nonnegative(symbols))
+    masses = _column(masses, "m", n, "masses", _nonnegative(symbols))
+    inertias = _column(inertias, "I", n, "inertias", _nonnegative(symbols))
     if gravity is None:
         gravity = "g" if not given else 9.81
     g = symbols.scalar(gravity, "gravity")
-    fractions = _column(com if isinstance(com, (list, tuple)) else [com] * n, None, n, "com", symbols)
+    fractions = _column(com if isinstance(com, (list, tuple)) else [com] * n, None, n, "com", symbols.scalar)
     extras = [_extra(values, key, n, symbols) for key, values in
               (("viscous", viscous), ("coulomb", coulomb), ("armature", armature))]
 
@@ -66,16 +67,21 @@ def _count(n, given):
     return n
 
 
-def _column(values, prefix, n, field, symbols):
+def _column(values, prefix, n, field, read):
+    """n values read one by one; the symbols prefix1..prefixn when none are given."""
     if values is None:
         values = [f"{prefix}{i + 1}" for i in range(n)]
-    return [symbols.scalar(v, f"{field}[{i}]") for i, v in enumerate(_listed(values, n, field))]
+    return [read(v, f"{field}[{i}]") for i, v in enumerate(_listed(values, n, field))]
 
 
 def _extra(values, field, n, symbols):
     if values is None:
         return [ca.SX(0)] * n
-    return [nonnegative(v, symbols, f"{field}[{i}]") for i, v in enumerate(_listed(values, n, field))]
+    return _column(values, None, n, field, _nonnegative(symbols))
+
+
+def _nonnegative(symbols):
+    return lambda value, field: nonnegative(value, symbols, field)
 
 
 def _listed(values, n, field):

@@ -3,16 +3,28 @@
 A chain's parameters are whatever a user did not give a number for. A name
 (``"m1"``) becomes a symbol, the same name always the same symbol; a string
 may also be a small arithmetic expression (``"-pi/2"``, ``"a2 + 0.1"``).
+
+Every number of a description lies within ±MAGNITUDE. The equations of motion are at most
+cubic in a description's numbers (mass × length², mass × g × length, inertia, armature) and
+quadratic in the joint rates, so with |x| <= 1e50 a term stays below 1e150 per body: 150
+orders of magnitude short of the largest double (1.8e308), room for sums over any number of
+links, for the algorithms' intermediate products and for any sensible state. Squares of
+numbers beyond 1.3e154 overflow outright; no robot is described by numbers near either.
 """
 
 import ast
 import math
 import re
+import warnings
 
 import casadi as ca
 import numpy as np
 
 from .errors import SerialdynError, describe
+
+MAGNITUDE = 1e50
+# A name or expression is one parameter, not a program; the bound also bounds its nesting.
+MAX_EXPRESSION = 200
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _RESERVED = {"pi", "sin", "cos", "sqrt", "theta", "dtheta", "ddtheta", "tau", "params"}
@@ -52,9 +64,7 @@ class Symbols:
             raise SerialdynError(
                 f"{field}: {describe(value)} is not a parameter; expected a number, a name or a casadi.SX"
             )
-        if not math.isfinite(float(value)):
-            raise SerialdynError(f"{field}: {describe(value)} is not finite; expected a finite number")
-        return ca.SX(float(value))
+        return ca.SX(number(value, field))
 
     def vector(self, values, length, field):
         """A length-``length`` column of parameters."""
@@ -94,28 +104,32 @@ class Symbols:
                     f"{field}: two different symbols are both named {s.name()!r}; expected one symbol per name"
                 )
             self.symbol(s.name(), field)
-        if value.is_constant() and not math.isfinite(float(value)):
-            raise SerialdynError(f"{field}: {describe(value)} is not finite; expected a finite number")
+        if value.is_constant():
+            number(float(value), field)
         return value
 
     def _string(self, text, field):
         text = text.strip()
+        _plain(text, field)
         if _NAME.match(text) and text != "pi":
             return self.symbol(text, field)
         try:
-            tree = ast.parse(text, mode="eval")
-        except SyntaxError:
+            with warnings.catch_warnings():  # "1e5a" warns before it fails; the error says it all
+                warnings.simplefilter("ignore", SyntaxWarning)
+                tree = ast.parse(text, mode="eval")
+        except (SyntaxError, ValueError):
             raise SerialdynError(
                 f"{field}: {text!r} is not a number, a name or an arithmetic expression"
             ) from None
         value = self._eval(tree.body, text, field)
-        if value.is_constant() and not math.isfinite(float(value)):
-            raise SerialdynError(f"{field}: {text!r} is not finite; expected a finite number")
+        if value.is_constant():
+            number(float(value), field, text)
         return value
 
     def _eval(self, node, text, field):
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-            return ca.SX(float(node.value))
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+                and not isinstance(node.value, bool):
+            return ca.SX(number(node.value, field, text))
         if isinstance(node, ast.Name):
             return ca.SX(math.pi) if node.id == "pi" else self.symbol(node.id, field)
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
@@ -136,6 +150,49 @@ _BINARY = {
     ast.Div: lambda a, b: a / b,
     ast.Pow: lambda a, b: a**b,
 }
+
+
+def number(value, field, text=None):
+    """A finite float within ±MAGNITUDE, or a SerialdynError naming ``field``; ``text`` is
+    what the user wrote, when it was an expression."""
+    shown = repr(text) if text is not None else _describe_number(value)
+    beyond = SerialdynError(
+        f"{field}: {shown} is beyond ±{MAGNITUDE:g}; expected a finite number of magnitude "
+        f"at most {MAGNITUDE:g} (larger ones overflow the equations of motion)"
+    )
+    if isinstance(value, int) and abs(value) > MAGNITUDE:
+        raise beyond
+    value = float(value)
+    if not math.isfinite(value):
+        raise SerialdynError(f"{field}: {shown} is not finite; expected a finite number")
+    if abs(value) > MAGNITUDE:
+        raise beyond
+    return value
+
+
+def _describe_number(value):
+    """describe(), but "an integer of 401 digits" for one too large to read as a number."""
+    if isinstance(value, int) and abs(value) > MAGNITUDE:
+        try:
+            return f"an integer of {len(str(abs(value)))} digits"
+        except ValueError:  # beyond Python's limit for converting integers to text
+            return "an integer of thousands of digits"
+    return describe(value)
+
+
+def _plain(text, field):
+    """A name or expression is short and ASCII: Python would read 'ᵃ' as the name a (NFKC)."""
+    if len(text) > MAX_EXPRESSION:
+        raise SerialdynError(
+            f"{field}: {describe(text)} has {len(text)} characters; expected a name or an "
+            f"expression of at most {MAX_EXPRESSION}"
+        )
+    odd = next((ch for ch in text if not ch.isascii()), None)
+    if odd is not None:
+        raise SerialdynError(
+            f"{field}: {describe(text)} contains {odd!r} (U+{ord(odd):04X}); expected ASCII "
+            "names and numbers (Python would read some such letters as others, 'ᵃ' as 'a')"
+        )
 
 
 def _is_joint_variable(name):
