@@ -14,6 +14,8 @@ import serialdyn as sd
 from serialdyn.files import tomllib
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
+# The published inertias that break the triangle inequality are tested in test_published.py.
+pytestmark = pytest.mark.filterwarnings("ignore::serialdyn.PhysicalConsistencyWarning")
 
 
 def Rz(t):
@@ -30,8 +32,17 @@ def number(text):
     return float(eval(str(text), {"pi": np.pi}))
 
 
-def inertia_matrix(six):
-    xx, yy, zz, xy, xz, yz = six
+def numbers(entries):
+    """A file's list (or list of lists) of numbers and expressions, as a float array."""
+    return np.frompyfunc(number, 1, 1)(np.array(entries, dtype=object)).astype(float)
+
+
+def inertia_matrix(entries):
+    """3 rows of 3, or the six [xx, yy, zz, xy, xz, yz]."""
+    values = numbers(entries)
+    if values.shape == (3, 3):
+        return values
+    xx, yy, zz, xy, xz, yz = values
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
@@ -58,14 +69,15 @@ def pinocchio_from_table(data):
             joint_placement = pin.SE3(Rx(alpha) @ Rz(theta), np.array([a, 0, 0]) + Rx(alpha) @ np.array([0, 0, d]))
             body_placement = pin.SE3.Identity()
         parent = model.addJoint(parent, joint, joint_placement, f"joint{k + 1}")
-        inertia = pin.Inertia(link["mass"], np.array(link["com"], dtype=float), inertia_matrix(link["inertia"]))
+        inertia = pin.Inertia(number(link["mass"]), numbers(link.get("com", [0, 0, 0])),
+                              inertia_matrix(link.get("inertia", [0] * 6)))
         model.appendBodyToJoint(parent, inertia, body_placement)
-        armature.append(link.get("armature", 0.0))
+        armature.append(number(link.get("armature", 0.0)))
     model.armature = np.array(armature)
     return model
 
 
-ROBOTS = ["puma560_standard.toml", "puma560_modified.toml", "stanford.toml"]
+ROBOTS = ["puma560_standard.toml", "puma560_modified.toml", "stanford.toml", "irb140.toml"]
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
@@ -94,19 +106,22 @@ def test_dh_chains_against_pinocchio(robot):
         assert relative(eom.evaluate("C", theta=q, dtheta=v), pin.computeCoriolisMatrix(model, data, q, v)) < 1e-10
         assert eom.evaluate("T", theta=q, dtheta=v) == pytest.approx(
             pin.computeKineticEnergy(model, data, q, v), rel=1e-10)
-        tau = rng.uniform(-5, 5, eom.n)
-        assert relative(eom.forward_dynamics(q, v, tau + friction), pin.aba(model, data, q, v, tau)) < 1e-10
+        if np.linalg.matrix_rank(eom.mass_matrix(q)) == eom.n:  # not the IRB 140, massless at the tip
+            tau = rng.uniform(-5, 5, eom.n)
+            assert relative(eom.forward_dynamics(q, v, tau + friction), pin.aba(model, data, q, v, tau)) < 1e-10
 
 
 def test_potential_energy_against_pinocchio_up_to_a_constant(robot):
     eom, model = robot
     data = model.createData()
     rng = np.random.default_rng(12)
-    offsets = []
+    offsets, scale = [], 1.0
     for _ in range(4):
         q = rng.uniform(-1.5, 1.5, eom.n)
-        offsets.append(eom.evaluate("V", theta=q) - pin.computePotentialEnergy(model, data, q))
-    np.testing.assert_allclose(offsets, offsets[0], atol=1e-10)
+        V = pin.computePotentialEnergy(model, data, q)
+        offsets.append(eom.evaluate("V", theta=q) - V)
+        scale = max(scale, abs(V))
+    np.testing.assert_allclose(offsets, offsets[0], atol=1e-10 * scale)
 
 
 def test_standard_and_modified_puma_are_the_same_robot():
