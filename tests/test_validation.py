@@ -101,6 +101,8 @@ def test_bad_com():
     ([{**ROW, "a": "ᵃ"}], r"rows\[0\]\.a: 'ᵃ' contains 'ᵃ' \(U\+1D43\); expected ASCII names and numbers"),
     ([{**ROW, "a": "2 * α"}], r"rows\[0\]\.a: '2 \* α' contains 'α' \(U\+03B1\)"),
     ([{**ROW, "a": "True + 1"}], r"rows\[0\]\.a: 'True \+ 1' uses 'True'"),
+    ([{**ROW, "a": "NaN"}], r"rows\[0\]\.a: 'NaN' is not finite; expected a finite number"),
+    ([{**ROW, "a": "-inf"}], r"rows\[0\]\.a: 'inf' is not finite"),
     ([{**ROW, "name": 3}], r"rows\[0\]\.name: 3 is not a joint name; expected a non-empty string"),
 ])
 def test_bad_dh_rows(rows, message):

@@ -199,7 +199,7 @@ def _caller_outside_serialdyn():
 
 
 def nonnegative(value, symbols, field):
-    """A friction or armature coefficient: >= 0 when it is a number."""
+    """A friction or armature coefficient, a planar length, mass or moment: >= 0 when it is a number."""
     value = symbols.scalar(value, field)
     if value.is_constant() and float(value) < 0:
         raise SerialdynError(f"{field}: {float(value)!r} is negative; expected a number >= 0")

@@ -27,6 +27,8 @@ MAGNITUDE = 1e50
 MAX_EXPRESSION = 200
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+# Names that read as numbers: "nan" in a file means NaN, not a parameter called nan.
+_NOT_FINITE = {"nan", "inf", "infinity"}
 _RESERVED = {"pi", "sin", "cos", "sqrt", "theta", "dtheta", "ddtheta", "tau", "params"}
 
 
@@ -45,6 +47,8 @@ class Symbols:
         return tuple(self._by_name.values())
 
     def symbol(self, name, field):
+        if name.lower() in _NOT_FINITE:
+            raise SerialdynError(f"{field}: {name!r} is not finite; expected a finite number")
         if not _NAME.match(name) or name in _RESERVED or _is_joint_variable(name):
             raise SerialdynError(
                 f"{field}: {name!r} is not usable as a parameter name; expected an "
