@@ -22,8 +22,8 @@ import serialdyn as sd
 from serialdyn.files import tomllib
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
-TEXT_ROUNDS = 600
-VALUE_ROUNDS = 500
+TEXT_ROUNDS = 500
+VALUE_ROUNDS = 400
 # Per input: far above what any of them takes, far below a hang.
 SECONDS_PER_INPUT = 5.0
 

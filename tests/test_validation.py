@@ -333,6 +333,8 @@ PUMA_TEXT = (Path(__file__).parent.parent / "examples" / "puma560_standard.toml"
     (PUMA_TEXT.replace('alpha = "pi/2"', 'alpha = "' + "a+" * 100000 + 'a"', 1).encode(), ".toml",
      r"links\[0\]\.alpha: .* has 200001 characters"),
     (PUMA_TEXT.replace("mass = 17.4", "mass = -17.4").encode(), ".toml", r"links\[1\]\.mass: -17\.4 is not a mass"),
+    (b'{"type": "planar", "n": 2, "n": 3}', ".json", r"x\.json: key 'n' appears twice in one object; expected each key once"),
+    (b'type = "planar"\nn = 2\nn = 3', ".toml", r"x\.toml: not valid TOML"),
     (PUMA_TEXT.replace('name = "puma560"', "name = 560").encode(), ".toml", r"name: 560 is not a name; expected a string"),
 ])
 @pytest.mark.filterwarnings("ignore::serialdyn.PhysicalConsistencyWarning")

@@ -11,8 +11,9 @@ class PhysicalConsistencyWarning(UserWarning):
     A positive semidefinite inertia whose principal moments break the triangle inequality
     (the largest exceeds the sum of the other two) gives a positive semidefinite inertia
     dyad M_i, so the equations of motion stay well defined, but no distribution of
-    non-negative mass has it: such sets usually lump a motor rotor into a link, or were
-    rounded. ``strict=True`` on a description makes this an error.
+    non-negative mass has it: such sets usually lump a motor rotor into a link, leave moments
+    that do not enter the dynamics at zero, or were rounded. ``strict=True`` on a description
+    makes this an error.
     """
 
 

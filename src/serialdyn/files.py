@@ -91,15 +91,30 @@ def _parsed(text, name, suffix):
     4300 digits for text are refused, as invalid files are."""
     kind = suffix[1:].upper()
     try:
-        return tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+        if suffix == ".toml":
+            return tomllib.loads(text)
+        return json.loads(text, object_pairs_hook=lambda pairs: _unique_keys(pairs, name))
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
         raise SerialdynError(f"{name}: not valid {kind} ({error})") from None
+    except SerialdynError:  # a duplicate key; a ValueError too, but not the one below
+        raise
     except RecursionError:
         raise SerialdynError(f"{name}: nested too deeply to read; expected a chain file") from None
     except ValueError:  # an integer too long for int(): tomllib and json report no position
         raise SerialdynError(
             f"{name}: holds an integer of more than 4300 digits; expected numbers within ±{MAGNITUDE:g}"
         ) from None
+
+
+def _unique_keys(pairs, name):
+    """A JSON object as a dict, refusing a key given twice, which json would resolve silently
+    (the last wins) and TOML refuses."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise SerialdynError(f"{name}: key {key!r} appears twice in one object; expected each key once")
+        out[key] = value
+    return out
 
 
 def from_dict(data, source="", default_name="chain", strict=False):
