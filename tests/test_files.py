@@ -1,10 +1,15 @@
 """Chain files (TOML, JSON) describe the same chains as the Python calls."""
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 import serialdyn as sd
+from serialdyn.files import tomllib
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
 
 
 def same_dynamics(a, b, params=None):
@@ -40,3 +45,15 @@ def test_dh_json_file_with_expressions_and_friction(tmp_path):
     eom = sd.derive(chain)
     friction = eom.evaluate("friction", dtheta=[2.0, -1.0], params=[0.7, 1.5])
     np.testing.assert_allclose(friction, [0.3 * 2.0 + 0.1, 0.0])
+
+
+@pytest.mark.filterwarnings("ignore::serialdyn.PhysicalConsistencyWarning")
+@pytest.mark.parametrize("example", sorted(p.name for p in EXAMPLES.glob("*.toml")))
+def test_every_example_reads_the_same_as_json(tmp_path, example):
+    data = tomllib.loads((EXAMPLES / example).read_text())
+    path = tmp_path / example.replace(".toml", ".json")
+    path.write_text(json.dumps(data))
+    toml, other = sd.load(EXAMPLES / example), sd.load(path)
+    assert other.param_names == toml.param_names and other.name == toml.name
+    params = np.linspace(0.5, 2, len(toml.param_names)) if toml.param_names else None
+    same_dynamics(sd.derive(toml), sd.derive(other), params)

@@ -161,12 +161,18 @@ def test_dh_lengths_keep_their_signs():
 
 def test_numbers_up_to_the_magnitude_bound_give_finite_dynamics():
     big = MAGNITUDE
-    eom = sd.derive(sd.planar(lengths=[big] * 3, masses=[big] * 3, inertias=[big] * 3, viscous=[big] * 3,
-                              armature=[big] * 3, gravity=big))
+    planar = sd.planar(lengths=[big] * 3, masses=[big] * 3, inertias=[big] * 3, viscous=[big] * 3,
+                       armature=[big] * 3, gravity=big)
+    rows = [{"a": big, "alpha": 0.4 * k, "d": -big, "theta": 0, "joint": ("revolute", "prismatic")[k % 2],
+             "viscous": big, "coulomb": big, "armature": big} for k in range(6)]
+    bodies = [sd.Body(big, [big, -big, big], [big, big, big, 0, 0, 0])] * 6
+    spatial = sd.dh(rows, bodies=bodies, gravity=[big, -big, big])
     rng = np.random.default_rng(3)
-    q, v, a = (rng.uniform(-10, 10, 3) for _ in range(3))
-    for value in (eom.mass_matrix(q), eom.evaluate("gravity", theta=q), eom.inverse_dynamics(q, v, a)):
-        assert np.all(np.isfinite(value))
+    for chain in (planar, spatial):
+        eom = sd.derive(chain)
+        q, v, a = (rng.uniform(-1e3, 1e3, eom.n) for _ in range(3))
+        for value in (eom.mass_matrix(q), eom.evaluate("gravity", theta=q), eom.inverse_dynamics(q, v, a)):
+            assert np.all(np.isfinite(value))
 
 
 @pytest.mark.parametrize("text", ["-" * 100000 + "1", "a+" * 100000 + "a", "(" * 100000 + "1" + ")" * 100000])
