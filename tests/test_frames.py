@@ -146,7 +146,7 @@ def test_tool_frames_given_by_the_user():
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2]), r"J has lost rank"),
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[7]), r"rows: \[7\]; expected distinct row indices"),
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=-1), r"damping: -1; expected"),
-    (lambda e: e.chain.with_frame("x", "tool", np.diag([2.0, 1, 1, 1])), r"transform: .* is not rigid"),
+    (lambda e: e.chain.with_frame("x", "tool", np.diag([2.0, 1, 1, 1])), r"transform: rotation .* is not orthonormal"),
     (lambda e: e.inverse_dynamics([0, 0], [0, 0], [0, 0], wrenches=[1]), r"wrenches: \[1\] is not a dict"),
 ])
 def test_bad_frame_input_is_an_error(call, message):

@@ -12,14 +12,19 @@ Denavit–Hartenberg and planar descriptions are converted into it.
 """
 
 from dataclasses import dataclass, field, replace
+import sys
 import warnings
 
 import casadi as ca
 import numpy as np
 
 from ..errors import PhysicalConsistencyWarning, SerialdynError, describe
+from .symbols import Symbols
 
 JOINT_KINDS = ("revolute", "prismatic")
+# A rigid transform's rotation R must satisfy max |RᵀR - 1| <= RIGID_TOLERANCE: met by any
+# rotation computed in double precision or typed with 10 significant digits, not by a scaling.
+RIGID_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -103,16 +108,16 @@ class Chain:
         if not isinstance(name, str) or not name:
             raise SerialdynError(f"name: {describe(name)} is not a frame name; expected a non-empty string")
         parent = self.frame(on)
-        rotation, translation = rigid_transform(transform, "transform")
+        symbols = Symbols(self.param_names, self.params)
+        rotation, translation = rigid_transform(transform, symbols, "transform")
         frame = Frame(name, parent.body, parent.rotation @ rotation, parent.translation + parent.rotation @ translation)
-        return replace(self, frames=tuple(f for f in self.frames if f.name != name) + (frame,))
+        return replace(self, frames=tuple(f for f in self.frames if f.name != name) + (frame,),
+                       params=symbols.symbols, param_names=symbols.names)
 
     def with_payload(self, frame, payload, strict=False):
         """This chain carrying ``payload`` (an sd.Body: mass, mass centre and inertia about
         it, on ``frame``'s axes; numbers, names or SX) rigidly at ``frame``: lumped into the
         body that frame is fixed to. New names become parameters."""
-        from .symbols import Symbols
-
         fixed = self.frame(frame)
         if fixed.body == 0:
             raise SerialdynError(f"frame: {frame!r} is fixed to the base; expected a frame on a moving body")
@@ -152,6 +157,8 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
     Its frames: ``base`` (the world frame), each link's frame, then ``frames`` (lumped links,
     tool points), and "tool" at the last link's frame unless ``frames`` places it.
     """
+    if not isinstance(name, str):
+        raise SerialdynError(f"name: {describe(name)} is not a name; expected a string")
     if len(joints) == 0:
         raise SerialdynError(f"{name}: the chain has no joints; expected at least one movable joint")
     if len(bodies) != len(joints):
@@ -182,25 +189,48 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
     )
 
 
-def rigid_transform(transform, field, tol=1e-9):
-    """(R, p) of a 4x4 rigid transform: R orthonormal with det +1 and bottom row 0 0 0 1,
-    each within ``tol``; None is the identity."""
+def rigid_transform(transform, symbols, field):
+    """(R, p) of a 4x4 rigid transform given as 4 rows of 4 (None: the identity), p possibly
+    symbolic: bottom row 0 0 0 1, R numbers with RᵀR = 1 and det R = +1 to RIGID_TOLERANCE.
+    A scaling would scale every torque, a reflection mirror the arm."""
     if transform is None:
         return ca.SX.eye(3), ca.SX.zeros(3)
-    try:
-        array = np.array(transform, dtype=float)
-    except (TypeError, ValueError):
-        raise SerialdynError(f"{field}: {describe(transform)} is not numeric; expected a 4x4 rigid transform") from None
-    if array.shape != (4, 4) or not np.isfinite(array).all():
-        raise SerialdynError(f"{field}: {describe(transform)} is not a finite 4x4 matrix; expected a rigid transform")
-    rotation = array[:3, :3]
-    if (np.abs(array[3] - [0, 0, 0, 1]).max() > tol or np.abs(rotation.T @ rotation - np.eye(3)).max() > tol
-            or np.linalg.det(rotation) < 0):
+    rows = transform.tolist() if hasattr(transform, "tolist") else transform
+    if not isinstance(rows, (list, tuple)) or len(rows) != 4:
+        raise SerialdynError(f"{field}: {describe(transform)} is not a 4x4 transform; expected 4 rows of 4")
+    matrix = ca.vertcat(*(symbols.vector(r, 4, f"{field}[{i}]").T for i, r in enumerate(rows)))
+    bottom = matrix[3, :]
+    if not bottom.is_constant() or np.array(ca.DM(bottom)).tolist() != [[0.0, 0.0, 0.0, 1.0]]:
         raise SerialdynError(
-            f"{field}: {describe(transform.tolist() if hasattr(transform, 'tolist') else transform)} is not rigid; "
-            f"expected an orthonormal rotation with det +1 and bottom row 0 0 0 1 (within {tol})"
+            f"{field}[3]: {_entries(bottom)[0]} is not the bottom row of a rigid transform; expected [0, 0, 0, 1]"
         )
-    return ca.SX(ca.DM(rotation)), ca.SX(ca.DM(array[:3, 3]))
+    rotation = matrix[:3, :3]
+    if not rotation.is_constant():
+        raise SerialdynError(
+            f"{field}: rotation {_entries(rotation)} holds symbols; expected numbers, which can be checked to be a rotation"
+        )
+    R = np.array(ca.DM(rotation))
+    error = np.abs(R.T @ R - np.eye(3)).max()
+    if not error <= RIGID_TOLERANCE:
+        raise SerialdynError(
+            f"{field}: rotation {R.tolist()} is not orthonormal (max |RᵀR - 1| = {error:.2g}); "
+            f"expected a rotation, orthonormal to {RIGID_TOLERANCE:g}"
+        )
+    if np.linalg.det(R) < 0:
+        raise SerialdynError(f"{field}: rotation {R.tolist()} has determinant -1, a reflection; expected a rotation (det +1)")
+    return rotation, matrix[:3, 3]
+
+
+def _entries(matrix):
+    """An SX matrix as rows of numbers and names, for a message."""
+    return [[float(e) if e.is_constant() else str(e) for e in (matrix[r, c] for c in range(matrix.shape[1]))]
+            for r in range(matrix.shape[0])]
+
+
+def joint_name(value, field):
+    if not isinstance(value, str) or not value:
+        raise SerialdynError(f"{field}: {describe(value)} is not a joint name; expected a non-empty string")
+    return value
 
 
 def joint_kind(value, field):
@@ -262,24 +292,33 @@ def _checked_inertia(inertia, field, strict):
 def _triangle_inequality(moments, field, scale, strict):
     """Principal moments of a rigid body satisfy I_c <= I_a + I_b, since
     I_a + I_b - I_c = 2 ∫ z^2 dm >= 0 about the principal axes."""
-    a, b, c = moments
+    a, b, c = moments.tolist()
     if c <= a + b + 1e-9 * scale:
         return
     message = (
-        f"{field}: principal moments {moments.tolist()} violate the triangle inequality "
-        "(the largest exceeds the sum of the other two)"
+        f"{field}: principal moments {moments.tolist()} violate the triangle inequality of a "
+        f"rigid body: the largest, {c!r}, exceeds the sum of the other two, {a + b!r}"
     )
     if strict:
         raise SerialdynError(f"{message}; expected a physical rigid body (strict=True)")
     warnings.warn(
-        f"{message}: no rigid body has this inertia, loaded as given (strict=True refuses it)",
+        f"{message}: no distribution of mass has this inertia (a lumped motor rotor, moments "
+        "that do not enter the dynamics, or rounding); loaded as given, strict=True refuses it",
         PhysicalConsistencyWarning,
-        stacklevel=2,
+        stacklevel=_caller_outside_serialdyn(),
     )
 
 
+def _caller_outside_serialdyn():
+    """The ``stacklevel`` that makes a warning name the user's call, not serialdyn's code."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_globals.get("__name__", "").partition(".")[0] == "serialdyn":
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def nonnegative(value, symbols, field):
-    """A friction or armature coefficient: >= 0 when it is a number."""
+    """A friction or armature coefficient, a planar length, mass or moment: >= 0 when it is a number."""
     value = symbols.scalar(value, field)
     if value.is_constant() and float(value) < 0:
         raise SerialdynError(f"{field}: {float(value)!r} is negative; expected a number >= 0")

@@ -23,7 +23,7 @@ import casadi as ca
 
 from ..errors import SerialdynError, describe
 from ..geometry.rotations import rot_x, rot_z
-from .chain import Body, Joint, joint_kind, make_chain, nonnegative, validated_body
+from .chain import Body, Joint, joint_kind, joint_name, make_chain, nonnegative, rigid_transform, validated_body
 from .symbols import Symbols
 
 CONVENTIONS = ("standard", "modified")
@@ -39,20 +39,27 @@ def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=Non
     ("revolute", the default, or "prismatic"), name, viscous, coulomb, armature.
     bodies: one sd.Body per joint (mass, mass centre and 3x3 centroidal inertia, in link frame
     i of the chosen convention; see the module docstring). gravity: in the world frame.
-    base: optional 4x4 transform of the frame 0 in the world frame. strict: refuse inertias
-    that no rigid body has instead of warning (sd.PhysicalConsistencyWarning).
+    base: optional 4x4 rigid transform of the frame 0 in the world frame (its rotation in
+    numbers, orthonormal with det +1 to chain.RIGID_TOLERANCE; bottom row 0 0 0 1). strict: refuse
+    inertias that no rigid body has instead of warning (sd.PhysicalConsistencyWarning).
     """
+    return dh_chain(rows, convention, bodies, gravity, base, name, strict)
+
+
+def dh_chain(rows, convention, bodies, gravity, base, name, strict, rows_field="rows", bodies_field="bodies"):
+    """sd.dh, its errors naming the rows and bodies ``rows_field[k]`` and ``bodies_field[k]``
+    (a chain file's are both ``links[k]``)."""
     if convention not in CONVENTIONS:
         raise SerialdynError(f"convention: {describe(convention)} is unknown; expected one of {CONVENTIONS}")
     if not isinstance(rows, (list, tuple)) or not rows:
-        raise SerialdynError(f"rows: {describe(rows)} is not a DH table; expected a non-empty list of rows")
+        raise SerialdynError(f"{rows_field}: {describe(rows)} is not a DH table; expected a non-empty list of rows")
     if not isinstance(bodies, (list, tuple)) or len(bodies) != len(rows):
         raise SerialdynError(
-            f"bodies: {describe(bodies)} does not match the {len(rows)} rows; expected one sd.Body per row"
+            f"{bodies_field}: {describe(bodies)} does not match the {len(rows)} rows; expected one sd.Body per row"
         )
     symbols = Symbols()
-    table = [_row(row, k, symbols) for k, row in enumerate(rows)]
-    base_rotation, base_translation = _base(base, symbols)
+    table = [_row(row, f"{rows_field}[{k}]", k, symbols) for k, row in enumerate(rows)]
+    base_rotation, base_translation = rigid_transform(base, symbols, "base")
     g = symbols.vector(gravity, 3, "gravity")
 
     joints, links = [], []
@@ -70,13 +77,13 @@ def dh(rows, convention="standard", bodies=None, gravity=(0, 0, -9.81), base=Non
             body_frame = after
         joints.append(Joint(row["name"], kind, rotation, translation, _Z,
                             row["viscous"], row["coulomb"], row["armature"]))
-        links.append(_in_joint_frame(validated_body(bodies[k], symbols, f"bodies[{k}]", strict), *body_frame))
+        body = validated_body(bodies[k], symbols, f"{bodies_field}[{k}]", strict)
+        links.append(_in_joint_frame(body, *body_frame))
         placement = after
     return make_chain(name, joints, links, g, symbols, source=f"serialdyn.dh({convention})")
 
 
-def _row(row, k, symbols):
-    field = f"rows[{k}]"
+def _row(row, field, k, symbols):
     if not isinstance(row, Mapping):
         raise SerialdynError(f"{field}: {describe(row)} is not a mapping; expected keys {_REQUIRED}")
     missing = [key for key in _REQUIRED if key not in row]
@@ -88,20 +95,10 @@ def _row(row, k, symbols):
         )
     out = {key: symbols.scalar(row[key], f"{field}.{key}") for key in _REQUIRED}
     out["joint"] = joint_kind(row.get("joint", "revolute"), f"{field}.joint")
-    out["name"] = str(row.get("name", f"joint{k + 1}"))
+    out["name"] = joint_name(row.get("name", f"joint{k + 1}"), f"{field}.name")
     for key in ("viscous", "coulomb", "armature"):
         out[key] = nonnegative(row.get(key, 0), symbols, f"{field}.{key}")
     return out
-
-
-def _base(base, symbols):
-    if base is None:
-        return ca.SX.eye(3), ca.SX.zeros(3)
-    rows = base.tolist() if hasattr(base, "tolist") else base
-    if not isinstance(rows, (list, tuple)) or len(rows) != 4:
-        raise SerialdynError(f"base: {describe(base)} is not a 4x4 transform; expected 4 rows of 4")
-    matrix = ca.vertcat(*(symbols.vector(r, 4, f"base[{i}]").T for i, r in enumerate(rows)))
-    return matrix[:3, :3], matrix[:3, 3]
 
 
 def _in_joint_frame(body, rotation, translation):
