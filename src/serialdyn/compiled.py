@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
+from .cache import cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
 from .caller import load_caller
 from .codegen import FUNCTIONS, generate_c
 from .errors import SerialdynError, describe
@@ -48,6 +48,11 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
         paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
+    return _bound(eom, path, directory, command)
+
+
+def _bound(eom, path, directory, command):
+    """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
     functions = {s: getattr(library, f"{NAME}_{s}_batch") for s in FUNCTIONS}
     for suffix, function in functions.items():
@@ -195,6 +200,21 @@ class Compiled:
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
+
+    def __reduce__(self):
+        """Pickled as its equations and the path of its library, which the other side loads."""
+        return Compiled._unpickled, (self.eom, self.path, self.backend)
+
+    @classmethod
+    def _unpickled(cls, eom, path, backend):
+        """The same library if the cache still holds it intact; else ``eom.compile`` again,
+        with the default options, in the same cache."""
+        if backend == "casadi":
+            return cls(eom, None, {}, backend)
+        command = compiler_command()
+        if command is not None and valid_entry(path.parent, path.parent.name):
+            return _bound(eom, path, path.parent.parent, command)
+        return compile_eom(eom, cache=path.parent.parent)
 
 
 def _not_accepted(*args):

@@ -181,6 +181,11 @@ class EquationsOfMotion(Evaluator):
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
 
+    def __reduce__(self):
+        """Pickled as its chain: the other side derives again, term by term on first use, as
+        here (the Panda's terms take 20 ms; serialised they would be 0.3 MB)."""
+        return type(self), (self.chain,)
+
 
 def _symbols(name, n):
     """theta1..thetan: 1-based names, as people read them."""
