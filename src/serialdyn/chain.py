@@ -83,8 +83,8 @@ class Chain:
 
     def __reduce__(self):
         """Pickled with all its SX in one ``SX.serialize()``, so that a symbol stays one symbol
-        wherever it appears (CasADi pickles an SX only inside its pickle context, each SX
-        apart; one serialisation is also 2.4x smaller than a StringSerializer's)."""
+        wherever it appears (CasADi pickles an SX only inside its pickle context; one
+        serialisation is also smaller and faster, see docs/compiled.md)."""
         leaves = []
         buffer = io.BytesIO()
         pickler = pickle.Pickler(buffer, pickle.HIGHEST_PROTOCOL)
@@ -102,6 +102,7 @@ class Chain:
 
     @classmethod
     def _unpickled(cls, state, serialized, shapes):
+        """The chain ``__reduce__`` took apart: its SX split off the one deserialised SX."""
         joined = ca.SX.deserialize(serialized)
         ends = np.cumsum([rows * cols for rows, cols in shapes])
         leaves = [ca.reshape(joined[int(end - rows * cols):int(end)], rows, cols)

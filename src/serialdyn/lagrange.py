@@ -183,7 +183,8 @@ class EquationsOfMotion(Evaluator):
 
     def __reduce__(self):
         """Pickled as its chain: the other side derives again, term by term on first use, as
-        here (the Panda's terms take 20 ms; serialised they would be 0.3 MB)."""
+        here (for the Panda 30 times smaller than its terms serialised, which would save the
+        receiver the tens of milliseconds of deriving them)."""
         return type(self), (self.chain,)
 
 
