@@ -217,3 +217,14 @@ def test_sigint_leaves_no_directory_it_made(tmp_path):
 
     derive_and_signal(tmp_path, tmp_path / "made" / "out", signal.SIGINT)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+
+
+def test_a_closed_pipe_ends_the_output_quietly():
+    from pin_oracle import EXAMPLE_ROBOTS
+
+    panda = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"     # --raw: 190 kB, more than a pipe holds
+    process = subprocess.Popen([sys.executable, "-m", "serialdyn.cli", "show", str(panda), "--tip", "panda_hand",
+                                "--raw"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline().startswith("I[1,1] = ")
+    process.stdout.close()      # as `| head -1` does
+    assert process.wait(timeout=120) == 0 and process.stderr.read() == ""

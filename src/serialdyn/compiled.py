@@ -208,13 +208,15 @@ class Compiled:
     @classmethod
     def _unpickled(cls, eom, path, backend):
         """The same library if the cache still holds it intact; else ``eom.compile`` again,
-        with the default options, in the same cache."""
+        with the default options, in the same cache directory if it is there (on another
+        machine: the default cache)."""
         if backend == "casadi":
             return cls(eom, None, {}, backend)
+        cache = path.parent.parent
         command = compiler_command()
         if command is not None and valid_entry(path.parent, path.parent.name):
-            return _bound(eom, path, path.parent.parent, command)
-        return compile_eom(eom, cache=path.parent.parent)
+            return _bound(eom, path, cache, command)
+        return compile_eom(eom, cache=cache if cache.is_dir() else None)
 
 
 def _not_accepted(*args):
