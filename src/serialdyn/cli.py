@@ -189,15 +189,16 @@ def _make_directory(out):
 
 
 def _publish(staged, out):
-    """Move the staged files into OUT, all or none: a file they replace waits in the staging
-    directory until every move is done, and goes back if one fails."""
+    """Move the staged files into OUT, all or none: each replaces its target in one step, and
+    a file they replace is kept in the staging directory until every move is done, to go
+    back if one fails."""
     moved = []      # (target, the file it replaced, or None)
     try:
         for path in staged:
             target = out / path.name
             replaced = path.with_name(f"{path.name}.replaced") if _replaceable(target) else None
             if replaced:
-                os.replace(target, replaced)
+                _keep(target, replaced)
             moved.append((target, replaced))
             os.replace(path, target)
     except BaseException:
@@ -207,6 +208,15 @@ def _publish(staged, out):
             else:
                 os.replace(replaced, target)
         raise
+
+
+def _keep(target, aside):
+    """``aside``: a second name for ``target``'s file (a hard link, so that ``target`` stays in
+    place), or a copy where the filesystem has no hard links."""
+    try:
+        os.link(target, aside, follow_symlinks=False)
+    except OSError:
+        shutil.copy2(target, aside, follow_symlinks=False)
 
 
 class Signals:
