@@ -21,7 +21,7 @@ import numpy as np
 from ..c.codegen import FUNCTIONS, generate_c
 from ..errors import SerialdynError, describe
 from ..mechanics.terms import MATRICES, SCALARS, TERMS
-from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
+from .cache import cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
 from .caller import load_caller
 from .numeric import as_params, as_states
 
@@ -49,6 +49,11 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
         paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
+    return _bound(eom, path, directory, command)
+
+
+def _bound(eom, path, directory, command):
+    """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
     functions = {s: getattr(library, f"{NAME}_{s}_batch") for s in FUNCTIONS}
     for suffix, function in functions.items():
@@ -196,6 +201,23 @@ class Compiled:
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
+
+    def __reduce__(self):
+        """Pickled as its equations and the path of its library, which the other side loads."""
+        return Compiled._unpickled, (self.eom, self.path, self.backend)
+
+    @classmethod
+    def _unpickled(cls, eom, path, backend):
+        """The same library if the cache still holds it intact; else ``eom.compile`` again,
+        with the default options, in the same cache directory if it is there (on another
+        machine: the default cache)."""
+        if backend == "casadi":
+            return cls(eom, None, {}, backend)
+        cache = path.parent.parent
+        command = compiler_command()
+        if command is not None and valid_entry(path.parent, path.parent.name):
+            return _bound(eom, path, cache, command)
+        return compile_eom(eom, cache=cache if cache.is_dir() else None)
 
 
 def _not_accepted(*args):

@@ -211,6 +211,12 @@ class EulerLagrange:
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
 
+    def __reduce__(self):
+        """Pickled as its chain: the other side derives again, term by term on first use, as
+        here (for the Panda 30 times smaller than its terms serialised, which would save the
+        receiver the tens of milliseconds of deriving them)."""
+        return type(self), (self.chain,)
+
 
 def _symbols(name, n):
     """theta1..thetan: 1-based names, as people read them."""
