@@ -1,0 +1,70 @@
+"""Value-changing compiler flags do not change the generated C's numbers.
+
+-ffast-math, -Ofast and -fassociative-math once folded the range reduction of sd_sincos
+away (a planar 2R arm's gravity came out [1, -0.5] for [0.96, -0.47]). Each flag, under GCC
+and clang when installed, builds the generated C of a small arm together with a harness of
+sd_sin and sd_cos, checked against libm angle by angle and against CasADi term by term.
+"""
+
+import ctypes
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from test_c_trig import HARNESS, angles
+
+import serialdyn as sd
+from serialdyn.c_statements import TRIG_SOURCE
+from serialdyn.codegen import FUNCTIONS
+from serialdyn.numeric import TERMS
+
+FLAGS = ["-O2 -ffast-math", "-Ofast", "-O2 -fassociative-math -fno-signed-zeros -fno-trapping-math",
+         "-O2 -funsafe-math-optimizations -ffp-contract=fast"]
+COMPILERS = ["gcc", "clang"]
+
+
+@pytest.fixture(scope="module")
+def sources(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("flags")
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[1.0, 2.0], inertias=[0.1, 0.2], gravity=9.81,
+                              viscous=[0.1, 0.2]))
+    sd.generate_c(eom, directory, "arm")
+    (directory / "trig.c").write_text(HARNESS % TRIG_SOURCE)
+    return directory, eom
+
+
+def build(sources, compiler, flags):
+    if shutil.which(compiler) is None:
+        pytest.skip(f"{compiler} is not installed")
+    directory, eom = sources
+    # A name of its own: dlopen returns the library already loaded from a path.
+    output = directory / f"{compiler}{flags.replace(' ', '').replace('=', '')}.so"
+    subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", *flags.split(), "-fPIC",
+                    "-shared", "-o", str(output), "arm.c", "trig.c", "-lm"], cwd=directory, check=True)
+    return ctypes.CDLL(str(output)), eom
+
+
+def pointer(a):
+    return a.ctypes.data_as(ctypes.c_void_p)
+
+
+@pytest.mark.parametrize("compiler", COMPILERS)
+@pytest.mark.parametrize("flags", FLAGS)
+def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
+    library, eom = build(sources, compiler, flags)
+    x = angles()
+    s, c = np.empty_like(x), np.empty_like(x)
+    library.trig(ctypes.c_int(x.size), pointer(x), pointer(s), pointer(c))
+    assert np.abs(s - np.sin(x)).max() <= 2 * np.spacing(1.0)
+    assert np.abs(c - np.cos(x)).max() <= 2 * np.spacing(1.0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        given = dict(zip(("theta", "dtheta", "ddtheta", "tau"), rng.uniform(-4, 4, (4, eom.n))))
+        for suffix, (term, _, _) in FUNCTIONS.items():
+            expected = np.atleast_1d(eom.evaluate(term, **{k: given[k] for k in TERMS[term]}))
+            out = np.zeros(expected.size)
+            status = getattr(library, f"arm_{suffix}")(*(pointer(given[k]) for k in TERMS[term]), None, pointer(out))
+            assert status == 0
+            got = out.reshape(expected.shape, order="F")
+            assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max()), (suffix, got, expected)
