@@ -19,6 +19,7 @@ docs/c-code.md.
 """
 
 import datetime
+import itertools
 import os
 import re
 from dataclasses import dataclass
@@ -86,14 +87,30 @@ def smallest(eom, *expressions):
     return min(expressions, key=lambda e: ca.Function("size", inputs, [e]).n_instructions())
 
 
-_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_IDENTIFIER = re.compile(r"[A-Za-z](_?[A-Za-z0-9])*")
+NAME_LENGTH = 64
+# NAME.h beside these would hide the system's header from an #include of it (and on a
+# case-insensitive file system, also Math.h or STDINT.H).
+HEADERS = frozenset("""assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal
+    stdalign stdarg stdatomic stdbit stdbool stdckdint stddef stdint stdio stdlib stdnoreturn string tgmath
+    threads time uchar wchar wctype dirent dlfcn fcntl poll pthread sched semaphore strings termios
+    unistd""".split())
 
 
 def c_name(name, field="name"):
-    """``name`` if it can prefix every identifier and file of the generated C, else an error."""
-    if not isinstance(name, str) or not _IDENTIFIER.match(name):
-        raise SerialdynError(f"{field}: {describe(name)} is not a C identifier; expected letters, digits "
-                             "and _, not starting with a digit")
+    """``name`` if it can prefix every identifier and file of the generated C, else an error.
+
+    The rule: ASCII letters, digits and single underscores, starting with a letter and not
+    ending with an underscore (NAME_f must hold no "__", which C++ reserves), at most
+    ``NAME_LENGTH`` characters, and not the name of a standard C or POSIX header.
+    """
+    if not isinstance(name, str) or not _IDENTIFIER.fullmatch(name) or len(name) > NAME_LENGTH:
+        raise SerialdynError(f"{field}: {describe(name)} is not usable as the C name; expected at most "
+                             f"{NAME_LENGTH} ASCII letters, digits and single underscores, starting with a "
+                             "letter and not ending with an underscore")
+    if name.lower() in HEADERS:
+        raise SerialdynError(f"{field}: {name!r} would shadow the system header <{name.lower()}.h>; expected "
+                             "another name")
     return name
 
 
@@ -165,7 +182,7 @@ class Unit:
         self.v = ca.SX.sym("v", eom.n)
         self.symbols = {"theta": eom.theta, "dtheta": eom.dtheta, "ddtheta": eom.ddtheta,
                         "tau": eom.tau_in, "params": eom.params, "v": self.v}
-        self.joints = joint_identifiers(eom.chain)
+        self.joints, self.params = joint_identifiers(eom.chain), parameter_identifiers(eom)
         self.functions = {}
 
     def add(self, function):
@@ -205,8 +222,9 @@ class Unit:
 
     def straight(self, cname, inputs, output, expression, note, exported=True, attribute=""):
         """Straight-line C of one SX expression: one statement per operation."""
-        function = ca.Function(cname, [self.symbols[x] for x in inputs], [ca.densify(expression)])
-        code = Statements(function, inputs, output, self.joints, self.eom.param_names)
+        # CasADi's name rules are not C's (they refuse "__"); only the instructions are read.
+        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(expression)])
+        code = Statements(function, inputs, output, self.joints, self.params)
         args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
         if len(code.statements) <= CHUNK:
             return CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations,
@@ -380,12 +398,24 @@ def batch_function(name, n, single):
 
 
 def joint_identifiers(chain):
-    """Each joint's name as a C identifier, unique within the chain."""
+    """Each joint's name as the tail of a C identifier: ASCII letters, digits and _ only (any
+    other character becomes _), cut to 40 characters so that c_ and s_ identifiers differ
+    within the 63 a C99 compiler must tell apart, and made unique within the chain."""
     out = []
     for k, joint in enumerate(chain.joints):
-        text = re.sub(r"[^0-9A-Za-z_]", "_", joint.name)
-        out.append(text if text not in out else f"{text}_{k + 1}")
+        text = re.sub(r"[^0-9A-Za-z_]", "_", joint.name)[:40]
+        others = (f"{text[:32]}_{k + 1}" + (f"_{m}" if m else "") for m in itertools.count())
+        out.append(next(x for x in itertools.chain([text], others) if x not in out))
     return out
+
+
+def parameter_identifiers(eom):
+    """The parameter names, which become C identifiers (p_<name>, NAME_PARAM_<name>) as they are."""
+    for k, name in enumerate(eom.param_names):
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise SerialdynError(f"params[{k}]: {describe(name)} is not a C identifier; expected ASCII "
+                                 "letters, digits and _, not starting with a digit")
+    return eom.param_names
 
 
 def provenance(unit):
@@ -397,7 +427,7 @@ def provenance(unit):
     day = (datetime.datetime.fromtimestamp(int(epoch), datetime.timezone.utc).date() if epoch
            else datetime.date.today())
     width = max(len(f.cname) for f in exported)
-    lines = [f"{unit.name}: equations of motion of the serial chain {eom.chain.name!r}",
+    lines = [f"{unit.name}: equations of motion of the serial chain '{eom.chain.name}'",
              f"generated by serialdyn {__version__} on {day.isoformat()}",
              f"formulation: {unit.formulation}{', I and C column by column' if unit.loops else ''}",
              f"source: {eom.chain.source or 'built in Python'}",
@@ -406,7 +436,7 @@ def provenance(unit):
     lines.append(f"parameters (params[k] in this order): {', '.join(eom.param_names) or 'none'}")
     lines.append("operations per call (CasADi instructions that compute, sines and cosines included):")
     lines += [f"  {f.cname:<{width}}  {f.operations}" for f in exported if not f.cname.endswith("_batch")]
-    return "/*\n" + "".join(f" * {_ascii(line)}\n" for line in lines) + " */\n"
+    return "/*\n" + "".join(f" * {comment(line)}\n" for line in lines) + " */\n"
 
 
 def header_text(unit, stamp):
@@ -416,7 +446,7 @@ def header_text(unit, stamp):
     macros = [f"#define {name}_NDOF {eom.n}", f"#define {name}_NPARAM {len(eom.param_names)}"]
     macros += [f"#define {name}_PARAM_{p} {k}" for k, p in enumerate(eom.param_names)]
     macros += [f"#define {f.cname}_WORK {f.work}" for f in exported if not f.cname.endswith("_batch")]
-    declarations = [f"/* {_ascii(f.note)} */\n{f.prototype()};\n" for f in exported]
+    declarations = [f"/* {comment(f.note)} */\n{f.prototype()};\n" for f in exported]
     return (stamp + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
             "/* Degrees of freedom, parameters, each parameter's index in params, and the doubles of\n"
             " * work each function keeps in arrays on the stack. */\n"
@@ -428,6 +458,13 @@ def header_text(unit, stamp):
             + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
 
 
-def _ascii(text):
-    """C comments in plain ASCII."""
-    return text.encode("ascii", "replace").decode("ascii")
+def comment(text):
+    """``text`` as inert content of one line of a C block comment: printable ASCII, every
+    other character (line breaks, control characters, non-ASCII) and the backslash (which
+    could splice lines) spelled <U+XXXX>, no ?? (which could start a trigraph such as ??/),
+    no */ that would end the comment and no /* that -Wcomment warns of."""
+    text = "".join(c if " " <= c <= "~" and c != "\\" else f"<U+{ord(c):04X}>" for c in text)
+    text = re.sub(r"\?(?=\?)", "<U+003F>", text)
+    while "*/" in text or "/*" in text:
+        text = text.replace("*/", "* /").replace("/*", "/ *")
+    return text
