@@ -118,13 +118,17 @@ def test_forward_dynamics_inverts_inverse_dynamics(build):
             assert_close(libraries[name]("forward_dynamics", theta, dtheta, tau), ddtheta, 1e-10)
 
 
-def test_forward_dynamics_returns_1_when_I_is_not_positive_definite(build):
+def test_forward_dynamics_returns_1_and_leaves_ddtheta_when_I_is_not_positive_definite(build):
+    """The tip massless (I singular) or every body: status 1, the output as it was."""
     _, table, libraries = build
-    massless = np.array([0.0 if name[0] in "mI" else 1.0 for name in table["planar"].eom.param_names])
-    zero, out = np.zeros(3), np.zeros(3)
+    names = table["planar"].eom.param_names
     pointer = ctypes.POINTER(ctypes.c_double)
-    args = [a.ctypes.data_as(pointer) for a in (zero, zero, zero, massless, out)]
-    assert libraries["planar"].dll.planar_forward_dynamics(*args) == 1
+    for massless in ("m3", "I3"), ("m1", "m2", "m3", "I1", "I2", "I3"):
+        params = np.array([0.0 if name in massless else 1.0 for name in names])
+        state, out = np.full(3, 0.5), np.full(3, 7.0)
+        args = [a.ctypes.data_as(pointer) for a in (state, state, state, params, out)]
+        assert libraries["planar"].dll.planar_forward_dynamics(*args) == 1
+        np.testing.assert_array_equal(out, [7.0, 7.0, 7.0])
 
 
 def test_batch_functions_equal_one_call_per_state(build):

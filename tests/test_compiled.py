@@ -240,12 +240,72 @@ def test_unknown_term(planar3):
         planar3[1].evaluate("Idot", theta=np.zeros(3), dtheta=np.zeros(3))
 
 
-def test_bad_options():
+def test_bad_options(tmp_path, monkeypatch):
     eom = sd.derive(sd.planar(lengths=[1.0], masses=[1.0], inertias=[0.1]))
-    with pytest.raises(sd.SerialdynError, match="compiler"):
-        eom.compile(compiler="/nonexistent/cc")
-    with pytest.raises(sd.SerialdynError, match="flags"):
-        eom.compile(flags="-O2")
+    for options, field in [(dict(compiler="/nonexistent/cc"), "compiler"), (dict(compiler='gcc "'), "compiler"),
+                           (dict(compiler=["gcc"]), "compiler"), (dict(compiler="/bin/true"), "compiler"),
+                           (dict(compiler="false"), "compiler"), (dict(flags=["-fno-such-flag"]), "compiler"),
+                           (dict(flags="-O2"), "flags"), (dict(flags=[2]), "flags"),
+                           (dict(cache=123), "cache"), (dict(cache=""), "cache"), (dict(cache=b"x"), "cache")]:
+        with pytest.raises(sd.SerialdynError, match=f"^{field}: "):
+            eom.compile(**{"cache": tmp_path / "cache", **options})
+    monkeypatch.setenv("CC", 'gcc "')
+    with pytest.raises(sd.SerialdynError, match=r"^\$CC: "):
+        eom.compile(cache=tmp_path / "cache")
+    assert not [p for p in (tmp_path / "cache").iterdir() if p.name.startswith(".")]
+
+
+def test_options_are_named_in_help():
+    text = sd.EquationsOfMotion.compile.__doc__
+    assert all(f"{option}:" in text for option in ("cache", "native", "flags", "compiler", "formulation"))
+
+
+def test_a_read_only_cache_serves_its_libraries_and_refuses_to_build(pendulum, cache, monkeypatch):
+    """Read-only for the test's user, and for root (whom permissions do not stop) as os.access says."""
+    eom, fast = pendulum
+    access = os.access
+    monkeypatch.setattr(library_cache.os, "access", lambda path, mode: Path(path) != cache and access(path, mode))
+    before = sorted(p.name for p in cache.iterdir())
+    cache.chmod(0o555)
+    try:
+        again = eom.compile(cache=cache)
+        assert again.path == fast.path and again.backend == "c"
+        other = sd.derive(sd.planar(lengths=[1.0], masses=[3.0], inertias=[0.1]))
+        with pytest.raises(sd.SerialdynError, match="^cache: .* not writable"):
+            other.compile(cache=cache)
+    finally:
+        cache.chmod(0o755)
+    assert sorted(p.name for p in cache.iterdir()) == before
+
+
+# Forward dynamics where I is not positive definite
+
+@pytest.fixture(scope="session")
+def massless_tip(cache):
+    """A 2R arm whose tip body has no mass: I is singular, the forward dynamics undefined."""
+    rows = [dict(a=1.0, alpha=0.0, d=0.0, theta=0.0)] * 2
+    return _model(sd.dh(rows, bodies=[sd.Body(mass=1.0, inertia=[0.1] * 3 + [0] * 3), sd.Body(mass=0.0)]), cache)
+
+
+def test_singular_forward_dynamics_is_one_error_on_every_path(massless_tip):
+    """CasADi (forward_dynamics, evaluate), the compiled C (one state, a batch, out given)
+    and the ctypes path raise the same error; out is left as it was for a single state."""
+    eom, fast = massless_tip
+    q, batch = np.zeros(2), np.zeros((3, 2))
+    assert_close(fast.mass_matrix(q), [[0.1 + 1.0 * 1.0 ** 2, 0.0], [0.0, 0.0]])   # I_zz + m a1^2, and a massless tip
+    calls = [lambda: eom.forward_dynamics(q, q, q), lambda: eom.evaluate("forward_dynamics", theta=q, dtheta=q, tau=q),
+             lambda: fast.forward_dynamics(q, q, q), lambda: fast.forward_dynamics(batch, batch, batch),
+             lambda: fast.forward_dynamics(q.tolist(), q, q), lambda: eom.forward_dynamics(batch, batch, batch)]
+    messages = set()
+    for call in calls:
+        with pytest.raises(sd.SerialdynError, match="^forward_dynamics: I\\(theta\\) is not positive definite") as error:
+            call()
+        messages.add(str(error.value).split(" at ")[0])
+    assert len(messages) == 1
+    out = np.full(2, 7.0)
+    with pytest.raises(sd.SerialdynError, match="positive definite"):
+        fast.forward_dynamics(q, q, q, out=out)
+    np.testing.assert_array_equal(out, [7.0, 7.0])
 
 
 # Other ways of calling the same C
@@ -293,6 +353,8 @@ def test_without_a_compiler_casadi_answers_and_warns_once(planar3, monkeypatch):
         fallback.mass_matrix(np.zeros(2), params)
     with pytest.raises(sd.SerialdynError, match="positive definite"):
         fallback.forward_dynamics(np.zeros(3), np.zeros(3), np.zeros(3), -np.ones(10))
+    with pytest.raises(sd.SerialdynError, match="positive definite"):
+        fallback.forward_dynamics(np.zeros((4, 3)), np.zeros(3), np.zeros(3), -np.ones(10))
 
 
 # The cache

@@ -23,26 +23,36 @@ from .errors import SerialdynError, describe
 
 LIBRARY = "library.so"
 LAYOUT = "serialdyn-cache-1"    # changes when what an entry holds changes
+DEFAULT_FLAGS = ("-O2",)
 _WARNED = set()
 
 
-class CompileError(RuntimeError):
-    """The C compiler failed on code serialdyn generated (a bug, or a broken compiler)."""
+class CompileError(SerialdynError):
+    """The C compiler failed on the generated code: a compiler or flags that do not work."""
 
 
 def compiler_command(compiler=None):
     """The compiler as an argument list: ``compiler``, else $CC, else cc, gcc or clang; None if absent."""
     if compiler is not None:
-        words = shlex.split(compiler) if isinstance(compiler, str) else None
+        words = _words(compiler, "compiler") if isinstance(compiler, str) else None
         if not words or shutil.which(words[0]) is None:
             raise SerialdynError(f"compiler: {describe(compiler)} is not a command found on PATH; "
                                  "expected e.g. 'cc', 'gcc' or a path to a C compiler")
         return [shutil.which(words[0])] + words[1:]
     if os.environ.get("CC"):
-        words = shlex.split(os.environ["CC"])
-        return [shutil.which(words[0])] + words[1:] if shutil.which(words[0]) else None
+        words = _words(os.environ["CC"], "$CC")
+        return [shutil.which(words[0])] + words[1:] if words and shutil.which(words[0]) else None
     found = next((shutil.which(c) for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
     return [found] if found else None
+
+
+def _words(command, field):
+    """A command line split as a shell would."""
+    try:
+        return shlex.split(command)
+    except ValueError as error:
+        raise SerialdynError(f"{field}: {describe(command)} is not a command line ({error}); expected a "
+                             "command such as 'gcc' or 'clang -m64'") from None
 
 
 def flag_list(flags):
@@ -52,7 +62,12 @@ def flag_list(flags):
 
 
 def cache_directory(cache=None):
-    """``cache``, else $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or ~/.cache/serialdyn."""
+    """``cache``, else $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or ~/.cache/serialdyn,
+    created if missing. It may be read-only: its valid entries are then used, and only a
+    build is refused (see ``build``)."""
+    if cache is not None and not (isinstance(cache, (str, os.PathLike)) and str(cache)):
+        raise SerialdynError(f"cache: {describe(cache)} is not a directory; expected a non-empty path as a str "
+                             "or pathlib.Path ('.' for the current directory), or None for the default")
     default = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "serialdyn"
     directory = Path(cache if cache is not None else os.environ.get("SERIALDYN_CACHE") or default)
     try:
@@ -60,9 +75,6 @@ def cache_directory(cache=None):
     except OSError as error:
         raise SerialdynError(f"cache: {str(directory)!r} cannot be created ({error.strerror}); expected a "
                              "writable directory (the cache= argument or $SERIALDYN_CACHE)") from None
-    if not os.access(directory, os.W_OK):
-        raise SerialdynError(f"cache: {str(directory)!r} is not writable; expected a writable directory "
-                             "(the cache= argument or $SERIALDYN_CACHE)")
     return directory
 
 
@@ -113,6 +125,10 @@ def valid_entry(entry, key):
 
 def build(directory, key, command, flags, sources, libraries):
     """Compile in a private directory, then rename it to ``key`` in one step."""
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise SerialdynError(f"cache: {str(directory)!r} is not writable and holds no library for this "
+                             "code, compiler and flags; expected a writable directory (the cache= argument "
+                             "or $SERIALDYN_CACHE)")
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=directory))
     try:
         for name, text in sources.items():
@@ -121,7 +137,11 @@ def build(directory, key, command, flags, sources, libraries):
         arguments = [*command, *flags, "-o", LIBRARY, *(n for n in sources if n.endswith(".c")), *libraries]
         result = subprocess.run(arguments, capture_output=True, text=True, cwd=work)
         if result.returncode != 0:
-            raise CompileError(f"{shlex.join(arguments)} failed:\n{result.stderr[-4000:]}")
+            raise CompileError(f"compiler: {shlex.join(arguments)} failed on the generated code:\n"
+                               f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
+        if not (work / LIBRARY).is_file():
+            raise CompileError(f"compiler: {shlex.join(arguments)} succeeded but wrote no {LIBRARY}; expected "
+                               "a C compiler (the compiler= argument or $CC)")
         digest = hashlib.sha256((work / LIBRARY).read_bytes()).hexdigest()
         (work / "meta.json").write_text(json.dumps({"key": key, "sha256": digest, "command": arguments}, indent=1))
         publish(work, directory / key, key)

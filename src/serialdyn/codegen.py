@@ -46,7 +46,7 @@ FUNCTIONS = {
                           "(Pinocchio's nonLinearEffects, with friction)"),
     "forward_dynamics": ("forward_dynamics", "ddtheta",
                          "ddtheta = I^-1 (tau - h + gamma/2 - dV/dtheta - friction); "
-                         "returns 1 if I is not positive definite"),
+                         "returns 1, ddtheta untouched, if I is not positive definite"),
     "h": ("h", "h", "h = dI/dt dtheta"),
     "gamma": ("gamma", "gamma", "gamma = [d(I dtheta)/dtheta]^T dtheta"),
     "coriolis_matrix": ("C", "C", "C (Christoffel), NDOF*NDOF, column-major: C dtheta = h - gamma/2"),
@@ -234,17 +234,20 @@ class Unit:
                          work, exported, parts, attribute)
 
     def forward_dynamics(self, cname, note):
-        """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias."""
+        """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias, solved
+        in a local array: ddtheta is written only when I is positive definite."""
         n = self.eom.n
         mass, bias, solve = self.export("mass_matrix"), self.export("bias"), self.cholesky()
-        body = [f"double inertia[{n * n}];", "int k;",
+        body = [f"double inertia[{n * n}], x[{n}];", "int k;",
                 f"{mass.cname}(theta, params, inertia);",
-                f"{bias.cname}(theta, dtheta, params, ddtheta);",
-                f"for (k = 0; k < {n}; ++k) ddtheta[k] = tau[k] - ddtheta[k];",
-                f"return {solve.cname}(inertia, ddtheta);"]
+                f"{bias.cname}(theta, dtheta, params, x);",
+                f"for (k = 0; k < {n}; ++k) x[k] = tau[k] - x[k];",
+                f"if ({solve.cname}(inertia, x) != 0) return 1;",
+                f"for (k = 0; k < {n}; ++k) ddtheta[k] = x[k];",
+                "return 0;"]
         operations = mass.operations + bias.operations + solve.operations + n
         args = [f"const double *{x}" for x in ("theta", "dtheta", "tau", "params")] + ["double *ddtheta"]
-        return CFunction(cname, args, body, note, operations, n, n * n + max(mass.work, bias.work))
+        return CFunction(cname, args, body, note, operations, n, n * n + n + max(mass.work, bias.work))
 
     def composite_columns(self, cname, note):
         """I by the composite-rigid-body recursion as C loops over crba.link_table:

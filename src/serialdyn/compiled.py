@@ -18,14 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
+from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, warn_once
 from .caller import load_caller
 from .codegen import FUNCTIONS, generate_c
 from .errors import SerialdynError, describe
+from .lagrange import not_positive_definite
 from .numeric import MATRICES, SCALARS, TERMS, as_params, as_states
 
 NAME = "model"
-DEFAULT_FLAGS = ("-O2",)
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
 
 
@@ -160,9 +160,7 @@ class Compiled:
         shape = ((count,) if count else ()) + (rows, cols)[:rank]
         target = np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params])
         if self._run(suffix, arrays, count, params, target):
-            at = f"one of the {count} states" if count else f"theta={describe(arrays[0].tolist())}"
-            raise SerialdynError(f"{suffix}: I(theta) is not positive definite at {at}; expected a chain "
-                                 "(and params) with positive masses and inertias")
+            raise not_positive_definite(arrays[0], count)
         return float(target) if out is None and not shape else target
 
     def _states(self, term, inputs):
@@ -180,7 +178,7 @@ class Compiled:
 
     def _run(self, suffix, arrays, count, params, out):
         """Fill ``out`` (C order, float64) from prepared inputs; the C's status (only the forward
-        dynamics fails: 1 when I is not positive definite)."""
+        dynamics fails: 1 when I is not positive definite; CasADi's evaluation raises then)."""
         if self.backend == "c":
             result = self._fast[suffix](params, out, *arrays)
             if result is None:
@@ -189,9 +187,8 @@ class Compiled:
         if self.backend == "ctypes":
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
         term = FUNCTIONS[suffix][0]
-        value = self.eom.evaluate(term, **dict(zip(TERMS[term], arrays)), params=params)
-        out[...] = value
-        return int(suffix == "forward_dynamics" and not np.all(np.isfinite(out)))
+        out[...] = self.eom.evaluate(term, **dict(zip(TERMS[term], arrays)), params=params)
+        return 0
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"

@@ -10,8 +10,10 @@ with D the Rayleigh dissipation function of the joints' friction.
 from functools import cached_property
 
 import casadi as ca
+import numpy as np
 
 from . import energy
+from .cache import DEFAULT_FLAGS
 from .chain import Chain
 from .errors import SerialdynError, describe
 from .kinematics import links
@@ -152,8 +154,17 @@ class EquationsOfMotion(Evaluator):
 
     @cached_property
     def forward_dynamics_expr(self):
-        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
+        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve; NaN where I is
+        not positive definite, which ``evaluate`` turns into a SerialdynError."""
         return cholesky_solve(self.I, self.tau_in - self.bias)
+
+    def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
+        """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n));
+        the forward dynamics raises SerialdynError where I(θ) is not positive definite."""
+        value = super().evaluate(name, theta=theta, dtheta=dtheta, ddtheta=ddtheta, tau=tau, params=params)
+        if name == "forward_dynamics" and not np.all(np.isfinite(value)):
+            raise not_positive_definite(theta, len(value) if np.ndim(value) == 2 else 0)
+        return value
 
     # People and controllers
     def latex(self, name):
@@ -162,11 +173,23 @@ class EquationsOfMotion(Evaluator):
 
         return latex(self, name)
 
-    def compile(self, **options):
-        """The numeric methods, backed by generated C compiled once and cached."""
+    def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
+        """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
+        and cached; see docs/compiled.md.
+
+        cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn
+        or ~/.cache/serialdyn); a read-only one serves the libraries it holds.
+        native: add -march=native (the host's CPU becomes part of the cache key).
+        flags: the compiler's flags as a list of strings (-fPIC -shared are always added);
+        under -ffast-math, -Ofast and the like the results stay within 1e-12 (docs/c-code.md).
+        compiler: the C compiler as a command (default $CC, else cc, gcc or clang on PATH);
+        without one, CasADi evaluates instead, with a warning.
+        formulation: "recursive" (default) or "lagrange", as for sd.generate_c.
+        """
         from .compiled import compile_eom
 
-        return compile_eom(self, **options)
+        return compile_eom(self, cache=cache, native=native, flags=flags, compiler=compiler,
+                           formulation=formulation)
 
     def _repr_latex_(self):
         from .printing import repr_latex
@@ -180,6 +203,15 @@ class EquationsOfMotion(Evaluator):
 
     def __repr__(self):
         return f"<serialdyn.EquationsOfMotion of {self.chain!r}>"
+
+
+def not_positive_definite(theta, count):
+    """The error of a forward dynamics at ``theta`` (or one of ``count`` states) where the
+    Cholesky factorization of I meets a pivot <= 0."""
+    at = f"one of the {count} states" if count else f"theta={describe(np.asarray(theta).tolist())}"
+    return SerialdynError(f"forward_dynamics: I(theta) is not positive definite at {at}; expected a chain "
+                          "(and params) in which every joint moves some mass or rotational inertia "
+                          "(a massless tip body moves none)")
 
 
 def _symbols(name, n):
