@@ -68,3 +68,23 @@ def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
             assert status == 0
             got = out.reshape(expected.shape, order="F")
             assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max()), (suffix, got, expected)
+
+
+def test_elsewhere_a_barrier_through_memory_keeps_the_reduction(tmp_path):
+    """The branch for other architectures (an asm through memory), tried here on x86-64."""
+    source = TRIG_SOURCE.replace("defined(__x86_64__)", "0").replace("defined(__aarch64__)", "0")
+    assert source != TRIG_SOURCE
+    (tmp_path / "trig.c").write_text(HARNESS % source)
+    subprocess.run(["gcc", "-O2", "-ffast-math", "-fPIC", "-shared", "-o", "memory.so", "trig.c", "-lm"],
+                   cwd=tmp_path, check=True)
+    library, x = ctypes.CDLL(str(tmp_path / "memory.so")), angles()
+    s, c = np.empty_like(x), np.empty_like(x)
+    library.trig(ctypes.c_int(x.size), pointer(x), pointer(s), pointer(c))
+    assert max(np.abs(s - np.sin(x)).max(), np.abs(c - np.cos(x)).max()) <= 2 * np.spacing(1.0)
+
+
+def test_a_compiler_without_gnu_asm_refuses_fast_math(tmp_path):
+    (tmp_path / "trig.c").write_text(HARNESS % TRIG_SOURCE.replace("defined(__GNUC__) &&", "0 &&"))
+    result = subprocess.run(["gcc", "-O2", "-ffast-math", "-c", "trig.c"], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode != 0 and "serialdyn: -ffast-math would remove the range reduction" in result.stderr
+    subprocess.run(["gcc", "-O2", "-c", "trig.c"], cwd=tmp_path, check=True)

@@ -198,23 +198,30 @@ def wrap(opening, args, closing):
 # NaN and infinities), evaluates fdlibm's kernels on [-pi/4, pi/4] and applies the quadrant
 # with bit masks, so the same instructions run for every angle. Value-changing
 # optimizations (-ffast-math, -Ofast, -fassociative-math) folded (y + 1.5 * 2^52) - 1.5 * 2^52
-# into y, so that sin x was 0 near pi/2: SD_OPAQUE hides the rounded value and each step of
-# the reduction from them (GCC and clang, x86-64 and AArch64; tests/test_c_flags.py), and
-# elsewhere the code refuses them with #error. Inlined, GCC shares the reduction between
-# sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1 near the zeros of
-# sin at large angles (tests/test_c_trig.py).
+# into y, so that sin x was 0 near pi/2: SD_OPAQUE hides the rounded value and the first step
+# of the reduction from them (GCC when it reassociates, clang always; tests/test_c_flags.py),
+# and other compilers refuse -ffast-math with #error. It is empty under GCC's exact flags;
+# where it is on, it costs about 5 % of the Panda's I (measured with GCC -O2: it keeps GCC
+# from pairing two joints' reductions in one vector). Inlined, GCC shares the reduction
+# between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1 near the
+# zeros of sin at large angles (tests/test_c_trig.py).
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 typedef union { double d; uint64_t u; } sd_bits;
 
-/* A value the optimizer cannot see through (no instruction), so that value-changing
- * optimizations (-ffast-math, -Ofast, -fassociative-math) keep the reduction: they would
- * fold (y + shifter) - shifter into y, and merge its three steps. */
-#if defined(__GNUC__) && defined(__x86_64__)
+/* A value the optimizer cannot see through (no instruction in a register), so that
+ * value-changing optimizations keep the reduction: they would fold (y + shifter) - shifter
+ * into y and merge its steps. GCC says when it may reassociate (-ffast-math, -Ofast,
+ * -fassociative-math); clang does not (-funsafe-math-optimizations), so there it is always on. */
+#if defined(__GNUC__) && (defined(__clang__) || defined(__ASSOCIATIVE_MATH__))
+#if defined(__x86_64__)
 #define SD_OPAQUE(v) __asm__("" : "+x"(v))
-#elif defined(__GNUC__) && defined(__aarch64__)
+#elif defined(__aarch64__)
 #define SD_OPAQUE(v) __asm__("" : "+w"(v))
-#elif defined(__FAST_MATH__) || defined(__ASSOCIATIVE_MATH__)
-#error "serialdyn: value-changing floating-point optimizations (-ffast-math, -Ofast, -fassociative-math) would remove the range reduction of sd_sincos on this compiler; compile without them"
+#else
+#define SD_OPAQUE(v) __asm__("" : "+m"(v))
+#endif
+#elif defined(__FAST_MATH__)
+#error "serialdyn: -ffast-math would remove the range reduction of sd_sincos with this compiler; compile without it"
 #else
 #define SD_OPAQUE(v) (void)0
 #endif
@@ -239,9 +246,7 @@ static inline void sd_sincos(double x, double *s, double *c)
     k = t.d - shifter;
     r = x - k * 1.57079632673412561417e+00;
     SD_OPAQUE(r);
-    r -= k * 6.07710050630396597660e-11;
-    SD_OPAQUE(r);
-    r -= k * 2.02226624871116645580e-21;
+    r = (r - k * 6.07710050630396597660e-11) - k * 2.02226624871116645580e-21;
     z = r * r;
     ps = -1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
          + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
