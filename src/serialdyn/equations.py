@@ -5,6 +5,7 @@ import numpy as np
 
 from .errors import SerialdynError, describe
 from .evaluation import task_space
+from .evaluation.cache import DEFAULT_FLAGS
 from .evaluation.numeric import Evaluator, as_states
 from .mechanics.lagrange import EulerLagrange, checked_chain
 
@@ -86,11 +87,23 @@ class EquationsOfMotion(EulerLagrange):
 
         return latex(self, name)
 
-    def compile(self, **options):
-        """The numeric methods, backed by generated C compiled once and cached."""
+    def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
+        """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
+        and cached; see docs/compiled.md.
+
+        cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn
+        or ~/.cache/serialdyn); a read-only one serves the libraries it holds.
+        native: add -march=native (the host's CPU becomes part of the cache key).
+        flags: the compiler's flags as a list of strings (-fPIC -shared are always added);
+        under -ffast-math, -Ofast and the like the results stay within 1e-12 (docs/c-code.md).
+        compiler: the C compiler as a command (default $CC, else cc, gcc or clang on PATH);
+        without one, CasADi evaluates instead, with a warning.
+        formulation: "recursive" (default) or "lagrange", as for sd.generate_c.
+        """
         from .evaluation.compiled import compile_eom
 
-        return compile_eom(self, **options)
+        return compile_eom(self, cache=cache, native=native, flags=flags, compiler=compiler,
+                           formulation=formulation)
 
     def _repr_latex_(self):
         from .notation.printing import repr_latex

@@ -196,11 +196,35 @@ def wrap(opening, args, closing):
 # most of the time of gravity or inverse dynamics on a 7-joint arm. This reduces by pi/2 in
 # three parts (Cody-Waite; k times each part is exact for |x| < 1e6, libm beyond and for
 # NaN and infinities), evaluates fdlibm's kernels on [-pi/4, pi/4] and applies the quadrant
-# with bit masks, so the same instructions run for every angle. Inlined, GCC shares the
-# reduction between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1
-# near the zeros of sin at large angles (tests/test_c_trig.py).
+# with bit masks, so the same instructions run for every angle. Value-changing
+# optimizations (-ffast-math, -Ofast, -fassociative-math) folded (y + 1.5 * 2^52) - 1.5 * 2^52
+# into y, so that sin x was 0 near pi/2: SD_OPAQUE hides the rounded value and the first step
+# of the reduction from them (GCC when it reassociates, clang always; tests/test_c_flags.py),
+# and other compilers refuse -ffast-math with #error. It is empty under GCC's exact flags;
+# where it is on, it costs about 5 % of the Panda's I (measured with GCC -O2: it keeps GCC
+# from pairing two joints' reductions in one vector). Inlined, GCC shares the reduction
+# between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1 near the
+# zeros of sin at large angles (tests/test_c_trig.py).
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 typedef union { double d; uint64_t u; } sd_bits;
+
+/* A value the optimizer cannot see through (no instruction in a register), so that
+ * value-changing optimizations keep the reduction: they would fold (y + shifter) - shifter
+ * into y and merge its steps. GCC says when it may reassociate (-ffast-math, -Ofast,
+ * -fassociative-math); clang does not (-funsafe-math-optimizations), so there it is always on. */
+#if defined(__GNUC__) && (defined(__clang__) || defined(__ASSOCIATIVE_MATH__))
+#if defined(__x86_64__)
+#define SD_OPAQUE(v) __asm__("" : "+x"(v))
+#elif defined(__aarch64__)
+#define SD_OPAQUE(v) __asm__("" : "+w"(v))
+#else
+#define SD_OPAQUE(v) __asm__("" : "+m"(v))
+#endif
+#elif defined(__FAST_MATH__)
+#error "serialdyn: -ffast-math would remove the range reduction of sd_sincos with this compiler; compile without it"
+#else
+#define SD_OPAQUE(v) (void)0
+#endif
 
 /* Inlined into each caller, so that GCC computes the reduction of an angle once. */
 #if defined(__GNUC__)
@@ -218,9 +242,11 @@ static inline void sd_sincos(double x, double *s, double *c)
         return;
     }
     t.d = x * 0.63661977236758134308 + shifter;   /* the low bits of t hold k mod 4 */
+    SD_OPAQUE(t.d);
     k = t.d - shifter;
-    r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11)
-        - k * 2.02226624871116645580e-21;
+    r = x - k * 1.57079632673412561417e+00;
+    SD_OPAQUE(r);
+    r = (r - k * 6.07710050630396597660e-11) - k * 2.02226624871116645580e-21;
     z = r * r;
     ps = -1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
          + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));

@@ -18,8 +18,11 @@ class Evaluator:
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
         """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
-        return self.call(self.eom.function(checked(name)), kind(name), theta=theta, dtheta=dtheta, ddtheta=ddtheta,
-                         tau=tau, params=params)
+        value = self.call(self.eom.function(checked(name)), kind(name), theta=theta, dtheta=dtheta, ddtheta=ddtheta,
+                          tau=tau, params=params)
+        if name == "forward_dynamics" and not np.all(np.isfinite(value)):
+            raise not_positive_definite(theta, len(value) if np.ndim(value) == 2 else 0)
+        return value
 
     def call(self, function, shape, params=None, **given):
         """``function`` (inputs named theta, dtheta, ddtheta, tau, params) at one state or N
@@ -48,6 +51,15 @@ class Evaluator:
         if key not in self._mapped:
             self._mapped[key] = function.map(count)
         return self._mapped[key]
+
+
+def not_positive_definite(theta, count):
+    """The error of a forward dynamics at ``theta`` (or one of ``count`` states) where the
+    Cholesky factorization of I meets a pivot <= 0."""
+    at = f"one of the {count} states" if count else f"theta={describe(np.asarray(theta).tolist())}"
+    return SerialdynError(f"forward_dynamics: I(theta) is not positive definite at {at}; expected a chain "
+                          "(and params) in which every joint moves some mass or rotational inertia "
+                          "(a massless tip body moves none)")
 
 
 def as_states(value, n, field):

@@ -154,7 +154,8 @@ class EulerLagrange:
 
     @cached_property
     def forward_dynamics_expr(self):
-        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
+        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve; NaN where I is
+        not positive definite, which ``evaluate`` turns into a SerialdynError."""
         return cholesky_solve(self.I, self.tau_in - self.bias)
 
     # Frames and task space
