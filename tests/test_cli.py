@@ -128,7 +128,7 @@ def test_bad_out_or_name_is_refused_before_anything_is_written(tmp_path):
              (("--out", tmp_path / "out", "--name", "../evil"), "--name"),
              (("--out", tmp_path / "out", "--name", "/abs"), "--name"),
              (("--out", tmp_path / "out", "--name", ""), "--name"),
-             (("--out", tmp_path / "out", "--name", "a" * 300), "300 characters")]
+             (("--out", tmp_path / "out", "--name", "a" * 300), "at most 64 ASCII letters")]
     if sys.platform.startswith("linux"):    # a place nobody may write, root included
         cases.append((("--out", "/proc/serialdyn/out"), "--out"))
     if os.geteuid() != 0:
