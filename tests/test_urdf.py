@@ -190,7 +190,7 @@ def test_load_and_command_line_read_urdf(write, capsys):
     assert main(["show", str(path), "I[2,2]", "--tip", "c"]) == 0
     assert "I[2,2] =" in capsys.readouterr().out
     assert main(["show", str(path), "I[1,1]"]) == 2
-    assert "['b', 'c']" in capsys.readouterr().err
+    assert "several links: 'b', 'c';" in capsys.readouterr().err
     assert main(["derive", str(path), "--tip", "b", "--out", str(path.parent / "c")]) == 0
     assert (path.parent / "c" / "robot.c").exists()
 
@@ -225,7 +225,8 @@ ERRORS = [
     (two_link().replace('type="revolute"', 'type="ball"', 1), {}, "joint 'ja': type 'ball'"),
     (two_link().replace(' type="revolute"', "", 1), {}, "joint 'ja': type None"),
     (two_link().replace('axis xyz="0 1 0"', 'axis xyz="0 0 0"'), {}, "joint 'jb' <axis xyz>: '0 0 0' is the zero vector"),
-    (two_link(jb='<mimic joint="ja"/>'), {}, "joint 'jb': a mimic joint on the path"),
+    (two_link(jb='<mimic joint="ja"/>'), {"tip": "b"}, "joint 'jb': a mimic joint on the path"),
+    (two_link(jb='<mimic joint="ja"/>'), {}, "every movable joint is a mimic joint, copied by one"),
     (two_link(link("c"), joint("jc", "a", "c", extra='<mimic joint="ja"/>')), {"tip": "b"},
      "joint 'jc': mimics 'ja', which moves"),
     (two_link(link("c"), joint("jc", "a", "c", extra='<mimic joint="nope"/>')), {"tip": "b"},

@@ -6,6 +6,9 @@ random states, to 1e-10 relative: I, τ, ∂V/∂θ, h - ½γ, C, T, V (up to a 
 dynamics and the friction imported from <dynamics>.
 """
 
+import re
+
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -14,7 +17,7 @@ from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states, rel
 
 # (URDF, tip link, whether serialdyn finds that tip by itself)
 SERIAL_ARMS = [
-    ("panda_description/urdf/panda.urdf", "panda_hand", False),   # the fingers locked
+    ("panda_description/urdf/panda.urdf", "panda_hand", True),    # the fingers locked
     ("ur_description/urdf/ur3_robot.urdf", "wrist_3_link", True),
     ("ur_description/urdf/ur3_joint_limited_robot.urdf", "wrist_3_link", True),
     ("ur_description/urdf/ur3_gripper.urdf", "wrist_3_link", True),
@@ -79,9 +82,24 @@ def test_the_empty_ur3_file_is_an_error():
         sd.from_urdf(EXAMPLE_ROBOTS / "ur_description/urdf/ur3.urdf")
 
 
-def test_panda_without_a_tip_lists_the_candidate_tips():
-    with pytest.raises(sd.SerialdynError, match=r"\['panda_leftfinger', 'panda_rightfinger'\]"):
-        sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf")
+def test_panda_without_a_tip_is_the_arm_up_to_the_hand():
+    """The fingers (a mimic pair) cannot be a tip, so the one chain that loads is the arm,
+    the hand fixed beyond panda_link7 lumped into its body: the same chain as tip="panda_hand"."""
+    path = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"
+    default, hand = sd.from_urdf(path), sd.from_urdf(path, tip="panda_hand")
+    assert default.link_names == hand.link_names == tuple(f"panda_link{i}" for i in range(1, 8))
+    assert ca.is_equal(ca.vertcat(*(b.inertia.reshape((9, 1)) for b in default.bodies)),
+                       ca.vertcat(*(b.inertia.reshape((9, 1)) for b in hand.bodies)))
+
+
+@pytest.mark.parametrize("path", [p for p, _ in ARMS_ON_ROBOTS])
+def test_without_a_tip_the_message_lists_only_tips_that_load(path):
+    with pytest.raises(sd.SerialdynError, match="several links") as error:
+        sd.from_urdf(EXAMPLE_ROBOTS / path)
+    listed = re.findall(r"'([^']+)'", str(error.value).split(";")[0])
+    assert len(listed) >= 2
+    for tip in listed:
+        assert sd.from_urdf(EXAMPLE_ROBOTS / path, tip=tip).n >= 1
 
 
 def test_panda_to_a_finger_is_refused_because_the_other_finger_mimics_it():

@@ -117,11 +117,12 @@ def axis_rotation(axis, angle):
     Coordinate axes get their sparse closed form, so that Rz(q) carries no (1 - cos q) terms.
     """
     if axis.is_constant():
-        key = tuple(int(round(float(a))) for a in axis.nz)
+        # compared as floats, never rounded to ints: a NaN or huge entry is just no match
+        key = tuple(float(axis[k]) for k in range(3))
         for unit, rot in _AXES.items():
-            if key == unit and all(float(a) == u for a, u in zip(axis.nz, unit)):
+            if key == unit:
                 return rot(angle)
-            if key == tuple(-u for u in unit) and all(float(a) == -u for a, u in zip(axis.nz, unit)):
+            if key == tuple(-u for u in unit):
                 return rot(-angle)
     c, s = ca.cos(angle), ca.sin(angle)
     return c * ca.SX.eye(3) + s * skew(axis) + (1 - c) * (axis @ axis.T)

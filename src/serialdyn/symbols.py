@@ -14,6 +14,9 @@ import numpy as np
 
 from .errors import SerialdynError, describe
 
+# The largest magnitude a number of a description may have: its square, 1e200, and sums of
+# thousands of such products stay far below the float limit 1.8e308, so no term overflows.
+MAGNITUDE = 1e100
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _RESERVED = {"pi", "sin", "cos", "sqrt", "theta", "dtheta", "ddtheta", "tau", "params"}
 

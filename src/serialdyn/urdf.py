@@ -8,13 +8,17 @@ the body it rides on, mass, mass centre and inertia combined by the parallel-axi
 
     m = Σ m_k,   c = Σ m_k c_k / m,   I = Σ [R_k I_k R_kᵀ + m_k (|d_k|² 1 - d_k d_kᵀ)],   d_k = c_k - c
 
-Parsed with the standard library's xml.etree; meshes, limits and transmissions are ignored.
+Parsed with the standard library's expat, names taken literally as urdfdom takes them;
+meshes, limits, transmissions and every prefixed name (xacro:, drake:, gazebo's) are ignored.
 """
 
 import math
+import os
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from xml.parsers import expat
 
 import casadi as ca
 import numpy as np
@@ -22,15 +26,21 @@ import numpy as np
 from .chain import Body, Joint, make_chain, nonnegative, validated_body
 from .errors import SerialdynError, describe
 from .spatial import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
-from .symbols import Symbols
+from .symbols import MAGNITUDE, Symbols
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 KINDS = tuple(MOVABLE) + ("fixed",)
+MAX_SHOWN = 12
 MAX_SNAP = 1e-2
 # The default snap: pi/2 as a URDF writes it to eleven or more digits is pi/2 (the Kinova's
 # 1.57079632679 is 4.9e-12 off); the model moves by ~1e-11. The UR3 gripper's 1.570796325
 # (1.8e-9 off) stays: rounded, it would move that arm's I by 1e-9 relative.
 DIGITS = 1e-10
+# A number as urdfdom reads one (C's strtod, whole string): no "1_000" or non-ASCII digits,
+# which Python's float() would take.
+NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+# Drake's and Gazebo's name for the fixed world: a parent that need not be defined as a link.
+WORLD = "world"
 
 
 @dataclass(frozen=True)
@@ -57,6 +67,7 @@ class UrdfJoint:
     damping: float
     friction: float
     mimic: str = None
+    mimic_multiplier: float = 1.0
     mimic_offset: float = 0.0
 
     @property
@@ -66,18 +77,21 @@ class UrdfJoint:
 
 @dataclass(frozen=True)
 class Tree:
-    """A URDF's links and joints, checked to form one tree below ``root``."""
+    """A URDF's links and joints, checked to form one tree below ``root``, indexed by link
+    (``below``: the joints a link is the parent of; ``above``: the joint it is the child of)."""
 
     name: str
     links: dict
     joints: dict
     root: str
+    below: dict
+    above: dict
 
     def children(self, link):
-        return [j for j in self.joints.values() if j.parent == link]
+        return self.below.get(link, ())
 
     def parent_joint(self, link):
-        return next((j for j in self.joints.values() if j.child == link), None)
+        return self.above.get(link)
 
 
 def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=True, strict=False):
@@ -93,6 +107,8 @@ def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=Tru
     strict: refuse inertias that no rigid body has instead of warning
     (sd.PhysicalConsistencyWarning).
     """
+    if not isinstance(friction, bool):
+        raise SerialdynError(f"friction: {describe(friction)} is not True or False; expected a bool")
     tree = read_tree(path, _tolerance(snap))
     tip = default_tip(tree) if tip is None else _known_tip(tree, tip)
     on_path = path_to(tree, tip)
@@ -136,20 +152,49 @@ def _tolerance(snap):
 
 def read_tree(path, tol=EXACT):
     """The links and joints of a URDF file, checked to form one tree."""
-    path = Path(path)
-    try:
-        root = ET.parse(path).getroot()
-    except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable URDF file") from None
-    except ET.ParseError as error:
-        raise SerialdynError(f"{path.name}: not valid XML ({error}); expected a URDF file") from None
+    path = _file_path(path)
+    root = _xml(path)
     if root.tag != "robot":
         raise SerialdynError(f"{path.name}: the top element is <{root.tag}>; expected <robot>")
     links = _unique(root, "link", lambda e, name: _inertial(e, name, tol))
     if not links:
         raise SerialdynError(f"{path.name}: <robot> has no <link> elements; expected at least one")
     joints = _unique(root, "joint", lambda e, name: _joint(e, name, tol))
-    return Tree(root.get("name") or path.stem, links, joints, _root(links, joints))
+    if WORLD not in links and any(j.parent == WORLD for j in joints.values()):
+        links[WORLD] = None
+    return _tree(root.get("name") or path.stem, links, joints)
+
+
+def _file_path(path):
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise SerialdynError(f"path: {describe(path)} is not a path; expected a str or pathlib.Path naming a URDF file")
+    return Path(path)
+
+
+def _xml(path):
+    """The XML tree of a URDF, names read literally, as urdfdom's TinyXML reads them.
+
+    Without namespace processing a prefixed name (``drake:acceleration``, ``<xacro:macro>``,
+    declared or not) is just a name serialdyn never asks for. Entity declarations are refused:
+    a URDF has no use for them, and they are how XML reads other files or expands a few
+    bytes into gigabytes.
+    """
+    builder = ET.TreeBuilder()
+    parser = expat.ParserCreate()
+    parser.StartElementHandler, parser.EndElementHandler = builder.start, builder.end
+    parser.EntityDeclHandler = lambda name, *_: _refuse_entity(path, name)
+    try:
+        with open(path, "rb") as file:
+            parser.ParseFile(file)
+    except OSError as error:
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable URDF file") from None
+    except expat.ExpatError as error:
+        raise SerialdynError(f"{path.name}: not valid XML ({error}); expected a URDF file") from None
+    return builder.close()
+
+
+def _refuse_entity(path, name):
+    raise SerialdynError(f"{path.name}: declares the XML entity {name!r}; expected a URDF without entity declarations")
 
 
 def _unique(root, tag, parse):
@@ -196,6 +241,7 @@ def _joint(element, name, tol):
         _number(dynamics, "damping", f"{field} <dynamics>", 0.0) if dynamics is not None else 0.0,
         _number(dynamics, "friction", f"{field} <dynamics>", 0.0) if dynamics is not None else 0.0,
         _link_of(element, "mimic", field, attribute="joint") if mimic is not None else None,
+        _number(mimic, "multiplier", f"{field} <mimic>", 1.0) if mimic is not None else 1.0,
         _number(mimic, "offset", f"{field} <mimic>", 0.0) if mimic is not None else 0.0,
     )
 
@@ -232,28 +278,36 @@ def _right_angle(angle, tol):
 
 
 def _axis(element, field, tol):
-    """The unit joint axis (URDF's default is x), components within ``tol`` of 0 made exact."""
+    """The unit joint axis (URDF's default is x), components within ``tol`` of 0 made exact.
+
+    Only its direction counts, so any finite components are taken: divided by the largest
+    first, so that neither |v|² of "1e200 1e200 0" overflows nor that of "1e-300 0 0" underflows.
+    """
     axis = element.find("axis")
-    values = _numbers(axis.get("xyz", "1 0 0") if axis is not None else "1 0 0", f"{field} <axis xyz>")
-    norm = np.linalg.norm(values)
-    if norm == 0:
+    values = _numbers(axis.get("xyz", "1 0 0") if axis is not None else "1 0 0", f"{field} <axis xyz>", bound=None)
+    largest = np.max(np.abs(values))
+    if largest == 0:
         if element.get("type") == "fixed":
             return values
         raise SerialdynError(f"{field} <axis xyz>: {axis.get('xyz')!r} is the zero vector; expected a direction")
-    unit = values / norm
+    unit = values / largest
+    unit /= np.linalg.norm(unit)
     unit[np.abs(unit) <= tol] = 0.0
     return _exact(unit / np.linalg.norm(unit))
 
 
-def _numbers(text, field, count=3):
+def _numbers(text, field, count=3, bound=MAGNITUDE):
+    """``count`` numbers, each finite and (unless ``bound`` is None) at most ``bound`` in
+    magnitude, so that the products the dynamics form of them cannot overflow."""
     parts = text.split()
-    try:
-        values = np.array([float(p) for p in parts])
-    except ValueError:
-        values = None
-    if values is None or len(parts) != count or not np.all(np.isfinite(values)):
+    if len(parts) != count or not all(NUMBER.fullmatch(p) for p in parts):
         expected = "a finite number" if count == 1 else f"{count} finite numbers separated by spaces"
         raise SerialdynError(f"{field}: {text!r} is not {expected}")
+    values = np.array([float(p) for p in parts])
+    if bound is not None and not np.all(np.abs(values) <= bound):
+        raise SerialdynError(f"{field}: {text!r} is beyond ±{bound:g}; expected numbers of magnitude at most {bound:g}")
+    if not np.all(np.isfinite(values)):
+        raise SerialdynError(f"{field}: {text!r} overflows; expected finite numbers")
     return values
 
 
@@ -271,60 +325,100 @@ def _exact(array):
     return np.vectorize(snap_to_exact, otypes=[float])(array)
 
 
-def _root(links, joints):
-    """The one link no joint moves, after checking that the joints form a tree."""
-    parent = {}
+def _tree(name, links, joints):
+    """The Tree, after checking that the joints form one: each link the child of at most one
+    joint, one root, every link reached from it."""
+    above, below = {}, {}
     for joint in joints.values():
         for end in (joint.parent, joint.child):
             if end not in links:
                 raise SerialdynError(f"joint {joint.name!r}: link {end!r} is not defined; expected one of the <link> names")
-        if joint.child in parent:
+        if joint.child in above:
             raise SerialdynError(
-                f"link {joint.child!r}: child of both joints {parent[joint.child]!r} and {joint.name!r}; "
+                f"link {joint.child!r}: child of both joints {above[joint.child].name!r} and {joint.name!r}; "
                 "expected a tree (each link the child of at most one joint)"
             )
-        parent[joint.child] = joint.name
-    roots = [name for name in links if name not in parent]
+        above[joint.child] = joint
+        below.setdefault(joint.parent, []).append(joint)
+    roots = [link for link in links if link not in above]
     if len(roots) != 1:
         found = f"several root links {roots}" if roots else "no root link (the joints form a cycle)"
         raise SerialdynError(f"links: {found}; expected exactly one link that is no joint's child")
-    reached, frontier = {roots[0]}, [roots[0]]
-    while frontier:
-        link = frontier.pop()
-        below = [j.child for j in joints.values() if j.parent == link]
-        reached.update(below)
-        frontier.extend(below)
-    cycle = sorted(set(links) - reached)
+    tree = Tree(name, links, joints, roots[0], below, above)
+    cycle = sorted(set(links) - {roots[0]} - {j.child for j in _walk(tree)})
     if cycle:
         raise SerialdynError(f"links {cycle}: not reachable from the root link {roots[0]!r}; the joints form a cycle")
-    return roots[0]
+    return tree
 
 
 # The path and the frozen rest
 
 def default_tip(tree):
-    """The link ending the chain of movable joints, when exactly one does."""
-    above = set()
-    for joint in tree.joints.values():
-        if joint.movable:
-            link = joint.parent
-            while link not in above and link != tree.root:
-                above.add(link)
-                link = tree.parent_joint(link).parent
-    ends = sorted(j.child for j in tree.joints.values() if j.movable and j.child not in above)
-    if len(ends) == 1:
-        return ends[0]
-    if not ends:
+    """The child of the last movable joint of the one longest chain that loads, when there is one.
+
+    A chain loads when no joint on it is a mimic joint or copied by one. Links fixed beyond
+    its last movable joint end the same chain (they lump into its last body), so with several
+    chains the message lists them too, and only tips that load.
+    """
+    if not any(j.movable for j in tree.joints.values()):
         raise SerialdynError(f"{tree.name}: no revolute, continuous or prismatic joint; expected a chain to move")
+    ends = _chain_ends(tree)
+    if len(ends) == 1:
+        return ends[0].child
+    if not ends:
+        raise SerialdynError(
+            f"{tree.name}: every movable joint is a mimic joint, copied by one or beyond one; "
+            "expected a chain of independent revolute, continuous or prismatic joints"
+        )
+    chains = sorted(_chain_end(tree, end.child) for end in ends)
+    shown = ", ".join(chains[:MAX_SHOWN]) + (f", ... ({len(chains)} chains)" if len(chains) > MAX_SHOWN else "")
     raise SerialdynError(
-        f"tip: not given and the movable joints end at several links {ends}; expected tip= naming the link the chain ends at"
+        f"tip: not given and the movable joints end at several links: {shown}; "
+        "expected tip= naming the link the chain ends at"
     )
+
+
+def _chain_end(tree, link):
+    """A chain's last link, and the outermost links fixed beyond it, which end the same chain."""
+    fixed = _fixed_beyond(tree, link)
+    if not fixed:
+        return repr(link)
+    shown = ", ".join(map(repr, fixed[:3])) + (f" and {len(fixed) - 3} more" if len(fixed) > 3 else "")
+    return f"{link!r} (or, fixed beyond it, {shown})"
+
+
+def _chain_ends(tree):
+    """The movable joints that end a chain that loads: no joint on their path is, or is
+    copied by, a movable mimic joint, and no such joint lies beyond them."""
+    copied = {j.mimic for j in tree.joints.values() if j.movable and j.mimic is not None}
+    order = _walk(tree)
+    loads = {tree.root: True}
+    for joint in order:
+        independent = not (joint.movable and (joint.mimic is not None or joint.name in copied))
+        loads[joint.child] = loads[joint.parent] and independent
+    extended = set()
+    for joint in reversed(order):
+        if joint.child in extended or (joint.movable and loads[joint.child]):
+            extended.add(joint.parent)
+    return [j for j in order if j.movable and loads[j.child] and j.child not in extended]
+
+
+def _fixed_beyond(tree, link):
+    """The outermost links reached from ``link`` through fixed joints only, sorted."""
+    out, frontier = [], [link]
+    while frontier:
+        current = frontier.pop()
+        below = [j.child for j in tree.children(current) if j.kind == "fixed"]
+        if not below and current != link:
+            out.append(current)
+        frontier.extend(below)
+    return sorted(out)
 
 
 def _known_tip(tree, tip):
     if not isinstance(tip, str) or tip not in tree.links:
         names = sorted(tree.links)
-        shown = ", ".join(names[:12]) + (f", ... ({len(names)} links)" if len(names) > 12 else "")
+        shown = ", ".join(names[:MAX_SHOWN]) + (f", ... ({len(names)} links)" if len(names) > MAX_SHOWN else "")
         raise SerialdynError(f"tip: {describe(tip)} is not a link of {tree.name!r}; expected one of {shown}")
     return tip
 
@@ -367,6 +461,7 @@ def _frames(tree, movable):
     every other joint composes its placement (and a mimic joint's locked offset).
     """
     index = {joint.name: k + 1 for k, joint in enumerate(movable)}
+    locked = _locked_positions(tree)
     placements, parts = {}, {}
     frames = {tree.root: (0, np.eye(3), np.zeros(3))}
     for joint in _walk(tree):
@@ -376,7 +471,7 @@ def _frames(tree, movable):
             placements[joint.name] = (rotation, translation)
             frames[joint.child] = (index[joint.name], np.eye(3), np.zeros(3))
         else:
-            spin, slide = _locked_motion(joint)
+            spin, slide = _locked_motion(joint, locked.get(joint.name, 0.0))
             frames[joint.child] = (body, _exact(rotation @ spin), _exact(translation + rotation @ slide))
     for link, (body, R, p) in frames.items():
         inertial = tree.links[link]
@@ -395,13 +490,44 @@ def _walk(tree):
     return out
 
 
-def _locked_motion(joint):
-    """A frozen joint's motion: none, or a mimic joint's at its offset (what it copies is locked at 0)."""
-    if not joint.movable or joint.mimic_offset == 0:
+def _locked_positions(tree):
+    """Each movable mimic joint's locked position, q = multiplier q_copied + offset, with every
+    independent joint locked at 0 (so a mimic of one sits at its offset).
+
+    A cycle of mimic joints has no such position and is refused.
+    """
+    positions = {}
+    for joint in tree.joints.values():
+        copies, current = [], joint
+        while current.movable and current.mimic is not None and current.name not in positions:
+            names = [copy.name for copy in copies]
+            if current.name in names:
+                cycle = " -> ".join(map(repr, names[names.index(current.name):] + [current.name]))
+                raise SerialdynError(
+                    f"joint {current.name!r} <mimic>: the mimic joints {cycle} copy each other in a cycle; "
+                    "expected each mimic joint to copy, in the end, an independent joint"
+                )
+            copies.append(current)
+            current = tree.joints[current.mimic]
+        q = positions.get(current.name, 0.0)
+        for copy in reversed(copies):
+            q = copy.mimic_multiplier * q + copy.mimic_offset
+            if not abs(q) <= MAGNITUDE:
+                raise SerialdynError(
+                    f"joint {copy.name!r} <mimic>: its locked position {q!r} is beyond ±{MAGNITUDE:g}; "
+                    "expected multipliers and offsets that keep it finite"
+                )
+            positions[copy.name] = q
+    return positions
+
+
+def _locked_motion(joint, position):
+    """A frozen joint's motion: none, or a mimic joint's at its locked ``position``."""
+    if not joint.movable or position == 0:
         return np.eye(3), np.zeros(3)
     if joint.kind == "prismatic":
-        return np.eye(3), joint.axis * joint.mimic_offset
-    return np.array(ca.DM(axis_rotation(ca.SX(joint.axis), ca.SX(joint.mimic_offset)))), np.zeros(3)
+        return np.eye(3), joint.axis * position
+    return np.array(ca.DM(axis_rotation(ca.SX(joint.axis), ca.SX(position)))), np.zeros(3)
 
 
 def _body(link, parts, symbols, strict):
