@@ -12,6 +12,7 @@ import pytest
 import serialdyn as sd
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states
 from serialdyn.cli import main
+from serialdyn.symbols import MAGNITUDE
 from serialdyn.urdf import Inertial, lumped
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
@@ -41,6 +42,11 @@ def two_link(*extra, ja="", jb="", a=None, b=None):
     """base -ja-> a -jb-> b, both revolute, plus ``extra`` elements."""
     return robot('<link name="base"/>', link("a", a), link("b", b),
                  joint("ja", "base", "a", axis="0 0 1", extra=ja), joint("jb", "a", "b", extra=jb), *extra)
+
+
+def body_with(**attributes):
+    values = {"ixx": "0.1", "iyy": "0.1", "izz": "0.1", "ixy": "0", "ixz": "0", "iyz": "0", **attributes}
+    return inertial(inertia=" ".join(f'{k}="{v}"' for k, v in values.items() if v is not None))
 
 
 @pytest.fixture
@@ -195,12 +201,166 @@ def test_load_and_command_line_read_urdf(write, capsys):
     assert (path.parent / "c" / "robot.c").exists()
 
 
+# URDFs as found in the wild
+
+def same_dynamics(a, b, seed=5):
+    """Two chains with the same I and τ at random states."""
+    ea, eb = sd.derive(a), sd.derive(b)
+    for theta, dtheta, ddtheta, _ in random_states(np.random.default_rng(seed), ea.n, 2):
+        np.testing.assert_array_equal(ea.mass_matrix(theta), eb.mass_matrix(theta))
+        np.testing.assert_array_equal(ea.inverse_dynamics(theta, dtheta, ddtheta), eb.inverse_dynamics(theta, dtheta, ddtheta))
+
+
+def test_prefixed_elements_and_attributes_are_ignored_declared_or_not(write):
+    """drake:, xacro: and gazebo extensions, with and without xmlns declarations, as urdfdom reads them."""
+    plain = two_link()
+    extended = two_link(
+        '<xacro:property name="width" value="0.2"/><gazebo reference="a"><mu1>0.2</mu1></gazebo>',
+        '<drake:collision_filter_group name="g"><drake:member link="a"/></drake:collision_filter_group>',
+        ja='<drake:rotor_inertia value="0.3"/>', b=inertial().replace("<mass", '<mass drake:note="x"'),
+    ).replace('effort="1"', 'drake:acceleration="2.5" effort="1"')
+    declared = extended.replace('<robot name="t">', '<robot name="t" xmlns:drake="http://drake.mit.edu">')
+    reference = sd.from_urdf(write(plain, "plain.urdf"))
+    for text in (extended, declared):
+        same_dynamics(sd.from_urdf(write(text, "extended.urdf")), reference)
+
+
+def test_a_parent_named_world_needs_no_link(write):
+    """As Drake and Gazebo read it: 'world' is the fixed frame the root hangs from."""
+    text = two_link(joint("to_world", "world", "base", kind="fixed", xyz="0 0 1", rpy="0 0 0.3"))
+    chain = sd.from_urdf(write(text))
+    defined = sd.from_urdf(write(text.replace('<link name="base"/>', '<link name="world"/><link name="base"/>'), "defined.urdf"))
+    same_dynamics(chain, defined)
+    assert chain.link_names == ("a", "b")
+    with pytest.raises(sd.SerialdynError, match="link 'world' is not defined"):
+        sd.from_urdf(write(two_link(joint("bad", "b", "world", kind="fixed")), "child.urdf"))
+
+
+@pytest.mark.parametrize("declaration, use", [
+    ('<!ENTITY x SYSTEM "file:///etc/passwd">', "&x;"),
+    ('<!ENTITY x "t">', "&x;"),
+    ('<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;"><!ENTITY c "&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;">', "&c;"),
+    ('<!ENTITY % p SYSTEM "file:///etc/passwd"> %p;', "t"),
+])
+def test_entity_declarations_are_refused(write, declaration, use):
+    text = f'<?xml version="1.0"?><!DOCTYPE robot [{declaration}]>' + two_link().replace('name="t"', f'name="{use}"', 1)
+    with pytest.raises(sd.SerialdynError, match="entity"):
+        sd.from_urdf(write(text))
+
+
+def test_an_undeclared_entity_is_not_valid_xml(write):
+    with pytest.raises(sd.SerialdynError, match="not valid XML"):
+        sd.from_urdf(write(two_link().replace('name="t"', 'name="&x;"', 1)))
+
+
+# Numbers and magnitudes
+
+def test_an_axis_is_a_direction_of_any_finite_size(write):
+    reference = sd.from_urdf(write(two_link().replace('axis xyz="0 1 0"', 'axis xyz="1 1 0"'), "unit.urdf"))
+    for axis in ("1e200 1e200 0", "1e-300 1e-300 0", "5e-324 5e-324 0", "1.7e308 1.7e308 0"):
+        chain = sd.from_urdf(write(two_link().replace('axis xyz="0 1 0"', f'axis xyz="{axis}"')))
+        np.testing.assert_array_equal(np.array(ca.DM(chain.joints[1].axis)), np.array(ca.DM(reference.joints[1].axis)))
+    huge = sd.from_urdf(write(two_link().replace('axis xyz="0 1 0"', 'axis xyz="1e200 0 0"')))
+    np.testing.assert_array_equal(np.array(ca.DM(huge.joints[1].axis)).ravel(), [1, 0, 0])
+
+
+def test_the_axis_rotation_of_a_non_unit_constant_is_no_error():
+    """spatial.axis_rotation once rounded NaN entries to int (issue 18, item 6)."""
+    from serialdyn.spatial import axis_rotation
+    R = axis_rotation(ca.SX([[np.nan], [0.0], [1.0]]), ca.SX(0.5))
+    assert R.shape == (3, 3)
+    np.testing.assert_array_equal(np.array(ca.DM(axis_rotation(ca.SX([[0.0], [0.0], [-1.0]]), ca.SX(0.0)))), np.eye(3))
+
+
+MAGNITUDES = [
+    (two_link().replace('xyz="0 0 0.5"', 'xyz="1e200 0 0.5"', 1), "joint 'ja' <origin xyz>: '1e200 0 0.5' is beyond ±1e\\+100"),
+    (two_link(b=inertial(xyz="0 1e200 0")), "link 'b' <inertial> <origin xyz>: '0 1e200 0' is beyond"),
+    (two_link(b=inertial(mass="1e101")), "link 'b' <inertial> <mass> value: '1e101' is beyond"),
+    (two_link(b=body_with(ixx="1e308")), "link 'b' <inertial> <inertia> ixx: '1e308' is beyond"),
+    (two_link(jb='<dynamics damping="1e308"/>'), "joint 'jb' <dynamics> damping: '1e308' is beyond"),
+    (two_link(jb='<dynamics friction="-1e400"/>'), "joint 'jb' <dynamics> friction: '-1e400' is beyond"),
+    (two_link().replace('rpy="0 0 0"', 'rpy="0 1e150 0"', 1), "joint 'ja' <origin rpy>: '0 1e150 0' is beyond"),
+]
+
+
+@pytest.mark.parametrize("text, message", MAGNITUDES, ids=[m.split(":")[0] for _, m in MAGNITUDES])
+def test_magnitudes_whose_squares_overflow_are_refused(write, text, message):
+    with pytest.raises(sd.SerialdynError, match=message):
+        sd.from_urdf(write(text))
+
+
+def test_the_largest_magnitude_gives_finite_dynamics(write):
+    """Every number at MAGNITUDE: I, gravity and τ stay finite (their squares are 1e200)."""
+    big = f"{MAGNITUDE:g}"
+    text = two_link(b=inertial(mass=big, xyz=f"{big} 0 0")).replace('xyz="0 0 0.5"', f'xyz="0 {big} 0"')
+    eom = sd.derive(sd.from_urdf(write(text)))
+    theta = np.array([0.3, -0.4])
+    for value in (eom.mass_matrix(theta), eom.evaluate("gravity", theta=theta), eom.inverse_dynamics(theta, theta, theta)):
+        assert np.all(np.isfinite(value))
+
+
+@pytest.mark.parametrize("text", ["1_000", "\u0661", "0x10", "1e", ".", "infinity", "1,5", "1.0f"])
+def test_numbers_are_read_as_urdfdom_reads_them(write, text):
+    """Python's float() takes "1_000" and Arabic-Indic digits; urdfdom (strtod) does not."""
+    with pytest.raises(sd.SerialdynError, match=f"'{text}' is not a finite number"):
+        sd.from_urdf(write(two_link(b=inertial(mass=text))))
+
+
+def test_numbers_urdfdom_reads_are_read(write):
+    for text in ("+2", "2.", ".5e1", "5E-1", "  2 "):
+        mass = float(sd.from_urdf(write(two_link(b=inertial(mass=text)))).bodies[1].mass)
+        assert mass == float(text)
+
+
+@pytest.mark.parametrize("path", [None, 3, b"robot.urdf", ["robot.urdf"]])
+def test_a_path_that_is_no_path_is_an_error(path):
+    with pytest.raises(sd.SerialdynError, match="path: .* is not a path"):
+        sd.from_urdf(path)
+
+
+@pytest.mark.parametrize("friction", ["no", 0, None])
+def test_friction_is_true_or_false(write, friction):
+    with pytest.raises(sd.SerialdynError, match="friction: .* is not True or False"):
+        sd.from_urdf(write(two_link()), friction=friction)
+
+
+# Mimic joints
+
+def test_a_mimic_of_a_mimic_is_locked_at_multiplier_times_its_position_plus_offset(write):
+    """m2 copies m1 (q = 2 q_m1 + 0.1), m1 copies the locked jc (q = 0.3): m2 sits at 0.7."""
+    branch = (link("c"), joint("jc", "a", "c", axis="1 0 0"), link("m1"), link("m2"))
+    mimics = (joint("jm1", "a", "m1", axis="0 0 1", xyz="0.2 0 0", extra='<mimic joint="jc" multiplier="5" offset="0.3"/>'),
+              joint("jm2", "m1", "m2", axis="1 0 0", xyz="0 0.3 0", extra='<mimic joint="jm1" multiplier="2" offset="0.1"/>'))
+    frozen = (joint("jm1", "a", "m1", kind="fixed", xyz="0.2 0 0", rpy="0 0 0.3"),
+              joint("jm2", "m1", "m2", kind="fixed", xyz="0 0.3 0", rpy=f"{2 * 0.3 + 0.1!r} 0 0"))
+    ours = sd.derive(sd.from_urdf(write(two_link(*branch, *mimics), "mimic.urdf"), tip="b"))
+    oracle = Oracle.from_urdf(write(two_link(*branch, *frozen), "frozen.urdf"), "b")
+    assert_agrees(ours, oracle, random_states(np.random.default_rng(4), 2))
+
+
+def test_mimic_joints_copying_each_other_in_a_cycle_are_refused(write):
+    cycle = (link("m1"), link("m2"), joint("jm1", "a", "m1", extra='<mimic joint="jm2"/>'),
+             joint("jm2", "a", "m2", extra='<mimic joint="jm1"/>'))
+    with pytest.raises(sd.SerialdynError, match="the mimic joints 'jm.' -> 'jm.' -> 'jm.' copy each other in a cycle"):
+        sd.from_urdf(write(two_link(*cycle)), tip="b")
+
+
+# The default tip
+
+def test_without_a_tip_only_chains_that_load_are_offered(write):
+    """Two arms off the base; on one, fingers (a mimic pair) beyond a fixed hand: the hand is
+    offered, the fingers are not."""
+    fingers = (link("hand"), joint("hand_joint", "b", "hand", kind="fixed"), link("f1"), link("f2"),
+               joint("jf1", "hand", "f1", kind="prismatic"), joint("jf2", "hand", "f2", kind="prismatic", extra='<mimic joint="jf1"/>'))
+    other = (link("c"), joint("jc", "base", "c"))
+    path = write(two_link(*fingers, *other))
+    with pytest.raises(sd.SerialdynError, match=r"several links: 'b' \(or, fixed beyond it, 'hand'\), 'c';"):
+        sd.from_urdf(path)
+    assert sd.from_urdf(path, tip="hand").link_names == ("a", "b")
+    assert sd.from_urdf(write(two_link(*fingers), "one.urdf")).link_names == ("a", "b")
+
+
 # Errors, each naming what is wrong
-
-def body_with(**attributes):
-    values = {"ixx": "0.1", "iyy": "0.1", "izz": "0.1", "ixy": "0", "ixz": "0", "iyz": "0", **attributes}
-    return inertial(inertia=" ".join(f'{k}="{v}"' for k, v in values.items() if v is not None))
-
 
 ERRORS = [
     ("<robot", {}, "not valid XML"),

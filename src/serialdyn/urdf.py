@@ -38,7 +38,7 @@ MAX_SNAP = 1e-2
 DIGITS = 1e-10
 # A number as urdfdom reads one (C's strtod, whole string): no "1_000" or non-ASCII digits,
 # which Python's float() would take.
-NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
 # Drake's and Gazebo's name for the fixed world: a parent that need not be defined as a link.
 WORLD = "world"
 
