@@ -7,6 +7,9 @@ dynamics and the friction imported from <dynamics>.
 """
 
 import re
+import warnings
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -51,6 +54,21 @@ ARMS_ON_ROBOTS = [
     ("allegro_hand_description/urdf/allegro_left_hand.urdf", "link_3.0"),
 ]
 CASES = SERIAL_ARMS + [(path, tip, False) for path, tip in ARMS_ON_ROBOTS]
+# Unmodified copies from other packages (tests/urdf/PROVENANCE): (path, tip or None for the
+# default, the links whose body breaks the triangle inequality and so warns).
+FIXTURES = Path(__file__).parent / "urdf"
+OTHER_PACKAGES = [
+    ("pybullet_data/xarm/xarm6_robot.urdf", None, {"link2", "link3"}),
+    ("pybullet_data/TwoJointRobot_w_fixedJoints.urdf", None, {"link_01_cyl", "link_21_cyl"}),
+    ("pybullet_data/kuka_iiwa/model.urdf", None, set()),
+    ("pybullet_data/franka_panda/panda.urdf", None, set()),               # the fingers a mimic pair
+    ("airo_models/arms/ur3e/ur3e.urdf", None, set()),                     # undeclared drake: prefixes
+    ("airo_models/arms/ur5e/ur5e.urdf", None, set()),
+    ("stretch_urdf/RE1V0/stretch_description_RE1V0_tool_stretch_gripper.urdf", "link_gripper_finger_left", set()),
+    ("stretch_urdf/RE2V0/stretch_description_RE2V0_tool_stretch_dex_wrist.urdf", "link_gripper_finger_left",
+     {"link_wrist_roll"}),                                                   # prismatic lift and telescoping arm
+    ("stretch_urdf/RE2V0/stretch_description_RE2V0_tool_stretch_dex_wrist.urdf", "link_head_tilt", set()),
+]
 
 
 @pytest.fixture(params=CASES, ids=[f"{p.split('/')[-1]}:{t}" for p, t, _ in CASES])
@@ -105,3 +123,27 @@ def test_without_a_tip_the_message_lists_only_tips_that_load(path):
 def test_panda_to_a_finger_is_refused_because_the_other_finger_mimics_it():
     with pytest.raises(sd.SerialdynError, match="panda_finger_joint2.*mimics 'panda_finger_joint1'"):
         sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", tip="panda_leftfinger")
+
+
+@pytest.mark.parametrize("path, tip, warns", OTHER_PACKAGES, ids=[f"{p.split('/')[-1]}:{t}" for p, t, _ in OTHER_PACKAGES])
+def test_urdfs_of_other_packages_load_as_published_and_agree_with_pinocchio(path, tip, warns):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        chain = sd.from_urdf(FIXTURES / path, tip=tip)
+    warned = {re.match(r"link '([^']+)'", str(w.message)).group(1) for w in caught
+              if issubclass(w.category, sd.PhysicalConsistencyWarning)}
+    assert warned == warns
+    if warns:
+        with pytest.raises(sd.SerialdynError, match="triangle inequality"):
+            sd.from_urdf(FIXTURES / path, tip=tip, strict=True)
+    eom = sd.derive(chain)
+    oracle = Oracle.from_urdf(FIXTURES / path, tip or chain.link_names[-1])
+    assert_agrees(eom, oracle, random_states(np.random.default_rng(eom.n), eom.n))
+
+
+def test_the_airo_files_use_prefixes_a_namespace_aware_parser_refuses():
+    """What makes the airo-models files a test: ElementTree stops at their drake: attributes."""
+    path = FIXTURES / "airo_models/arms/ur5e/ur5e.urdf"
+    assert "drake:acceleration" in path.read_text() and "xmlns:drake" not in path.read_text()
+    with pytest.raises(ET.ParseError, match="unbound prefix"):
+        ET.parse(path)
