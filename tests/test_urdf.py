@@ -152,6 +152,17 @@ def test_the_default_takes_pi_over_2_to_nine_digits_and_snap_zero_keeps_the_digi
         np.testing.assert_array_equal(rotation(sd.from_urdf(path, snap=0).joints[0]), rotation(sd.from_urdf(path).joints[0]))
 
 
+
+def test_rpy_in_numbers_is_rpy_in_sx_bit_for_bit():
+    """The parser's numeric roll–pitch–yaw: the same numbers, signs of zero included."""
+    from serialdyn.spatial import rpy, rpy_numbers
+    right = [0.0, np.pi / 2, np.pi, -np.pi / 2, 0.3]
+    angles = [*np.random.default_rng(0).uniform(-7, 7, (300, 3)), *np.array(np.meshgrid(right, right, right)).reshape(3, -1).T]
+    for a in angles:
+        theirs, ours = np.array(ca.DM(rpy(*(ca.SX(v) for v in a)))), rpy_numbers(*a)
+        np.testing.assert_array_equal(ours, theirs)
+        np.testing.assert_array_equal(np.signbit(ours), np.signbit(theirs))
+
 @pytest.mark.parametrize("snap", [-1e-6, 0.5, "1e-5", True])
 def test_snap_must_be_a_small_angle(write, snap):
     with pytest.raises(sd.SerialdynError, match="snap"):

@@ -55,6 +55,22 @@ def rpy(roll, pitch, yaw):
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
 
 
+def rpy_numbers(roll, pitch, yaw, tol=EXACT):
+    """``rpy`` of three numbers as a numpy array, bit for bit: the same snapped cosines and
+    sines, the same products (Rz Ry first), the same sums. A URDF has one per <origin>, and
+    building it in SX costs a hundred times more, which a file of 20,000 links feels."""
+    (cr, sr), (cp, sp), (cy, sy) = ((snap(np.cos(a), tol), snap(np.sin(a), tol)) for a in (roll, pitch, yaw))
+    zy = ((cy * cp, -sy, cy * sp), (sy * cp, cy, sy * sp), (-sp, 0.0, cp))
+    x = ((1.0, 0.0, 0.0), (0.0, cr, -sr), (0.0, sr, cr))
+    return np.array([[_dot(row, [x[k][j] for k in range(3)]) for j in range(3)] for row in zy])
+
+
+def _dot(a, b):
+    """Σ a_k b_k, leaving out the products with an exact 0 as CasADi does."""
+    terms = [u * v for u, v in zip(a, b) if u != 0 and v != 0]
+    return sum(terms[1:], terms[0]) if terms else 0.0
+
+
 def symmetric(matrix):
     """The upper triangle mirrored: the same matrix, without computing its lower half twice."""
     return ca.triu(matrix) + ca.triu(matrix, False).T

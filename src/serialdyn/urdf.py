@@ -25,7 +25,7 @@ import numpy as np
 
 from .chain import Body, Joint, make_chain, nonnegative, validated_body
 from .errors import SerialdynError, describe
-from .spatial import EXACT, axis_rotation, constant_matrix, rpy, snap as snap_to_exact
+from .spatial import EXACT, axis_rotation, constant_matrix, rpy_numbers
 from .symbols import MAGNITUDE, Symbols
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
@@ -267,8 +267,7 @@ def _origin(element, field, tol):
         return np.eye(3), np.zeros(3)
     xyz = _numbers(origin.get("xyz", "0 0 0"), f"{field} <origin xyz>")
     angles = [_right_angle(a, tol) for a in _numbers(origin.get("rpy", "0 0 0"), f"{field} <origin rpy>")]
-    rotation = np.array(ca.DM(rpy(*(ca.SX(a) for a in angles))))
-    return _exact(rotation), _exact(xyz)
+    return _exact(rpy_numbers(*angles)), _exact(xyz)
 
 
 def _right_angle(angle, tol):
@@ -303,12 +302,12 @@ def _numbers(text, field, count=3, bound=MAGNITUDE):
     if len(parts) != count or not all(NUMBER.fullmatch(p) for p in parts):
         expected = "a finite number" if count == 1 else f"{count} finite numbers separated by spaces"
         raise SerialdynError(f"{field}: {text!r} is not {expected}")
-    values = np.array([float(p) for p in parts])
-    if bound is not None and not np.all(np.abs(values) <= bound):
+    values = [float(p) for p in parts]
+    if bound is not None and not all(abs(v) <= bound for v in values):
         raise SerialdynError(f"{field}: {text!r} is beyond ±{bound:g}; expected numbers of magnitude at most {bound:g}")
-    if not np.all(np.isfinite(values)):
+    if not all(math.isfinite(v) for v in values):
         raise SerialdynError(f"{field}: {text!r} overflows; expected finite numbers")
-    return values
+    return np.array(values)
 
 
 def _number(element, attribute, field, default=None):
@@ -321,8 +320,13 @@ def _number(element, attribute, field, default=None):
 
 
 def _exact(array):
-    """Entries within 1e-12 of 0 or ±1 made exact: float noise, whatever the tolerance."""
-    return np.vectorize(snap_to_exact, otypes=[float])(array)
+    """Entries within 1e-12 of 0 or ±1 made exact: float noise, whatever the tolerance
+    (spatial.snap on every entry at once)."""
+    out = np.array(array, dtype=float)
+    nearest = np.clip(np.round(out), -1.0, 1.0) + 0.0   # + 0.0: snap's 0 is +0, never -0
+    close = np.abs(out - nearest) <= EXACT
+    out[close] = nearest[close]
+    return out
 
 
 def _tree(name, links, joints):
