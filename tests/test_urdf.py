@@ -259,9 +259,18 @@ def test_entity_declarations_are_refused(write, declaration, use):
         sd.from_urdf(write(text))
 
 
-def test_an_undeclared_entity_is_not_valid_xml(write):
+@pytest.mark.parametrize("declaration", ["", '<?xml version="1.0" encoding="bogus"?>', '<?xml version="1.0" encoding="shift_jis"?>'])
+def test_an_undeclared_entity_or_an_unknown_encoding_is_not_valid_xml(write, declaration):
+    text = declaration + two_link().replace('name="t"', 'name="&x;"' if not declaration else 'name="t"', 1)
     with pytest.raises(sd.SerialdynError, match="not valid XML"):
-        sd.from_urdf(write(two_link().replace('name="t"', 'name="&x;"', 1)))
+        sd.from_urdf(write(text))
+
+
+def test_other_encodings_are_read(tmp_path):
+    path = tmp_path / "robot.urdf"
+    for data in (two_link().encode("utf-16"), ('<?xml version="1.0" encoding="latin-1"?>' + two_link().replace('"t"', '"\xe9"')).encode("latin-1")):
+        path.write_bytes(data)
+        assert sd.from_urdf(path).link_names == ("a", "b")
 
 
 # Numbers and magnitudes

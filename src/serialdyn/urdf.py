@@ -188,7 +188,9 @@ def _xml(path):
             parser.ParseFile(file)
     except OSError as error:
         raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable URDF file") from None
-    except expat.ExpatError as error:
+    except SerialdynError:
+        raise
+    except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding
         raise SerialdynError(f"{path.name}: not valid XML ({error}); expected a URDF file") from None
     return builder.close()
 
