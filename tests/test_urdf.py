@@ -309,6 +309,17 @@ def test_magnitudes_whose_squares_overflow_are_refused(write, text, message):
         sd.from_urdf(write(text))
 
 
+def test_magnitudes_that_add_up_beyond_the_limit_are_refused(write):
+    """Each number within MAGNITUDE, but two fixed offsets of 0.6e100 or two masses of 0.6e100 lumped."""
+    far = two_link(link("c"), joint("jc", "b", "c", kind="fixed", xyz="6e99 0 0"),
+                   link("d"), joint("jd", "c", "d", kind="fixed", xyz="6e99 0 0"))
+    with pytest.raises(sd.SerialdynError, match=r"joint 'jd' <origin xyz>: composed with the fixed joints before it"):
+        sd.from_urdf(write(far), tip="b")
+    heavy = two_link(link("c", inertial(mass="6e99")), joint("jc", "b", "c", kind="fixed"), b=inertial(mass="6e99"))
+    with pytest.raises(sd.SerialdynError, match=r"link 'b' \(with c lumped into it\): the lumped mass 1.2e\+100 is beyond"):
+        sd.from_urdf(write(heavy), tip="b")
+
+
 def test_the_largest_magnitude_gives_finite_dynamics(write):
     """Every number at MAGNITUDE: I, gravity and τ stay finite (their squares are 1e200)."""
     big = f"{MAGNITUDE:g}"

@@ -473,6 +473,7 @@ def _frames(tree, movable):
     for joint in _walk(tree):
         body, R, p = frames[joint.parent]
         rotation, translation = _exact(R @ joint.rotation), _exact(p + R @ joint.translation)
+        _composed_within_magnitude(joint, translation)
         if joint.name in index:
             placements[joint.name] = (rotation, translation)
             frames[joint.child] = (index[joint.name], np.eye(3), np.zeros(3))
@@ -484,6 +485,15 @@ def _frames(tree, movable):
         if body and inertial is not None:
             parts.setdefault(body, []).append(Inertial(link, inertial.mass, R @ inertial.com + p, _rotated(inertial.inertia, R)))
     return placements, parts
+
+
+def _composed_within_magnitude(joint, translation):
+    """Placements within MAGNITUDE can add up beyond it along a row of fixed joints."""
+    if not np.all(np.abs(translation) <= MAGNITUDE):
+        raise SerialdynError(
+            f"joint {joint.name!r} <origin xyz>: composed with the fixed joints before it, its position "
+            f"{translation.tolist()} is beyond ±{MAGNITUDE:g}; expected positions of magnitude at most {MAGNITUDE:g}"
+        )
 
 
 def _walk(tree):
@@ -544,6 +554,8 @@ def _body(link, parts, symbols, strict):
     others = sorted(part.link for part in parts if part.link != link)
     field = f"link {link!r}" + (f" (with {', '.join(others)} lumped into it)" if others else "")
     body = lumped(link, parts)
+    if not body.mass <= MAGNITUDE:
+        raise SerialdynError(f"{field}: the lumped mass {body.mass!r} is beyond ±{MAGNITUDE:g}; expected a mass of at most {MAGNITUDE:g}")
     return validated_body(Body(body.mass, body.com.tolist(), body.inertia.tolist()), symbols, field, strict)
 
 
