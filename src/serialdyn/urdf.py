@@ -97,13 +97,15 @@ class Tree:
 def from_urdf(path, tip=None, snap=None, gravity=(0.0, 0.0, -9.81), friction=True, strict=False):
     """The serial chain from a URDF's root link to ``tip``.
 
-    tip: a link name; by default the end of the chain of movable joints, when only one
-    link ends it. snap: a tolerance in radians that rounds <origin rpy> angles near a
+    path: a str or pathlib.Path. tip: a link name; by default the end of the one longest
+    chain that loads (no mimic joint on it or copying it), links fixed beyond it included,
+    when only one does. snap: a tolerance in radians that rounds <origin rpy> angles near a
     multiple of pi/2 onto it and unit-axis components near 0 onto 0. The default, 1e-10,
     takes pi/2 written to eleven or more digits (1.57079632679) as pi/2; 0 keeps
     the file's digits (only float noise within 1e-12 is made exact); 1e-5 also rounds
     rpy="1.5708 0 0", which changes the model slightly. gravity: in the root link's frame.
-    friction: import <dynamics damping friction> as viscous and Coulomb joint friction.
+    friction: True imports <dynamics damping friction> as viscous and Coulomb joint
+    friction, False leaves it out.
     strict: refuse inertias that no rigid body has instead of warning
     (sd.PhysicalConsistencyWarning).
     """
