@@ -6,6 +6,12 @@ random states, to 1e-10 relative: I, τ, ∂V/∂θ, h - ½γ, C, T, V (up to a 
 dynamics and the friction imported from <dynamics>.
 """
 
+import re
+import warnings
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -14,7 +20,7 @@ from pin_oracle import EXAMPLE_ROBOTS, Oracle, assert_agrees, random_states, rel
 
 # (URDF, tip link, whether serialdyn finds that tip by itself)
 SERIAL_ARMS = [
-    ("panda_description/urdf/panda.urdf", "panda_hand", False),   # the fingers locked
+    ("panda_description/urdf/panda.urdf", "panda_hand", True),    # the fingers locked
     ("ur_description/urdf/ur3_robot.urdf", "wrist_3_link", True),
     ("ur_description/urdf/ur3_joint_limited_robot.urdf", "wrist_3_link", True),
     ("ur_description/urdf/ur3_gripper.urdf", "wrist_3_link", True),
@@ -48,6 +54,21 @@ ARMS_ON_ROBOTS = [
     ("allegro_hand_description/urdf/allegro_left_hand.urdf", "link_3.0"),
 ]
 CASES = SERIAL_ARMS + [(path, tip, False) for path, tip in ARMS_ON_ROBOTS]
+# Unmodified copies from other packages (tests/urdf/PROVENANCE): (path, tip or None for the
+# default, the links whose body breaks the triangle inequality and so warns).
+FIXTURES = Path(__file__).parent / "urdf"
+OTHER_PACKAGES = [
+    ("pybullet_data/xarm/xarm6_robot.urdf", None, {"link2", "link3"}),
+    ("pybullet_data/TwoJointRobot_w_fixedJoints.urdf", None, {"link_01_cyl", "link_21_cyl"}),
+    ("pybullet_data/kuka_iiwa/model.urdf", None, set()),
+    ("pybullet_data/franka_panda/panda.urdf", None, set()),               # the fingers a mimic pair
+    ("airo_models/arms/ur3e/ur3e.urdf", None, set()),                     # undeclared drake: prefixes
+    ("airo_models/arms/ur5e/ur5e.urdf", None, set()),
+    ("stretch_urdf/RE1V0/stretch_description_RE1V0_tool_stretch_gripper.urdf", "link_gripper_finger_left", set()),
+    ("stretch_urdf/RE2V0/stretch_description_RE2V0_tool_stretch_dex_wrist.urdf", "link_gripper_finger_left",
+     {"link_wrist_roll"}),                                                   # prismatic lift and telescoping arm
+    ("stretch_urdf/RE2V0/stretch_description_RE2V0_tool_stretch_dex_wrist.urdf", "link_head_tilt", set()),
+]
 
 
 @pytest.fixture(params=CASES, ids=[f"{p.split('/')[-1]}:{t}" for p, t, _ in CASES])
@@ -79,11 +100,50 @@ def test_the_empty_ur3_file_is_an_error():
         sd.from_urdf(EXAMPLE_ROBOTS / "ur_description/urdf/ur3.urdf")
 
 
-def test_panda_without_a_tip_lists_the_candidate_tips():
-    with pytest.raises(sd.SerialdynError, match=r"\['panda_leftfinger', 'panda_rightfinger'\]"):
-        sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf")
+def test_panda_without_a_tip_is_the_arm_up_to_the_hand():
+    """The fingers (a mimic pair) cannot be a tip, so the one chain that loads is the arm,
+    the hand fixed beyond panda_link7 lumped into its body: the same chain as tip="panda_hand"."""
+    path = EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf"
+    default, hand = sd.from_urdf(path), sd.from_urdf(path, tip="panda_hand")
+    assert default.link_names == hand.link_names == tuple(f"panda_link{i}" for i in range(1, 8))
+    assert ca.is_equal(ca.vertcat(*(b.inertia.reshape((9, 1)) for b in default.bodies)),
+                       ca.vertcat(*(b.inertia.reshape((9, 1)) for b in hand.bodies)))
+
+
+@pytest.mark.parametrize("path", [p for p, _ in ARMS_ON_ROBOTS])
+def test_without_a_tip_the_message_lists_only_tips_that_load(path):
+    with pytest.raises(sd.SerialdynError, match="several links") as error:
+        sd.from_urdf(EXAMPLE_ROBOTS / path)
+    listed = re.findall(r"'([^']+)'", str(error.value).split(";")[0])
+    assert len(listed) >= 2
+    for tip in listed:
+        assert sd.from_urdf(EXAMPLE_ROBOTS / path, tip=tip).n >= 1
 
 
 def test_panda_to_a_finger_is_refused_because_the_other_finger_mimics_it():
     with pytest.raises(sd.SerialdynError, match="panda_finger_joint2.*mimics 'panda_finger_joint1'"):
         sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", tip="panda_leftfinger")
+
+
+@pytest.mark.parametrize("path, tip, warns", OTHER_PACKAGES, ids=[f"{p.split('/')[-1]}:{t}" for p, t, _ in OTHER_PACKAGES])
+def test_urdfs_of_other_packages_load_as_published_and_agree_with_pinocchio(path, tip, warns):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        chain = sd.from_urdf(FIXTURES / path, tip=tip)
+    warned = {re.match(r"link '([^']+)'", str(w.message)).group(1) for w in caught
+              if issubclass(w.category, sd.PhysicalConsistencyWarning)}
+    assert warned == warns
+    if warns:
+        with pytest.raises(sd.SerialdynError, match="triangle inequality"):
+            sd.from_urdf(FIXTURES / path, tip=tip, strict=True)
+    eom = sd.derive(chain)
+    oracle = Oracle.from_urdf(FIXTURES / path, tip or chain.link_names[-1])
+    assert_agrees(eom, oracle, random_states(np.random.default_rng(eom.n), eom.n))
+
+
+def test_the_airo_files_use_prefixes_a_namespace_aware_parser_refuses():
+    """What makes the airo-models files a test: ElementTree stops at their drake: attributes."""
+    path = FIXTURES / "airo_models/arms/ur5e/ur5e.urdf"
+    assert "drake:acceleration" in path.read_text() and "xmlns:drake" not in path.read_text()
+    with pytest.raises(ET.ParseError, match="unbound prefix"):
+        ET.parse(path)

@@ -26,6 +26,9 @@ MAGNITUDE = 1e50
 # A name or expression is one parameter, not a program; the bound also bounds its nesting.
 MAX_EXPRESSION = 200
 
+# The largest magnitude a number of a description may have: its square, 1e200, and sums of
+# thousands of such products stay far below the float limit 1.8e308, so no term overflows.
+MAGNITUDE = 1e100
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 # Names that read as numbers: "nan" in a file means NaN, not a parameter called nan.
 _NOT_FINITE = {"nan", "inf", "infinity"}
