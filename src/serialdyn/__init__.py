@@ -1,6 +1,6 @@
 """serialdyn: equations of motion of serial manipulators, symbolic in CasADi, exported to C.
 
-Pipeline: description (planar, dh, from_urdf, load) -> Chain -> derive -> EquationsOfMotion
+Pipeline: description (planar, dh, from_urdf, from_mjcf, load) -> Chain -> derive -> EquationsOfMotion
 -> numeric evaluation, LaTeX, checking formulas, C code.
 """
 
@@ -8,6 +8,7 @@ from .c.codegen import generate_c
 from .descriptions.chain import Body, Chain
 from .descriptions.dh import dh
 from .descriptions.files import load
+from .descriptions.mjcf import from_mjcf
 from .descriptions.planar import planar
 from .descriptions.urdf import from_urdf
 from .equations import EquationsOfMotion, derive
@@ -30,5 +31,5 @@ def __getattr__(name):
 
 __all__ = [
     "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
-    "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar",
+    "check", "derive", "dh", "from_mjcf", "from_urdf", "generate_c", "load", "planar",
 ]

@@ -1,4 +1,4 @@
-"""Chain files: TOML and JSON descriptions of planar and DH chains, and URDF.
+"""Chain files: TOML and JSON descriptions of planar and DH chains, URDF and MJCF.
 
 Schema (TOML shown; JSON has the same keys)::
 
@@ -46,16 +46,22 @@ _BODY_KEYS = ("mass", "com", "inertia")
 
 
 def load(path, tip=None, snap=None, strict=False):
-    """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only;
-    ``strict``: refuse inertias that no rigid body has instead of warning)."""
+    """The Chain described by a .toml, .json, .urdf or MJCF .xml file (``tip``: URDF and MJCF;
+    ``snap``: URDF only; ``strict``: refuse inertias that no rigid body has instead of warning)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".urdf":
         from .urdf import from_urdf
 
         return from_urdf(path, tip=tip, snap=snap, strict=strict)
+    if suffix == ".xml":
+        from .mjcf import from_mjcf
+
+        if snap is not None:
+            raise SerialdynError(f"snap: {snap!r} given for {path.name}; expected it only with a .urdf")
+        return from_mjcf(path, tip=tip, strict=strict)
     if suffix not in (".toml", ".json"):
-        raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json or .urdf")
+        raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json, .urdf or .xml (MJCF)")
     for option, value in (("tip", tip), ("snap", snap)):
         if value is not None:
             raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf")

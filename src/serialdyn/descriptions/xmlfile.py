@@ -1,0 +1,58 @@
+"""Reading robot files as XML, defused: what every XML description (MJCF, and URDF when
+its reader moves here) needs from a parser.
+
+Parsed with the standard library's expat, names taken literally (no namespace processing:
+a prefixed name is just a name nobody asks for). Entity declarations are refused: robot
+files have no use for them, and they are how XML reads other files (XXE) or expands a few
+bytes into gigabytes. expat never fetches an external DTD. Nesting is bounded, so that
+walking the tree recursively cannot exhaust Python's stack.
+"""
+
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from xml.parsers import expat
+
+from ..errors import SerialdynError, describe
+
+# Deeper than any robot file (a chain of n MJCF bodies nests about n + 3 elements), and far
+# inside Python's stack for a reader that recurses once per level.
+MAX_NESTING = 128
+
+
+def file_path(path, kind):
+    """``path`` as a Path, when it is a str or os.PathLike naming a ``kind`` file."""
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise SerialdynError(f"path: {describe(path)} is not a path; expected a str or pathlib.Path naming {kind}")
+    return Path(path)
+
+
+def read_xml(path, kind):
+    """The root element of the XML file ``path``, which should be ``kind`` (for messages)."""
+    builder = ET.TreeBuilder()
+    parser = expat.ParserCreate()
+    depth = [0]
+
+    def start(tag, attributes):
+        depth[0] += 1
+        if depth[0] > MAX_NESTING:
+            raise SerialdynError(f"{path.name}: <{tag}> is nested {depth[0]} deep; expected at most {MAX_NESTING} levels")
+        builder.start(tag, attributes)
+
+    def end(tag):
+        depth[0] -= 1
+        builder.end(tag)
+
+    def entity(name, *_):
+        raise SerialdynError(f"{path.name}: declares the XML entity {name!r}; expected {kind} without entity declarations")
+
+    parser.StartElementHandler, parser.EndElementHandler = start, end
+    parser.EntityDeclHandler = entity
+    try:
+        with open(path, "rb") as file:
+            parser.ParseFile(file)
+    except OSError as error:
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable {kind}") from None
+    except expat.ExpatError as error:
+        raise SerialdynError(f"{path.name}: not valid XML ({error}); expected {kind}") from None
+    return builder.close()
