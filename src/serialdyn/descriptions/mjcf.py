@@ -592,6 +592,20 @@ class _Reader:
                 parts.append(self._geom(name, attributes, frame, geom_field))
         return lumped(name, parts) if parts else None
 
+    @staticmethod
+    def _fromto(attributes, kind, size, field):
+        """A geom between two points, as MuJoCo places it: centred between them, its z axis
+        along from - to, its half-length the last size (a box's or ellipsoid's first two
+        half-sizes both the given one)."""
+        if "pos" in attributes:
+            raise SerialdynError(f"{field}: both pos and fromto given; expected one of them")
+        ends = _numbers(attributes["fromto"], f"{field} fromto", count=6)
+        axis = ends[:3] - ends[3:]
+        if kind in ("box", "ellipsoid"):
+            size[1] = size[0]
+        size[SIZES[kind] - 1] = np.linalg.norm(axis) / 2
+        return z_to(_unit(axis, f"{field} fromto")), (ends[:3] + ends[3:]) / 2
+
     def _inertial(self, name, element, frame, field):
         field = f"{field} <inertial>"
         attributes = element.attrib
@@ -626,12 +640,7 @@ class _Reader:
             raise SerialdynError(f"{field} shellinertia: 'true'; expected a solid geom (shell inertias are not computed)")
         size = _size(attributes, field)
         if "fromto" in attributes and kind != "sphere":
-            ends = _numbers(attributes["fromto"], f"{field} fromto", count=6)
-            axis = ends[3:] - ends[:3]
-            length = np.linalg.norm(axis)
-            rotation = z_to(_unit(axis, f"{field} fromto"))
-            translation = (ends[:3] + ends[3:]) / 2
-            size[SIZES[kind] - 1] = length / 2
+            rotation, translation = self._fromto(attributes, kind, size, field)
         else:
             rotation, translation = self._pose(attributes, field)
         if not np.all(size[:SIZES[kind]] > 0):
