@@ -29,7 +29,7 @@ nav:
   - theory.md
   - descriptions.md
   - urdf.md
-  # MJCF goes here, beside URDF.
+  - mjcf.md
   - checking.md
   - notation.md
   # Kinematics, derivatives and identification go here, after notation.

@@ -19,7 +19,7 @@ from pathlib import Path, PurePosixPath
 import pytest
 
 ROOT = Path(__file__).parent.parent
-PIPELINE = ["index", "theory", "descriptions", "urdf", "checking", "notation", "c-code",
+PIPELINE = ["index", "theory", "descriptions", "urdf", "mjcf", "checking", "notation", "c-code",
             "compiled", "performance", "validation"]
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 # Emphasis that Markdown made of a formula's `_` or `*`: prose in <em>/<strong> (code aside)

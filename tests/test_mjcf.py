@@ -148,6 +148,9 @@ def test_load_reads_mjcf_and_friction_false_drops_damping_and_frictionloss():
     chain = sd.load(ARM, tip="hand")
     assert chain.n == 5 and chain.has_friction and chain.source == str(ARM)
     assert not sd.from_mjcf(ARM, tip="hand", friction=False).has_friction
+    symbolic = sd.from_mjcf(ARM, tip="hand", gravity=(0, 0, "-g"))
+    assert symbolic.param_names == ("g",)
+    assert numeric(chain.gravity).ravel().tolist() == [0.3, -0.2, -9.7]
     with pytest.raises(sd.SerialdynError, match="snap: 1e-05 given for arm.xml"):
         sd.load(ARM, tip="hand", snap=1e-5)
 

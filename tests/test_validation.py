@@ -191,7 +191,7 @@ def test_bad_params():
     ('type = "dh"', ".toml", r"links: None; expected a non-empty list"),
     ('type = "dh"\n[[links]]\na = 0', ".toml", r"links\[0\]\.mass: missing"),
     (json.dumps([1, 2]), ".json", r"file: top level is \[1, 2\]"),
-    ("", ".yaml", r"path: '.*x\.yaml' has suffix '\.yaml'; expected \.toml, \.json or \.urdf"),
+    ("", ".yaml", r"path: '.*x\.yaml' has suffix '\.yaml'; expected \.toml, \.json, \.urdf or \.xml \(MJCF\)"),
 ])
 def test_bad_files(tmp_path, content, suffix, message):
     path = tmp_path / f"x{suffix}"

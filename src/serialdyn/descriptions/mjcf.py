@@ -116,14 +116,16 @@ class Model:
         return next(k for k, body in enumerate(self.bodies) if body.name == name)
 
 
-def from_mjcf(path, tip=None, friction=True, strict=False):
+def from_mjcf(path, tip=None, gravity=None, friction=True, strict=False):
     """The serial chain from an MJCF model's world body to the body ``tip``.
 
     tip: a body name; by default the end of the chain of hinge and slide joints, when only
     one body ends it. The joint variables are MuJoCo's qpos of the joints on the path.
+    gravity: in the world frame; by default the file's <option gravity> (zero when its
+    gravity flag is disabled); names or expressions make parameters, as (0, 0, "-g").
     friction: import joint damping and frictionloss as viscous and Coulomb friction.
     strict: refuse inertias that no rigid body has instead of warning
-    (sd.PhysicalConsistencyWarning). Gravity is <option gravity>, in the world frame.
+    (sd.PhysicalConsistencyWarning).
     """
     if not isinstance(friction, bool):
         raise SerialdynError(f"friction: {describe(friction)} is not True or False; expected a bool")
@@ -153,8 +155,9 @@ def from_mjcf(path, tip=None, friction=True, strict=False):
         last = joint is body.joints[-1]
         names.append(body.name if last else f"{body.name}::{joint.name}")
         bodies.append(_body(names[-1], parts.get(i + 1, []), symbols, strict))
-    gravity = symbols.vector(physics.gravity.tolist(), 3, "<option gravity>")
-    return make_chain(model.name, joints, bodies, gravity, symbols, link_names=names, source=str(path))
+    g = symbols.vector(physics.gravity.tolist(), 3, "<option> gravity") if gravity is None \
+        else symbols.vector(gravity, 3, "gravity")
+    return make_chain(model.name, joints, bodies, g, symbols, link_names=names, source=str(path))
 
 
 # The path and the frozen rest
