@@ -7,7 +7,8 @@ qfrc_bias(θ, θ̇) − qfrc_bias(θ, 0), and τ as mj_rne plus what mj_rne leav
 J θ̈, damping b θ̇ and frictionloss f sign θ̇; the path's rows and columns of MuJoCo's
 matrices are the chain's, since locking a joint removes its row and column. Relative to
 the term's largest entry, 1e-10. The files: tests/mjcf/arm.xml (every feature, with
-includes), variants of a small arm written here, and MJCF that MuJoCo writes itself
+includes), variants of a small arm written here, MuJoCo Menagerie's Panda and UR5e
+(tests/mjcf/menagerie, mesh geoms left out), and MJCF that MuJoCo writes itself
 (mj_saveLastXML) from example-robot-data's URDFs.
 """
 
@@ -300,6 +301,16 @@ def test_mjcf_written_by_mujoco_agrees_with_mujoco(tmp_path, urdf, tip):
     chain = sd.from_mjcf(path, tip=tip)
     assert chain.n == sd.from_urdf(EXAMPLE_ROBOTS / urdf, tip=tip or None).n if tip else chain.n >= 6
     assert_agrees_with_mujoco(path, chain, seed=chain.n)
+
+
+# MuJoCo Menagerie's arms, mesh geoms left out (every number as published; see each file's head)
+
+@pytest.mark.parametrize("name, tip, n", [("panda", "hand", 7), ("ur5e", None, 6)])
+def test_menagerie_arms_agree_with_mujoco(name, tip, n):
+    path = HERE / "menagerie" / f"{name}.xml"
+    chain = sd.from_mjcf(path, tip=tip)
+    assert chain.n == n and chain.has_friction
+    assert_agrees_with_mujoco(path, chain, seed=n)
 
 
 def test_a_scene_with_a_free_object_loads_the_arm(tmp_path):
