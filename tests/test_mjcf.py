@@ -522,6 +522,13 @@ def test_an_include_cannot_follow_a_link_out_of_the_directory(tmp_path):
         sd.from_mjcf(path)
 
 
+def test_an_include_through_a_loop_of_links_is_an_error(tmp_path):
+    path = include_case(tmp_path, "loop.xml")
+    (path.parent / "loop.xml").symlink_to(path.parent / "loop.xml")
+    with pytest.raises(sd.SerialdynError, match="<include file='loop.xml'>"):
+        sd.from_mjcf(path)
+
+
 def test_includes_in_subdirectories_are_read(tmp_path):
     path = include_case(tmp_path, "sub/part.xml", {"sub/part.xml": '<mujoco><option gravity="0 0 -1"/></mujoco>'})
     assert numeric(sd.from_mjcf(path).gravity).ravel().tolist() == [0.0, 0.0, -1.0]

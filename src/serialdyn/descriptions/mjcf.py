@@ -313,7 +313,7 @@ def read_model(path):
             f"{path.name}: the top element is <{root.tag}>; expected <mujoco> (an MJCF file"
             + ("; a URDF is read by sd.from_urdf)" if root.tag == "robot" else ")")
         )
-    _expand_includes(root, path.parent.resolve(), {path.resolve()}, 1)
+    _expand_includes(root, _resolved(path.parent, "path"), {_resolved(path, "path")}, 1)
     _check_nesting(root, path.name)
     reader = _Reader(_compiler(root.findall("compiler")), _defaults(root.findall("default")))
     for worldbody in root.findall("worldbody"):
@@ -364,7 +364,7 @@ def _included(element, directory, seen, depth):
     relative = PurePosixPath(name.replace("\\", "/"))
     if relative.is_absolute() or PureWindowsPath(name).drive or ".." in relative.parts:
         raise SerialdynError(f"{field}: not a path inside the model's directory; expected a relative path without ..")
-    path = (directory / relative).resolve()
+    path = _resolved(directory / relative, field)
     if not path.is_relative_to(directory):
         raise SerialdynError(f"{field}: leads out of the model's directory {str(directory)!r}; expected a file inside it")
     if path in seen:
@@ -377,6 +377,14 @@ def _included(element, directory, seen, depth):
         raise SerialdynError(f"{field}: the top element is <{root.tag}>; expected <mujoco>")
     _expand_includes(root, directory, seen, depth + 1)
     return list(root)
+
+
+def _resolved(path, field):
+    """The absolute path, links followed; a loop of links is an error, not a RuntimeError."""
+    try:
+        return path.resolve()
+    except (OSError, RuntimeError) as error:
+        raise SerialdynError(f"{field}: {str(path)!r} cannot be resolved ({error}); expected a file") from None
 
 
 def _compiler(elements):
