@@ -314,13 +314,16 @@ def test_menagerie_arms_agree_with_mujoco(name, tip, n):
 
 
 def test_a_scene_with_a_free_object_loads_the_arm(tmp_path):
-    """A free body in the world is not on the path: the default tip ignores it, nothing lumps it."""
-    text = ARM_TEMPLATE.format(compiler="", option="", extra="", extra2="").replace(
-        "<worldbody>", '<worldbody><body name="cube" pos="1 0 0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>')
-    path = write(tmp_path, text)
+    """A free body in the world is not on the path: the default tip ignores it, nothing lumps
+    it. A static mesh body (a table) needs no inertia, since the world carries it."""
+    scene = ('<worldbody><body name="cube" pos="1 0 0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>'
+             '<body name="table"><geom type="mesh" mesh="table"/></body>')
+    path = write(tmp_path, ARM_TEMPLATE.format(compiler="", option="", extra="", extra2="").replace("<worldbody>", scene))
     chain = sd.from_mjcf(path)
     assert chain.link_names == ("b1", "b2", "b3")
-    assert_agrees_with_mujoco(path, chain)
+    # MuJoCo needs the table's mesh file: it checks the scene without the table.
+    without_table = write(tmp_path, path.read_text().replace(scene[scene.index("<body name=\"table\""):], ""), "mujoco.xml")
+    assert_agrees_with_mujoco(without_table, chain)
 
 
 # Physical consistency, massless bodies

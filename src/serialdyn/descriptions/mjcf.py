@@ -91,14 +91,16 @@ class MjcfJoint:
 
 @dataclass(frozen=True)
 class MjcfBody:
-    """A <body>: its placement in its parent's frame, its joints, its inertia in its frame."""
+    """A <body>: its placement in its parent's frame, its joints, and ``inertia()``, its
+    Inertial in its frame (None: massless), read only for bodies that ride on the chain,
+    so that a mesh in a scene's static body is no error."""
 
     name: str
     parent: int
     rotation: np.ndarray
     translation: np.ndarray
     joints: tuple
-    inertial: Inertial
+    inertia: object
 
 
 @dataclass(frozen=True)
@@ -236,8 +238,8 @@ def _frames(model, on_path):
                 placements.append((body, joint, *_placement(joint, R, p)))
                 carrier, R, p = len(placements), np.eye(3), (-joint.pos if joint.kind == "hinge" else np.zeros(3))
         frames.append((carrier, R, p))
-        if carrier and body.inertial is not None:
-            inertial = body.inertial
+        inertial = body.inertia() if carrier else None
+        if inertial is not None:
             parts.setdefault(carrier, []).append(
                 Inertial(body.name, inertial.mass, R @ inertial.com + p, _rotated(inertial.inertia, R)))
     return placements, parts, [carrier for carrier, _, _ in frames]
@@ -477,7 +479,7 @@ class _Reader:
 
     def __init__(self, compiler, classes):
         self.compiler, self.classes = compiler, classes
-        self.bodies = [MjcfBody("world", -1, np.eye(3), np.zeros(3), (), None)]
+        self.bodies = [MjcfBody("world", -1, np.eye(3), np.zeros(3), (), lambda: None)]
         self.sites = {}
         self.body_names, self.joint_names, self.joint_count = {"world"}, set(), 0
 
@@ -515,7 +517,7 @@ class _Reader:
         if len(inertials) > 1:
             raise SerialdynError(f"{field}: {len(inertials)} <inertial> elements; expected at most one")
         self.bodies.append(MjcfBody(name, parent, rotation, translation, tuple(joints),
-                                    self._inertia(name, inertials, geoms, field)))
+                                    lambda: self._inertia(name, inertials, geoms, field)))
         for child, inner, inner_cls in children:
             self._body(child, index, inner, inner_cls)
 
