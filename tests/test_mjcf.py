@@ -393,6 +393,8 @@ ERRORS = [
      "joint 'q': defined twice"),
     ('<mujoco><worldbody><body name="b"><joint stiffness="10"/><geom size="0.1"/></body></worldbody></mujoco>',
      "stiffness: 10.0 is a joint spring, which serialdyn does not model"),
+    ('<mujoco><worldbody><body name="b"><joint springdamper="0.1 1"/><geom size="0.1"/></body></worldbody></mujoco>',
+     "springdamper: sets a spring and damping from the joint's inertia"),
     ('<mujoco><worldbody><body name="b"><joint damping="-1"/><geom size="0.1"/></body></worldbody></mujoco>',
      r"body 'b' joint 'joint0' damping: -1.0 is negative"),
     ('<mujoco><worldbody><body name="b"><joint armature="-1"/><geom size="0.1"/></body></worldbody></mujoco>',

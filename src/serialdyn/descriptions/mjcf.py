@@ -76,7 +76,8 @@ class Physics:
 
 @dataclass(frozen=True)
 class MjcfJoint:
-    """A <joint> in its body's frame (frames applied): anchor, unit axis, reference q."""
+    """A <joint> in its body's frame (frames applied): anchor, unit axis, reference q;
+    ``springdamper``: whether a time constant and damping ratio set a spring (and damping)."""
 
     name: str
     kind: str
@@ -87,6 +88,7 @@ class MjcfJoint:
     damping: float
     frictionloss: float
     stiffness: float
+    springdamper: bool
 
 
 @dataclass(frozen=True)
@@ -212,6 +214,11 @@ def _check_path_joints(model, on_path):
                     f"{field}: a {joint.kind} joint on the path to the tip; expected hinge or slide joints "
                     "(a ball or free joint is several degrees of freedom at once, not a serial chain's joint; "
                     "choose a tip whose path has none)"
+                )
+            if joint.springdamper:
+                raise SerialdynError(
+                    f"{field} springdamper: sets a spring and damping from the joint's inertia, which "
+                    "serialdyn does not model; expected damping given as damping, and no spring"
                 )
             if joint.stiffness != 0 and model.physics.springs:
                 raise SerialdynError(
@@ -563,6 +570,7 @@ class _Reader:
             name, kind, _exact(p + R @ _vector(attributes, "pos", field, default=(0.0, 0.0, 0.0))), _exact(R @ axis),
             _scalar(attributes, "ref", field, 0.0) * scale,
             *(_scalar(attributes, key, field, 0.0) for key in ("armature", "damping", "frictionloss", "stiffness")),
+            bool(np.all(_numbers(attributes.get("springdamper", "0 0"), f"{field} springdamper", count=2) > 0)),
         )
 
     def _pose(self, attributes, field):
