@@ -1,11 +1,11 @@
 <!-- A test arm with every feature serialdyn reads: angles in degrees (MuJoCo's default,
      no <compiler angle>), every orientation form (euler, axisangle, xyaxes in a <frame>,
-     zaxis, quat), hinge joints off the body origin with reference angles, a slide joint
-     with a reference, two joints in one body, default classes with childclass, includes
-     (defaults at the top, the gripper inside a body), inertia from geoms where a body has
-     no <inertial> (capsule by fromto, sphere by mass, box by density, ellipsoid, cylinder;
-     a geom outside inertiagrouprange), a full inertia, and a gripper branch whose two
-     finger joints an equality constraint couples. -->
+     zaxis, quat), hinge joints off the body origin with reference angles, a joint in a
+     <frame>, a slide joint with a reference, two joints in one body, default classes with
+     childclass, includes (defaults at the top, the gripper inside a body), inertia from
+     geoms where a body has no <inertial> (capsule by fromto, sphere by mass, box by
+     density, ellipsoid, cylinder; a geom outside inertiagrouprange), a full inertia, and a
+     gripper branch whose two finger joints an equality constraint couples. -->
 <mujoco model="test_arm">
   <compiler inertiagrouprange="0 3"/>
   <option gravity="0.3 -0.2 -9.7" timestep="0.001"/>
@@ -29,7 +29,9 @@
               <joint name="j4" axis="0 0 1" pos="0.05 0 0.02" ref="-15"/>
               <inertial pos="0 0 0.1" mass="0.8" fullinertia="0.01 0.012 0.008 0.001 -0.0005 0.0002"/>
               <body name="link4" pos="0 0 0.2" quat="0.7 0.1 0.7 0">
-                <joint name="j5" axis="1 0 0"/>
+                <frame pos="0.01 0 0" euler="0 30 0">
+                  <joint name="j5" axis="1 0 0" pos="0 0.01 0"/>
+                </frame>
                 <geom type="box" size="0.03 0.04 0.05" quat="1 0.2 0 0" density="2000"/>
                 <geom type="ellipsoid" size="0.02 0.03 0.04" pos="0 0 0.05" euler="10 20 30"/>
                 <geom type="sphere" size="0.5" group="4"/>
