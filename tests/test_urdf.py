@@ -293,9 +293,9 @@ def test_the_axis_rotation_of_a_non_unit_constant_is_no_error():
 
 
 MAGNITUDES = [
-    (two_link().replace('xyz="0 0 0.5"', 'xyz="1e200 0 0.5"', 1), "joint 'ja' <origin xyz>: '1e200 0 0.5' is beyond ±1e\\+100"),
+    (two_link().replace('xyz="0 0 0.5"', 'xyz="1e200 0 0.5"', 1), "joint 'ja' <origin xyz>: '1e200 0 0.5' is beyond ±1e\\+50"),
     (two_link(b=inertial(xyz="0 1e200 0")), "link 'b' <inertial> <origin xyz>: '0 1e200 0' is beyond"),
-    (two_link(b=inertial(mass="1e101")), "link 'b' <inertial> <mass> value: '1e101' is beyond"),
+    (two_link(b=inertial(mass="1e51")), "link 'b' <inertial> <mass> value: '1e51' is beyond"),
     (two_link(b=body_with(ixx="1e308")), "link 'b' <inertial> <inertia> ixx: '1e308' is beyond"),
     (two_link(jb='<dynamics damping="1e308"/>'), "joint 'jb' <dynamics> damping: '1e308' is beyond"),
     (two_link(jb='<dynamics friction="-1e400"/>'), "joint 'jb' <dynamics> friction: '-1e400' is beyond"),
@@ -310,18 +310,18 @@ def test_magnitudes_whose_squares_overflow_are_refused(write, text, message):
 
 
 def test_magnitudes_that_add_up_beyond_the_limit_are_refused(write):
-    """Each number within MAGNITUDE, but two fixed offsets of 0.6e100 or two masses of 0.6e100 lumped."""
-    far = two_link(link("c"), joint("jc", "b", "c", kind="fixed", xyz="6e99 0 0"),
-                   link("d"), joint("jd", "c", "d", kind="fixed", xyz="6e99 0 0"))
+    """Each number within MAGNITUDE, but two fixed offsets of 0.6 MAGNITUDE or two such masses lumped."""
+    far = two_link(link("c"), joint("jc", "b", "c", kind="fixed", xyz="6e49 0 0"),
+                   link("d"), joint("jd", "c", "d", kind="fixed", xyz="6e49 0 0"))
     with pytest.raises(sd.SerialdynError, match=r"joint 'jd' <origin xyz>: composed with the fixed joints before it"):
         sd.from_urdf(write(far), tip="b")
-    heavy = two_link(link("c", inertial(mass="6e99")), joint("jc", "b", "c", kind="fixed"), b=inertial(mass="6e99"))
-    with pytest.raises(sd.SerialdynError, match=r"link 'b' \(with c lumped into it\): the lumped mass 1.2e\+100 is beyond"):
+    heavy = two_link(link("c", inertial(mass="6e49")), joint("jc", "b", "c", kind="fixed"), b=inertial(mass="6e49"))
+    with pytest.raises(sd.SerialdynError, match=r"link 'b' \(with c lumped into it\): the lumped mass 1.2e\+50 is beyond"):
         sd.from_urdf(write(heavy), tip="b")
 
 
 def test_the_largest_magnitude_gives_finite_dynamics(write):
-    """Every number at MAGNITUDE: I, gravity and τ stay finite (their squares are 1e200)."""
+    """Every number at MAGNITUDE: I, gravity and τ stay finite."""
     big = f"{MAGNITUDE:g}"
     text = two_link(b=inertial(mass=big, xyz=f"{big} 0 0")).replace('xyz="0 0 0.5"', f'xyz="0 {big} 0"')
     eom = sd.derive(sd.from_urdf(write(text)))

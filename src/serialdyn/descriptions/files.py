@@ -1,4 +1,4 @@
-"""Chain files: TOML and JSON descriptions of planar and DH chains, and URDF.
+"""Chain files: TOML and JSON descriptions of planar and DH chains, URDF and MJCF.
 
 Schema (TOML shown; JSON has the same keys)::
 
@@ -50,8 +50,8 @@ MAX_FILE_BYTES = 16 * 2**20
 
 
 def load(path, tip=None, snap=None, strict=False):
-    """The Chain described by a .toml, .json or .urdf file (``tip``, ``snap``: URDF only;
-    ``strict``: refuse inertias that no rigid body has instead of warning)."""
+    """The Chain described by a .toml, .json, .urdf or MJCF .xml file (``tip``: URDF and MJCF;
+    ``snap``: URDF only; ``strict``: refuse inertias that no rigid body has instead of warning)."""
     if not isinstance(path, (str, os.PathLike)):
         raise SerialdynError(f"path: {describe(path)} is not a path; expected a str or pathlib.Path")
     path = Path(path)
@@ -60,8 +60,14 @@ def load(path, tip=None, snap=None, strict=False):
         from .urdf import from_urdf
 
         return from_urdf(path, tip=tip, snap=snap, strict=strict)
+    if suffix == ".xml":
+        from .mjcf import from_mjcf
+
+        if snap is not None:
+            raise SerialdynError(f"snap: {snap!r} given for {path.name}; expected it only with a .urdf")
+        return from_mjcf(path, tip=tip, strict=strict)
     if suffix not in (".toml", ".json"):
-        raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json or .urdf")
+        raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json, .urdf or .xml (MJCF)")
     for option, value in (("tip", tip), ("snap", snap)):
         if value is not None:
             raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf")

@@ -26,9 +26,6 @@ MAGNITUDE = 1e50
 # A name or expression is one parameter, not a program; the bound also bounds its nesting.
 MAX_EXPRESSION = 200
 
-# The largest magnitude a number of a description may have: its square, 1e200, and sums of
-# thousands of such products stay far below the float limit 1.8e308, so no term overflows.
-MAGNITUDE = 1e100
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 # Names that read as numbers: "nan" in a file means NaN, not a parameter called nan.
 _NOT_FINITE = {"nan", "inf", "infinity"}
@@ -52,7 +49,7 @@ class Symbols:
     def symbol(self, name, field):
         if name.lower() in _NOT_FINITE:
             raise SerialdynError(f"{field}: {name!r} is not finite; expected a finite number")
-        if not _NAME.match(name) or name in _RESERVED or _is_joint_variable(name):
+        if not _NAME.fullmatch(name) or name in _RESERVED or _is_joint_variable(name):
             raise SerialdynError(
                 f"{field}: {name!r} is not usable as a parameter name; expected an "
                 "identifier other than pi, sin, cos, sqrt and theta1/dtheta1/ddtheta1..."
@@ -118,7 +115,7 @@ class Symbols:
     def _string(self, text, field):
         text = text.strip()
         _plain(text, field)
-        if _NAME.match(text) and text != "pi":
+        if _NAME.fullmatch(text) and text != "pi":
             return self.symbol(text, field)
         try:
             with warnings.catch_warnings():  # "1e5a" warns before it fails; the error says it all
