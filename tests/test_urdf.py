@@ -231,8 +231,9 @@ def test_prefixed_elements_and_attributes_are_ignored_declared_or_not(write):
         ja='<drake:rotor_inertia value="0.3"/>', b=inertial().replace("<mass", '<mass drake:note="x"'),
     ).replace('effort="1"', 'drake:acceleration="2.5" effort="1"')
     declared = extended.replace('<robot name="t">', '<robot name="t" xmlns:drake="http://drake.mit.edu">')
+    default_namespace = plain.replace('<robot name="t">', '<robot name="t" xmlns="http://www.ros.org">')
     reference = sd.from_urdf(write(plain, "plain.urdf"))
-    for text in (extended, declared):
+    for text in (extended, declared, default_namespace):
         same_dynamics(sd.from_urdf(write(text, "extended.urdf")), reference)
 
 
