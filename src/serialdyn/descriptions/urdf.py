@@ -13,12 +13,9 @@ meshes, limits, transmissions and every prefixed name (xacro:, drake:, gazebo's)
 """
 
 import math
-import os
 import re
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from xml.parsers import expat
 
 import casadi as ca
 import numpy as np
@@ -27,6 +24,7 @@ from ..errors import SerialdynError, describe
 from ..geometry.rotations import EXACT, axis_rotation, constant_matrix, rpy_numbers
 from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
 from .symbols import MAGNITUDE, Symbols
+from .xmlfile import file_path, read_xml
 
 MOVABLE = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 KINDS = tuple(MOVABLE) + ("fixed",)
@@ -159,8 +157,8 @@ def _tolerance(snap):
 
 def read_tree(path, tol=EXACT):
     """The links and joints of a URDF file, checked to form one tree."""
-    path = _file_path(path)
-    root = _xml(path)
+    path = file_path(path, "a URDF file")
+    root = read_xml(path, "a URDF file")
     if root.tag != "robot":
         raise SerialdynError(f"{path.name}: the top element is <{root.tag}>; expected <robot>")
     links = _unique(root, "link", lambda e, name: _inertial(e, name, tol))
@@ -170,40 +168,6 @@ def read_tree(path, tol=EXACT):
     if WORLD not in links and any(j.parent == WORLD for j in joints.values()):
         links[WORLD] = None
     return _tree(root.get("name") or path.stem, links, joints)
-
-
-def _file_path(path):
-    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
-        raise SerialdynError(f"path: {describe(path)} is not a path; expected a str or pathlib.Path naming a URDF file")
-    return Path(path)
-
-
-def _xml(path):
-    """The XML tree of a URDF, names read literally, as urdfdom's TinyXML reads them.
-
-    Without namespace processing a prefixed name (``drake:acceleration``, ``<xacro:macro>``,
-    declared or not) is just a name serialdyn never asks for. Entity declarations are refused:
-    a URDF has no use for them, and they are how XML reads other files or expands a few
-    bytes into gigabytes.
-    """
-    builder = ET.TreeBuilder()
-    parser = expat.ParserCreate()
-    parser.StartElementHandler, parser.EndElementHandler = builder.start, builder.end
-    parser.EntityDeclHandler = lambda name, *_: _refuse_entity(path, name)
-    try:
-        with open(path, "rb") as file:
-            parser.ParseFile(file)
-    except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable URDF file") from None
-    except SerialdynError:
-        raise
-    except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding
-        raise SerialdynError(f"{path.name}: not valid XML ({error}); expected a URDF file") from None
-    return builder.close()
-
-
-def _refuse_entity(path, name):
-    raise SerialdynError(f"{path.name}: declares the XML entity {name!r}; expected a URDF without entity declarations")
 
 
 def _unique(root, tag, parse):

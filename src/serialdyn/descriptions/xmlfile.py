@@ -1,5 +1,5 @@
-"""Reading robot files as XML, defused: what every XML description (MJCF, and URDF when
-its reader moves here) needs from a parser.
+"""Reading robot files as XML, defused: what every XML description (URDF, MJCF) needs from
+a parser.
 
 Parsed with the standard library's expat, names taken literally (no namespace processing:
 a prefixed name is just a name nobody asks for). Entity declarations are refused: robot
@@ -53,6 +53,8 @@ def read_xml(path, kind):
             parser.ParseFile(file)
     except OSError as error:
         raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable {kind}") from None
-    except expat.ExpatError as error:
+    except SerialdynError:
+        raise
+    except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding
         raise SerialdynError(f"{path.name}: not valid XML ({error}); expected {kind}") from None
     return builder.close()
