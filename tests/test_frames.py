@@ -240,3 +240,26 @@ def test_the_operational_space_example_tracks_its_circle(tmp_path):
     assert result.returncode == 0, result.stdout + result.stderr
     errors = [float(x) for x in re.findall(r"^ +[\d.]+ +([\d.e+-]+)$", result.stdout, re.M)]
     assert errors[0] > 0.05 and len(errors) == 11 and max(errors[2:]) < 1e-4
+
+
+def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
+    import pickle
+
+    eom = sd.derive(sd.planar(3))
+    params = dict(zip(eom.param_names, [1.0, 0.8, 0.5, 3.0, 2.0, 1.0, 0.3, 0.2, 0.1, 9.81]))
+    fast = eom.compile(cache=tmp_path, frames=["tool", "link2"])
+    rng = np.random.default_rng(4)
+    thetas, dthetas = rng.uniform(-2, 2, (5, 3)), rng.uniform(-2, 2, (5, 3))
+    for frame in ("tool", "link2"):
+        np.testing.assert_allclose(fast.frame_pose(frame, thetas[0], params), eom.frame_pose(frame, thetas[0], params=params),
+                                   atol=1e-14)
+        np.testing.assert_allclose(fast.frame_jacobian(frame, thetas, params), eom.frame_jacobian(frame, thetas, params=params),
+                                   atol=1e-14)
+        np.testing.assert_allclose(fast.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params),
+                                   eom.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params=params), atol=1e-13)
+    again = pickle.loads(pickle.dumps(fast))
+    np.testing.assert_allclose(again.frame_jacobian("tool", thetas[1], params), fast.frame_jacobian("tool", thetas[1], params))
+    with pytest.raises(sd.SerialdynError, match=r"frame: 'link1' was not compiled; expected one of \['tool', 'link2'\]"):
+        fast.frame_pose("link1", thetas[0], params)
+    with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(3,\)"):
+        fast.frame_jacobian("tool", [0.0, 0.0], params)

@@ -87,11 +87,11 @@ def test_a_compiled_object_whose_library_is_gone_compiles_again(compiled, monkey
     monkeypatch.setattr(module, "valid_entry", lambda entry, key: False)
     monkeypatch.setattr(module, "compile_eom", lambda eom, **options: calls.append((eom.n, options)) or "again")
     assert pickle.loads(data) == "again"
-    assert calls == [(7, {"cache": compiled.path.parent.parent})]
+    assert calls == [(7, {"cache": compiled.path.parent.parent, "frames": []})]
     moved = tmp_path / "elsewhere"      # as on another machine, where that cache directory is not
     compiled.path.parent.parent.rename(moved)
     try:
-        assert pickle.loads(data) == "again" and calls[-1] == (7, {"cache": None})
+        assert pickle.loads(data) == "again" and calls[-1] == (7, {"cache": None, "frames": []})
     finally:
         moved.rename(compiled.path.parent.parent)
 

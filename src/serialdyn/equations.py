@@ -87,7 +87,8 @@ class EquationsOfMotion(EulerLagrange):
 
         return latex(self, name)
 
-    def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
+    def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
+                frames=()):
         """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
         and cached; see docs/compiled.md.
 
@@ -99,11 +100,13 @@ class EquationsOfMotion(EulerLagrange):
         compiler: the C compiler as a command (default $CC, else cc, gcc or clang on PATH);
         without one, CasADi evaluates instead, with a warning.
         formulation: "recursive" (default) or "lagrange", as for sd.generate_c.
+        frames: frames (of eom.frames) whose frame_pose, frame_jacobian and
+        frame_jacobian_dot_dtheta are compiled too.
         """
         from .evaluation.compiled import compile_eom
 
         return compile_eom(self, cache=cache, native=native, flags=flags, compiler=compiler,
-                           formulation=formulation)
+                           formulation=formulation, frames=frames)
 
     def _repr_latex_(self):
         from .notation.printing import repr_latex

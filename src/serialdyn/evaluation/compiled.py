@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..c.codegen import FUNCTIONS, generate_c
+from ..c.codegen import FRAME_FUNCTIONS, FUNCTIONS, frame_identifiers, generate_c
 from ..errors import SerialdynError, describe
 from ..mechanics.terms import MATRICES, SCALARS, TERMS
 from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
@@ -29,37 +29,47 @@ NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
 
 
-def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
+def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
+                frames=()):
     """The numeric methods of ``eom`` backed by compiled C (see ``Compiled``).
 
     cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or
     ~/.cache/serialdyn). native: add -march=native (the host's CPU is then part of the key).
     flags: the compiler's optimization flags (-fPIC -shared are always added). compiler: a
     command (default $CC, else cc, gcc or clang on PATH). formulation: as for generate_c.
+    frames: frames of eom.frames whose pose, Jacobian and J̇ θ̇ are compiled too.
     """
+    frames = frame_identifiers(eom, frames)
     command = compiler_command(compiler)
     flags = flag_list(flags) + (["-march=native"] if native else [])
     if command is None:
         warn_once("serialdyn: no C compiler found (cc, gcc, clang or $CC); eom.compile() evaluates "
                    "with CasADi instead, tens of microseconds a call", stacklevel=4)
-        return Compiled(eom, None, {}, "casadi")
+        return Compiled(eom, None, {}, "casadi", frames=frames)
     directory = cache_directory(cache)
     with tempfile.TemporaryDirectory() as scratch:
-        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True)
+        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, frames=list(frames))
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
-    return _bound(eom, path, directory, command)
+    return _bound(eom, path, directory, command, frames)
 
 
-def _bound(eom, path, directory, command):
+def _bound(eom, path, directory, command, frames):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
-    functions = {s: getattr(library, f"{NAME}_{s}_batch") for s in FUNCTIONS}
-    for suffix, function in functions.items():
-        function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(TERMS[FUNCTIONS[suffix][0]]) + 2)
-        function.restype = ctypes.c_int
+    functions = {s: _batch(library, f"{NAME}_{s}_batch", len(TERMS[FUNCTIONS[s][0]])) for s in FUNCTIONS}
+    functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
+                      for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
     caller = load_caller(directory, command)
-    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller)
+    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames)
+
+
+def _batch(library, name, inputs):
+    """NAME_..._batch(count, inputs..., params, out) from the library, typed for ctypes."""
+    function = getattr(library, name)
+    function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (inputs + 2)
+    function.restype = ctypes.c_int
+    return function
 
 
 def _load(path):
@@ -81,9 +91,10 @@ class Compiled:
     array in ``eom.param_names`` order (fastest) or a dict name -> value.
     """
 
-    def __init__(self, eom, path, functions, backend, caller=None):
+    def __init__(self, eom, path, functions, backend, caller=None, frames=None):
         self.eom, self.n, self.param_names = eom, eom.n, eom.param_names
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
+        self.frames = tuple(frames or ())
         self._functions = functions
         self._sizes = {s: _size(FUNCTIONS[s][0], self.n) for s in FUNCTIONS}
         p = len(eom.param_names)
@@ -138,6 +149,49 @@ class Compiled:
         """V = -Σ m_i gᵀ c_i."""
         return self._call("potential_energy", params, out, theta)
 
+    def frame_pose(self, frame, theta, params=None):
+        """T_0f: (4, 4), or (N, 4, 4), of a frame compiled with compile(frames=[...])."""
+        return self._frame("pose", frame, params, theta)
+
+    def frame_jacobian(self, frame, theta, params=None):
+        """J (6, n), or (N, 6, n): rows [ω; v] on the world's axes at the frame's origin."""
+        return self._frame("jacobian", frame, params, theta)
+
+    def frame_jacobian_dot_dtheta(self, frame, theta, dtheta, params=None):
+        """J̇ θ̇ (6,), or (N, 6): the frame's classical acceleration at θ̈ = 0."""
+        return self._frame("jacobian_dot_dtheta", frame, params, theta, dtheta)
+
+    def _frame(self, kind, frame, params, *inputs):
+        if frame not in self.frames:
+            raise SerialdynError(f"frame: {describe(frame)} was not compiled; expected one of {list(self.frames)} "
+                                 "(eom.compile(frames=[...]) compiles others)")
+        if self.backend == "casadi":
+            method = {"pose": "frame_pose", "jacobian": "frame_jacobian",
+                      "jacobian_dot_dtheta": "frame_jacobian_dot_dtheta"}[kind]
+            return getattr(self.eom, method)(frame, *inputs, params=params)
+        names = FRAME_FUNCTIONS[kind][0]
+        checked = [as_states(x, self.n, key) for x, key in zip(inputs, names)]
+        counts = {batch for _, batch in checked if batch is not None}
+        if len(counts) > 1:
+            raise SerialdynError(f"{', '.join(names)}: {sorted(counts)} states; expected one number of states for all")
+        count = counts.pop() if counts else 0
+        shape = (count, self.n) if count else (self.n,)
+        arrays = [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape)) for a, _ in checked]
+        params = self._params(params)
+        rows, cols = {"pose": (4, 4), "jacobian": (6, self.n), "jacobian_dot_dtheta": (6, 1)}[kind]
+        raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
+        self._functions[kind, frame](max(count, 1), *(a.ctypes.data for a in arrays),
+                                     None if params is None else params.ctypes.data, raw.ctypes.data)
+        return raw[..., 0, :].copy() if cols == 1 else np.swapaxes(raw, -1, -2).copy()
+
+    def _params(self, params):
+        """The parameter column for the C, or None for a chain without symbols."""
+        if self.param_names:
+            return as_params(params, self.param_names)
+        if params is not None and len(np.atleast_1d(params)):
+            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+        return None
+
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
         """A term by its name in numeric.TERMS ("tau", "I", "C", ...), as eom.evaluate."""
         if name not in SUFFIX:
@@ -155,12 +209,7 @@ class Compiled:
         """The validating path: SerialdynError for bad input, else the C on converted arrays."""
         term = FUNCTIONS[suffix][0]
         arrays, count = self._states(term, inputs)
-        if self.param_names:
-            params = as_params(params, self.param_names)
-        elif params is not None and len(np.atleast_1d(params)):
-            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
-        else:
-            params = None
+        params = self._params(params)
         rows, cols, rank = self._sizes[suffix]
         shape = ((count,) if count else ()) + (rows, cols)[:rank]
         target = np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params])
@@ -200,20 +249,20 @@ class Compiled:
 
     def __reduce__(self):
         """Pickled as its equations and the path of its library, which the other side loads."""
-        return Compiled._unpickled, (self.eom, self.path, self.backend)
+        return Compiled._unpickled, (self.eom, self.path, self.backend, self.frames)
 
     @classmethod
-    def _unpickled(cls, eom, path, backend):
+    def _unpickled(cls, eom, path, backend, frames=()):
         """The same library if the cache still holds it intact; else ``eom.compile`` again,
         with the default options, in the same cache directory if it is there (on another
         machine: the default cache)."""
         if backend == "casadi":
-            return cls(eom, None, {}, backend)
+            return cls(eom, None, {}, backend, frames=frame_identifiers(eom, list(frames)))
         cache = path.parent.parent
         command = compiler_command()
         if command is not None and valid_entry(path.parent, path.parent.name):
-            return _bound(eom, path, cache, command)
-        return compile_eom(eom, cache=cache if cache.is_dir() else None)
+            return _bound(eom, path, cache, command, frame_identifiers(eom, list(frames)))
+        return compile_eom(eom, cache=cache if cache.is_dir() else None, frames=list(frames))
 
 
 def _not_accepted(*args):
