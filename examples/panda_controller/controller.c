@@ -28,6 +28,8 @@
 #error "expected the Panda's 7 arm joints"
 #endif
 
+#include "panda_plant.h"
+
 /* A smooth reference: each joint swings about a pose well inside the Panda's limits. */
 static void reference(double t, double *q, double *dq, double *ddq)
 {
@@ -40,30 +42,6 @@ static void reference(double t, double *q, double *dq, double *ddq)
         dq[i] = amplitude * omega * cos(omega * t);
         ddq[i] = -amplitude * omega * omega * sin(omega * t);
     }
-}
-
-/* x = (theta, dtheta): dx = (dtheta, forward dynamics). */
-static int derivative(const double *x, const double *tau, double *dx)
-{
-    int i;
-    for (i = 0; i < N; ++i)
-        dx[i] = x[N + i];
-    return panda_forward_dynamics(x, x + N, tau, NULL, dx + N);
-}
-
-static int runge_kutta(double *x, const double *tau, double h)
-{
-    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
-    int i;
-    if (derivative(x, tau, k1) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-    if (derivative(y, tau, k2) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-    if (derivative(y, tau, k3) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
-    if (derivative(y, tau, k4) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    return 0;
 }
 
 /* Nanoseconds per call of the controller's one function, for information. */

@@ -31,6 +31,8 @@
 #error "expected the Panda's 7 arm joints"
 #endif
 
+#include "panda_plant.h"
+
 static const double posture[N] = {0.0, -0.3, 0.0, -1.8, 0.0, 1.6, 0.8};
 
 /* x_d: a circle of radius 0.1 m in a vertical plane, about a point in front of the robot. */
@@ -129,30 +131,6 @@ static int control(double t, const double *q, const double *dq, double *tau, dou
         for (r = 0; r < 3; ++r) s += jac[i * 6 + 3 + r] * f[r];
         tau[i] = s;
     }
-    return 0;
-}
-
-/* x = (theta, dtheta): dx = (dtheta, forward dynamics). */
-static int derivative(const double *x, const double *tau, double *dx)
-{
-    int i;
-    for (i = 0; i < N; ++i)
-        dx[i] = x[N + i];
-    return panda_forward_dynamics(x, x + N, tau, NULL, dx + N);
-}
-
-static int runge_kutta(double *x, const double *tau, double h)
-{
-    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], y[2 * N];
-    int i;
-    if (derivative(x, tau, k1) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-    if (derivative(y, tau, k2) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-    if (derivative(y, tau, k3) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) y[i] = x[i] + h * k3[i];
-    if (derivative(y, tau, k4) != 0) return 1;
-    for (i = 0; i < 2 * N; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return 0;
 }
 
