@@ -7,6 +7,7 @@ sd_sin and sd_cos, checked against libm angle by angle and against CasADi term b
 """
 
 import ctypes
+import os
 import shutil
 import subprocess
 
@@ -17,6 +18,7 @@ from test_c_trig import HARNESS, angles
 import serialdyn as sd
 from serialdyn.c.statements import TRIG_SOURCE
 from serialdyn.c.codegen import FUNCTIONS
+from serialdyn.evaluation.cache import LIBRARY, _compile_then_link
 from serialdyn.mechanics.terms import TERMS
 
 FLAGS = ["-O2 -ffast-math", "-Ofast", "-O2 -fassociative-math -fno-signed-zeros -fno-trapping-math",
@@ -40,9 +42,17 @@ def build(sources, compiler, flags):
     directory, eom = sources
     # A name of its own: dlopen returns the library already loaded from a path.
     output = directory / f"{compiler}{flags.replace(' ', '').replace('=', '')}.so"
-    subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", *flags.split(), "-fPIC",
-                    "-shared", "-o", str(output), "arm.c", "trig.c", "-lm"], cwd=directory, check=True)
-    return ctypes.CDLL(str(output)), eom
+    return ctypes.CDLL(str(compiled(directory, [compiler], ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                                                              *flags.split(), "-fPIC"], ["arm.c", "trig.c"], output))), eom
+
+
+def compiled(directory, compiler, flags, sources, output):
+    """Compiled with ``flags``, linked without them, as eom.compile builds: a library linked
+    with -ffast-math would set flush-to-zero in this whole test process (crtfastmath.o)."""
+    for step in _compile_then_link(compiler, flags, sources, ["-lm"]):
+        subprocess.run(step, cwd=directory, check=True)
+    os.replace(directory / LIBRARY, output)
+    return output
 
 
 def pointer(a):
@@ -75,9 +85,9 @@ def test_elsewhere_a_barrier_through_memory_keeps_the_reduction(tmp_path):
     source = TRIG_SOURCE.replace("defined(__x86_64__)", "0").replace("defined(__aarch64__)", "0")
     assert source != TRIG_SOURCE
     (tmp_path / "trig.c").write_text(HARNESS % source)
-    subprocess.run(["gcc", "-O2", "-ffast-math", "-fPIC", "-shared", "-o", "memory.so", "trig.c", "-lm"],
-                   cwd=tmp_path, check=True)
-    library, x = ctypes.CDLL(str(tmp_path / "memory.so")), angles()
+    library = ctypes.CDLL(str(compiled(tmp_path, ["gcc"], ["-O2", "-ffast-math", "-fPIC"], ["trig.c"],
+                                       tmp_path / "memory.so")))
+    x = angles()
     s, c = np.empty_like(x), np.empty_like(x)
     library.trig(ctypes.c_int(x.size), pointer(x), pointer(s), pointer(c))
     assert max(np.abs(s - np.sin(x)).max(), np.abs(c - np.cos(x)).max()) <= 2 * np.spacing(1.0)
@@ -88,3 +98,13 @@ def test_a_compiler_without_gnu_asm_refuses_fast_math(tmp_path):
     result = subprocess.run(["gcc", "-O2", "-ffast-math", "-c", "trig.c"], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode != 0 and "serialdyn: -ffast-math would remove the range reduction" in result.stderr
     subprocess.run(["gcc", "-O2", "-c", "trig.c"], cwd=tmp_path, check=True)
+
+
+def test_compiling_with_fast_math_leaves_this_process_s_subnormals_alone(tmp_path):
+    """eom.compile(flags=["-ffast-math"]) loads its library into Python: linked with the flag,
+    GCC's crtfastmath.o would set flush-to-zero for the whole process."""
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[1.0, 2.0], inertias=[0.1, 0.2], gravity=9.81))
+    fast = eom.compile(cache=tmp_path, flags=["-O2", "-ffast-math"])
+    np.testing.assert_allclose(fast.gravity([0.3, -0.2]), eom.evaluate("gravity", theta=[0.3, -0.2]), rtol=1e-12)
+    tiny = 5e-324
+    assert tiny * 1.0 > 0.0 and np.float64(tiny) * np.float64(1.0) > 0.0

@@ -123,6 +123,19 @@ def valid_entry(entry, key):
         return False
 
 
+def _compile_then_link(command, flags, sources, libraries):
+    """The commands that build LIBRARY: each source compiled with ``flags``, then linked with
+    -shared (and -flto flags) only. Linked with -ffast-math, -Ofast or
+    -funsafe-math-optimizations, GCC before 13 adds crtfastmath.o even to a shared library,
+    whose constructor sets flush-to-zero for the whole process that loads it: Python and
+    numpy would then lose their subnormal numbers."""
+    objects = [f"{Path(name).stem}.o" for name in sources]
+    compile_flags = [f for f in flags if f != "-shared"]
+    link_flags = ["-shared"] + [f for f in flags if f.startswith("-flto")]
+    return ([[*command, *compile_flags, "-c", name, "-o", obj] for name, obj in zip(sources, objects)]
+            + [[*command, *link_flags, "-o", LIBRARY, *objects, *libraries]])
+
+
 def build(directory, key, command, flags, sources, libraries):
     """Compile in a private directory, then rename it to ``key`` in one step."""
     if not os.access(directory, os.W_OK | os.X_OK):
@@ -134,13 +147,14 @@ def build(directory, key, command, flags, sources, libraries):
         for name, text in sources.items():
             (work / name).write_text(text)
         # Relative names: the library's bytes then do not depend on the private directory's name.
-        arguments = [*command, *flags, "-o", LIBRARY, *(n for n in sources if n.endswith(".c")), *libraries]
-        result = subprocess.run(arguments, capture_output=True, text=True, cwd=work)
-        if result.returncode != 0:
-            raise CompileError(f"compiler: {shlex.join(arguments)} failed on the generated code:\n"
-                               f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
+        arguments = _compile_then_link(command, flags, [n for n in sources if n.endswith(".c")], libraries)
+        for step in arguments:
+            result = subprocess.run(step, capture_output=True, text=True, cwd=work)
+            if result.returncode != 0:
+                raise CompileError(f"compiler: {shlex.join(step)} failed on the generated code:\n"
+                                   f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
         if not (work / LIBRARY).is_file():
-            raise CompileError(f"compiler: {shlex.join(arguments)} succeeded but wrote no {LIBRARY}; expected "
+            raise CompileError(f"compiler: {shlex.join(arguments[-1])} succeeded but wrote no {LIBRARY}; expected "
                                "a C compiler (the compiler= argument or $CC)")
         digest = hashlib.sha256((work / LIBRARY).read_bytes()).hexdigest()
         (work / "meta.json").write_text(json.dumps({"key": key, "sha256": digest, "command": arguments}, indent=1))
