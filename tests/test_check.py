@@ -215,3 +215,35 @@ def test_points_are_where_they_differ(arm3):
                           dtheta=[point[f"dtheta{i}"] for i in (1, 2, 3)],
                           params={k: point[k] for k in arm3.param_names})
     assert report["h3"].derived_value == pytest.approx(float(np.ravel(value)[2]))
+
+
+def test_bad_equations_and_tolerances(arm3):
+    with pytest.raises(sd.SerialdynError, match=r"eom: 3 is not equations of motion"):
+        sd.check(3, {})
+    for rtol in (-1, 1, "0.1", float("nan"), True):
+        with pytest.raises(sd.SerialdynError, match=r"rtol: .* is not a tolerance"):
+            sd.check(arm3, {}, rtol=rtol)
+
+
+def test_rtol_accepts_typed_numbers():
+    arm = sd.derive(sd.planar(lengths=[1.0, 0.7], masses=[1.3, 0.9], inertias=[0.1, 0.05]))
+    exact = arm.evaluate("I", theta=[0, 0])[1, 1]          # 0.16025
+    typed = {"I22": f"{exact:.4g}"}
+    assert sd.check(arm, typed).wrong == ["I22"]
+    assert sd.check(arm, typed, rtol=1e-3).ok == ["I22"]
+    assert sd.check(arm, {"I22": "0.17"}, rtol=1e-3).wrong == ["I22"]
+
+
+@pytest.mark.parametrize("formula, verdict", [
+    ("1/(c1^2 + s1^2 - 1)", "divides by zero"),
+    ("sin(1e300) + I3", "wrong"),
+    ("sqrt(a1 - 5)", "wrong"),
+    ("(1e300 + a1)^8", "wrong"),
+    (sympy.Function("f")(a1), "is not a function"),
+])
+def test_every_formula_gets_a_verdict_or_a_serialdyn_error(arm3, formula, verdict):
+    if verdict == "wrong":
+        assert sd.check(arm3, {"I33": formula}).wrong == ["I33"]
+    else:
+        with pytest.raises(sd.SerialdynError, match=verdict):
+            sd.check(arm3, {"I33": formula})

@@ -110,7 +110,7 @@ def test_formula_must_be_text(names):
     ("c2^theta1", r"column 4: the exponent theta1 is not a number from -8 to 8"),
     ("a1/(a2 - a2)", r"the formula divides by zero; expected a finite expression"),
     ("(a1 + a2 + a3 + m1 + m2 + m3 + g)^8 (a1 + a2 + a3 + m1 + m2 + m3 + g)^8",
-     r"the formula expands to more than 100000 terms"),
+     r"the formula expands to more than 5000 terms"),
     ("(" * 2000 + "a1" + ")" * 2000, r"nested too deeply"),
     ("a1+" * 2000 + "a1", r"a formula of 6002 characters; expected at most 5000"),
 ], ids=["tower", "symbolic exponent", "zero", "expansion", "nesting", "length"])
@@ -126,3 +126,47 @@ def test_sympy_formulas_are_bounded_too(names):
 
 def test_sign_reads_as_in_printed_friction(names):
     assert read("m1 sign(dtheta1)", names) == m1 * sympy.sign(d1)
+
+
+def test_theta_as_people_type_it(names):
+    assert read("θ1 + θ\u03071 θ\u03082 + ϑ3", names) == t1 + d1 * sympy.Symbol("ddtheta2", real=True) + t3
+    assert read("m1θ\u03071", names) == m1 * d1
+    with pytest.raises(sd.SerialdynError, match=r"column 4: 'theta4' names joints 4"):
+        read("a1 θ4", names)
+    with pytest.raises(sd.SerialdynError, match=r"'ω' is not part of a formula; type θ1, θ̇1, θ̈1 as theta1"):
+        read("ω1", names)
+
+
+def test_numbers_of_16_digits_are_doubles(names):
+    assert read("0.3333333333333333 m1", names) == m1 / 3
+    assert read("0.1 m1", names) == m1 / 10
+    assert read("0.12345678901234567 m1", names).is_Mul  # a Float, the double itself
+
+
+@pytest.mark.parametrize("text, message", [
+    ("1e999999999", r"column 1: 1e999999999 is beyond the range of doubles"),
+    ("1e5000 a1", r"column 1: 1e5000 is beyond the range of doubles"),
+    ("1e-400", r"beyond the range of doubles"),
+    ("1" + "0" * 400, r"beyond the range of doubles"),
+    ("(" * 9 + "2" + ")^8" * 9, r"a number beyond the range of doubles"),
+    ("(" * 9 + "a1 + 1" + ")^8" * 9, r"expands to more than 5000 terms"),
+    ("(((s1^8)^8)^8)", r"degree above 64"),
+    ("c123^8 s123^8", r"expands to more than 5000 terms"),
+    ("sin(1000 theta1)", r"expands to more than 5000 terms"),
+    ("sqrt(-1)", r"I is not a real number"),
+    ("(-8)^(1/3)", r"is not a real number"),
+    ("1e300 1e300 a1", r"a number beyond the range of doubles"),
+], ids=["1e999999999", "1e5000", "underflow", "401 digits", "number tower", "symbol tower", "degree",
+        "trig expansion", "multiple angle", "sqrt(-1)", "cube root", "product"])
+def test_formulas_that_would_not_finish_or_are_not_real_are_refused(names, text, message):
+    with pytest.raises(sd.SerialdynError, match=message):
+        read(text, names)
+
+
+def test_sympy_functions_are_from_a_list(names):
+    with pytest.raises(sd.SerialdynError, match=r"f\(a1\) is not a function a formula may use"):
+        from_sympy(sympy.Function("f")(a1), names, "f")
+    with pytest.raises(sd.SerialdynError, match=r"is not a function a formula may use"):
+        from_sympy(sympy.Integral(a1, a1), names, "f")
+    with pytest.raises(sd.SerialdynError, match=r"beyond the range of doubles"):
+        from_sympy(sympy.Float("1e400") * a1, names, "f")

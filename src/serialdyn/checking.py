@@ -11,6 +11,7 @@ up to their round-off, relative 1e-9.
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from fractions import Fraction
 import html
 import math
 
@@ -22,7 +23,7 @@ from . import entries
 from .errors import SerialdynError, describe
 from .formula import Names, from_sympy, meaning, parse
 from .printing import Notation, form_tex
-from .to_sympy import TrigPolynomials, number, symbol, to_sympy
+from .to_sympy import TrigPolynomials, fraction, number, symbol, to_sympy
 
 _POINTS = 4
 _ROUND_OFF = 1e-9
@@ -113,16 +114,52 @@ class CheckReport:
         return "\n".join(rows)
 
 
-def check(eom, formulas):
-    """Compare each formula (a string, SymPy expression or casadi.SX) with the entry it names."""
+def check(eom, formulas, rtol=None):
+    """Compare formulas that people write with the derivation, entry by entry.
+
+    eom: sd.EquationsOfMotion (from sd.derive).
+    formulas: a dict from an entry's name to a formula. Names: ``I11`` or ``I[1,1]``,
+    ``Idot12``, ``Iprime23``, ``C[1,2]`` (entries of I, İ, I' = ∂(I θ̇)/∂θ and the Christoffel
+    matrix), ``h2``, ``gamma3``, ``dVdtheta1`` (or ``gravity1``), ``friction1``, ``tau1`` (the
+    left-hand side of equation 1), ``T``, ``V``. A formula is a string as typed from a book
+    (``"I3 + 1/4 m3 a3^2"``, ``"m2 a1 a2 s2 dtheta1"``, θ̇1 for dtheta1; see
+    docs/notation.md), a SymPy expression whose symbols are named like the strings' names
+    (m2, theta1, c23), or a casadi.SX in the chain's symbols.
+    rtol: None (the default) for exact verdicts: formula - derived must be identically zero
+    (up to round-off, relative 1e-9, where the chain's constants or the formula's 16-digit
+    numbers are floating point). A number such as 1e-3 accepts typed textbook numbers:
+    every coefficient of formula - derived, in the normal form modulo s_i² + c_i² - 1, at
+    most rtol times the largest coefficient of either side (so terms smaller than that may
+    be missing too).
+
+    Returns a CheckReport: ``report.ok`` and ``report.wrong`` (names in the order given),
+    ``report[name]`` an EntryCheck (ok, formula and derived as SymPy, formula_tex,
+    difference: formula - derived in textbook LaTeX, point, formula_value, derived_value
+    where the two differ, where()). Every formula gets a verdict or a SerialdynError, in a
+    time that the formula's bounds keep finite (docs/checking.md).
+    """
+    from .lagrange import EquationsOfMotion
+
+    if not isinstance(eom, EquationsOfMotion):
+        raise SerialdynError(f"eom: {describe(eom)} is not equations of motion; expected sd.derive(chain)")
     if not isinstance(formulas, Mapping):
         raise SerialdynError(f"formulas: {describe(formulas)} is not a dict; expected a dict from an "
                              "entry's name (I11, h2, tau1, T...) to a formula")
+    tolerance = _tolerance(rtol)
     names = Names(eom.n, eom.param_names)
     notation = Notation(eom)
     points = _points(eom)
-    return CheckReport(_verdict(eom, name, _read(formula, names, f"formulas[{name!r}]"), names, notation, points)
+    return CheckReport(_verdict(eom, name, _read(formula, names, f"formulas[{name!r}]"), names, notation, points,
+                                tolerance)
                        for name, formula in ((_entry_name(eom, n), f) for n, f in formulas.items()))
+
+
+def _tolerance(rtol):
+    if rtol is None:
+        return None
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0 <= rtol < 1:
+        raise SerialdynError(f"rtol: {describe(rtol)} is not a tolerance; expected None or a number in [0, 1)")
+    return float(rtol)
 
 
 def _entry_name(eom, name):
@@ -173,26 +210,32 @@ def _points(eom):
     return np.round(values, 2)
 
 
-def _verdict(eom, name, formula, names, notation, points):
+def _verdict(eom, name, formula, names, notation, points, tolerance):
     groups, symbols, labels = _variables(eom)
     target = entries.entry(eom, name)
     derived = to_sympy(target)
     forms = TrigPolynomials([formula, derived])
     (fn, fd), (dn, dd) = forms(formula), forms(derived)
+    if not fd:
+        raise SerialdynError(f"formulas[{name!r}]: the formula divides by zero (its denominator is 0 since "
+                             "s_i^2 + c_i^2 = 1); expected a finite expression")
     num, den = forms.reduce(fn * dd - dn * fd), forms.reduce(fd * dd)
-    ok = _is_zero(num, forms, [fn * dd, dn * fd])
+    ok = _is_zero(num, forms, [fn * dd, dn * fd], tolerance)
 
     f = ca.Function("derived", groups, [target])
     derived_values = np.array([float(f(*_split(row, eom))) for row in points])
     formula_values = _evaluate(formula, symbols, points)
-    gaps = np.abs(formula_values - derived_values) / (1 + np.abs(formula_values) + np.abs(derived_values))
-    if ok and not np.all(gaps < 1e-8):
+    with np.errstate(all="ignore"):
+        gaps = np.abs(formula_values - derived_values) / (1 + np.abs(formula_values) + np.abs(derived_values))
+    finite = np.isfinite(gaps)
+    if ok and tolerance is None and not np.all(gaps[finite] < 1e-8):
         raise RuntimeError(f"serialdyn internal error: {name} is exactly equal but differs numerically "
-                           f"by {gaps.max():.3g}; please report it")
+                           f"by {gaps[finite].max():.3g}; please report it")
     tex = form_tex(forms, (fn, fd), notation)
     if ok:
         return EntryCheck(name, True, formula, derived, tex, "0")
-    worst = int(np.argmax(gaps))
+    # the point where they differ most (where a value is not finite, if any: sqrt of a negative)
+    worst = int(np.argmax(np.where(finite, gaps, np.inf)))
     point = dict(zip(labels, (float(v) for v in points[worst])))
     used = {str(x) for x in (*forms.symbols, *forms.angles)} | {str(x) for a in forms.atoms for x in a.free_symbols}
     return EntryCheck(name, False, formula, derived, tex, form_tex(forms, (num, den), notation), point,
@@ -200,14 +243,17 @@ def _verdict(eom, name, formula, names, notation, points):
                       tuple(k for k in labels if k in used))
 
 
-def _is_zero(num, forms, parts):
-    """num == 0, up to round-off when the chain's constants are floating point."""
+def _is_zero(num, forms, parts, tolerance=None):
+    """num == 0, up to ``tolerance`` (relative to the largest coefficient of either side),
+    by default up to round-off where the constants are floating point."""
     if num == 0:
         return True
-    if not forms.inexact:
+    if tolerance is None and not forms.inexact:
         return False
-    scale = max((abs(float(c)) for p in parts for c in p.coeffs()), default=0.0)
-    return all(abs(float(c)) <= _ROUND_OFF * scale for c in num.coeffs())
+    # exact rationals: coefficients may be past the doubles ((1e300 + a1)^8)
+    scale = max((abs(fraction(c)) for p in parts for c in p.coeffs()), default=0)
+    limit = Fraction(_ROUND_OFF if tolerance is None else tolerance)
+    return all(abs(fraction(c)) <= limit * scale for c in num.coeffs())
 
 
 def _split(row, eom):
@@ -216,7 +262,9 @@ def _split(row, eom):
 
 
 def _evaluate(formula, symbols, points):
-    f = sympy.lambdify(symbols, formula, modules="numpy")
+    # integers past int64 (1e300 typed) would make numpy's arrays of objects
+    large = {k: sympy.Float(k, 17) for k in formula.atoms(sympy.Integer) if abs(k) > 2**53}
+    f = sympy.lambdify(symbols, formula.xreplace(large), modules="numpy")
     with np.errstate(all="ignore"):
         values = np.broadcast_to(np.asarray(f(*points.T), dtype=float), (len(points),))
     return np.array(values)

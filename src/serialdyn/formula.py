@@ -2,15 +2,22 @@
 
     I_1 + I_2 + 1/4 m1 a1^2 + m2(a1^2 + a1 a2 c2) - m2a1a2s2 dtheta1 dtheta2
 
-Names: the chain's parameters, theta1, dtheta1, ddtheta1, the shorthands c2 = cos θ2,
-s23 = sin(θ2 + θ3), c123..., the functions sin, cos, sqrt, and pi. ``^`` (or ``**``) is a
-power, ( ) [ ] { } group, and juxtaposition multiplies, with the same precedence as * and
-/ (so 1/4 m1 is m1/4). A run of letters and digits that is not a name is read as a
-product of names when it splits into them in exactly one way (m2a1a2s2). A parameter
-name wins over a shorthand of the same spelling.
+Names: the chain's parameters, theta1, dtheta1, ddtheta1 (also θ1, θ̇1, θ̈1: θ followed by
+a combining dot U+0307 or diaeresis U+0308), the shorthands c2 = cos θ2, s23 = sin(θ2 + θ3),
+c123..., the functions sin, cos, sqrt, sign, and pi. ``^`` (or ``**``) is a power, ( ) [ ] { }
+group, and juxtaposition multiplies, with the same precedence as * and / (so 1/4 m1 is
+m1/4). A run of letters and digits that is not a name is read as a product of names when it
+splits into them in exactly one way (m2a1a2s2). A parameter name wins over a shorthand of
+the same spelling.
+
+Numbers are exact as typed (0.1 is 1/10) up to 15 significant digits; one of 16 or more
+is a double printed in full (as ``serialdyn show`` prints a number that has no shorter
+exact form) and stands for that double (to_sympy.number: 0.3333333333333333 is 1/3).
 """
 
+import math
 import re
+import sys
 
 import sympy
 
@@ -18,7 +25,10 @@ from .errors import SerialdynError, describe
 from .to_sympy import number, symbol
 
 _TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
-                    r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
+                    r"|(?P<name>[A-Za-z_θϑ][A-Za-z0-9_θϑ\u0307\u0308]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
+# θ as people type it: θ̈1 (combining diaeresis) is ddtheta1, θ̇1 (combining dot above) dtheta1
+_GREEK = (("θ\u0308", "ddtheta"), ("θ\u0307", "dtheta"), ("θ", "theta"))
+_HINT = "type θ1, θ̇1, θ̈1 as theta1, dtheta1, ddtheta1 (or θ followed by U+0307, U+0308)"
 _OPEN = {"(": ")", "[": "]", "{": "}"}
 _FUNCTIONS = {"sin": sympy.sin, "cos": sympy.cos, "sqrt": sympy.sqrt, "sign": sympy.sign}
 _JOINT = re.compile(r"(dd|d)?theta(\d+)$")
@@ -92,7 +102,17 @@ def _is_function(meaning):
 # Bounds that keep an exact check finite: a formula from a book is far inside them.
 MAX_LENGTH = 5000
 MAX_EXPONENT = 8
-MAX_TERMS = 100_000
+MAX_TERMS = 5_000
+MAX_DEGREE = 64
+# A number's numerator and denominator: a double has at most 1075 binary digits.
+MAX_BITS = 4096
+_DOUBLE_MAX = sympy.Integer(int(sys.float_info.max))
+# What a formula may apply (besides + - * / ^): what sd.check's own entries are made of.
+_ALLOWED = (sympy.sin, sympy.cos, sympy.tan, sympy.asin, sympy.acos, sympy.atan, sympy.atan2, sympy.sinh,
+            sympy.cosh, sympy.tanh, sympy.exp, sympy.log, sympy.Abs, sympy.sign, sympy.floor, sympy.ceiling,
+            sympy.Min, sympy.Max, sympy.Piecewise)
+_PIECES = (sympy.Symbol, sympy.Number, sympy.NumberSymbol, sympy.Add, sympy.Mul, sympy.Pow, sympy.Tuple,
+           sympy.logic.boolalg.BooleanAtom, sympy.core.relational.Relational, sympy.functions.elementary.piecewise.ExprCondPair)
 
 
 def parse(text, names, field):
@@ -107,33 +127,84 @@ def parse(text, names, field):
 
 
 def bounded(value, field):
-    """The formula, unless it divides by zero or expands past MAX_TERMS monomials."""
-    if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
-        raise SerialdynError(f"{field}: the formula divides by zero; expected a finite expression")
-    if expanded_size(value) > MAX_TERMS:
-        raise SerialdynError(f"{field}: the formula expands to more than {MAX_TERMS} terms; "
-                             "expected a formula small enough to compare exactly")
+    """The formula, unless it is not a real finite expression of the allowed functions, or
+    expands past MAX_TERMS monomials or MAX_DEGREE: what keeps sd.check's time bounded."""
+    sizes = {}
+    for node in _postorder(value):
+        _allowed(node, field)
+        sizes[node] = _size(node, [sizes[a] for a in node.args])
+        if sizes[node][0] > MAX_TERMS:
+            raise SerialdynError(f"{field}: the formula expands to more than {MAX_TERMS} terms; "
+                                 "expected a formula small enough to compare exactly")
+        if sizes[node][1] > MAX_DEGREE:
+            raise SerialdynError(f"{field}: the formula has a degree above {MAX_DEGREE} in its symbols; "
+                                 "expected a formula small enough to compare exactly")
     return value
 
 
-def expanded_size(expression):
-    """An upper bound of the number of monomials ``expression`` expands into (capped)."""
-    if expression.is_Add:
-        return min(MAX_TERMS + 1, sum(expanded_size(a) for a in expression.args))
-    if expression.is_Mul:
-        total = 1
-        for a in expression.args:
-            total = min(MAX_TERMS + 1, total * expanded_size(a))
-        return total
-    if expression.is_Pow and expression.exp.is_Integer and expression.exp > 0:
-        return min(MAX_TERMS + 1, expanded_size(expression.base) ** min(int(expression.exp), 64))
-    if expression.is_Pow:
-        return expanded_size(expression.base)
-    return 1
+def _allowed(node, field):
+    if node in (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+        raise SerialdynError(f"{field}: the formula divides by zero; expected a finite expression")
+    if node is sympy.I or (node.is_Pow and node.is_number and node.base.is_negative and not node.exp.is_Integer):
+        raise SerialdynError(f"{field}: {node} is not a real number; expected a real formula")
+    if node.is_Number:
+        number_in_range(node, field)
+    elif not isinstance(node, _PIECES + _ALLOWED):
+        raise SerialdynError(f"{field}: {describe(node)} is not a function a formula may use; expected "
+                             "+, -, *, /, ^, sqrt, sin, cos, sign and the functions of sd.check's entries")
+
+
+def number_in_range(value, field):
+    """value, unless it is beyond the doubles or has more digits than a double."""
+    if value.is_Float:
+        finite = math.isfinite(float(value))
+    else:
+        p, q = abs(int(value.p)), int(value.q)
+        finite = p.bit_length() <= MAX_BITS and q.bit_length() <= MAX_BITS and p <= _DOUBLE_MAX * q
+    if not finite:
+        raise SerialdynError(f"{field}: a number beyond the range of doubles (about 1.8e308) or of more than "
+                             f"{MAX_BITS} bits; expected numbers that are doubles")
+    return value
+
+
+def _postorder(root):
+    """The distinct nodes of an expression, each after its arguments."""
+    done, order, stack = set(), [], [(root, False)]
+    while stack:
+        node, ready = stack.pop()
+        if node in done:
+            continue
+        if ready:
+            done.add(node)
+            order.append(node)
+        else:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in done)
+    return order
+
+
+def _size(node, args):
+    """Upper bounds (monomials, degree) of ``node`` expanded, from those of its arguments."""
+    cap = MAX_TERMS + 1
+    if node.is_Add:
+        return min(cap, sum(a[0] for a in args)), max(a[1] for a in args)
+    if node.is_Mul:
+        return min(cap, math.prod(a[0] for a in args)), sum(a[1] for a in args)
+    if node.is_Pow and node.exp.is_Integer:
+        (terms, degree), k = args[0], abs(int(node.exp))
+        return min(cap, terms ** min(k, 64)), degree * k
+    if isinstance(node, (sympy.sin, sympy.cos)):
+        # cos(θ1 + θ2 + θ3) expands into 4 products of c_i and s_i, cos(k θ) into a degree k
+        turns = sum(abs(c) for x, c in node.args[0].as_coefficients_dict().items() if x.is_Symbol and c.is_Integer)
+        return (1, 1) if not turns else (min(cap, 2 ** min(int(turns) - 1, 64)), min(int(turns), MAX_DEGREE + 1))
+    if node.is_Symbol or node.is_Function:
+        return 1, 1
+    return (1, max(a[1] for a in args)) if args else (1, 0)
 
 
 def from_sympy(expression, names, field):
     """A SymPy formula with its symbols read by name (m2, theta1, c23...)."""
+    bounded(expression, field)
     expression = expression.xreplace({s: meaning(s.name, names, field) for s in expression.free_symbols})
     return bounded(expression.xreplace({f: number(float(f)) for f in expression.atoms(sympy.Float)}), field)
 
@@ -144,6 +215,18 @@ def meaning(name, names, field):
     if value is None or _is_function(value):
         raise SerialdynError(f"{field}: symbol {name!r} is not a name of this chain; expected {names.expected()}")
     return value
+
+
+def _spelled(word):
+    """A name with θ spelled out (θ̇1 -> dtheta1), and where each of its letters was typed."""
+    word = word.replace("ϑ", "θ")
+    out, origin, k = "", [], 0
+    while k < len(word):
+        ascii, typed = next(((a, t) for t, a in _GREEK if word.startswith(t, k)), (word[k], word[k]))
+        out += ascii
+        origin += [k] * len(ascii)
+        k += len(typed)
+    return out, origin + [len(word)]
 
 
 class _Parser:
@@ -172,10 +255,11 @@ class _Parser:
             match = _TOKEN.match(text, at)
             if not match:
                 start = len(text) - len(text[at:].lstrip())
-                self.fail(start, f"{text[start]!r} is not part of a formula")
+                hint = "" if text[start].isascii() else f"; {_HINT}"
+                self.fail(start, f"{text[start]!r} is not part of a formula{hint}")
             start = match.start(match.lastgroup)
             if match["number"]:
-                yield "number", sympy.Rational(match["number"]), start, match["number"]
+                yield "number", self._number(match["number"], start), start, match["number"]
             elif match["name"]:
                 yield from self._names(match["name"], start)
             else:
@@ -183,14 +267,24 @@ class _Parser:
             at = match.end()
         yield "end", None, len(text), ""
 
+    def _number(self, text, at):
+        """A number as typed: exact up to 15 significant digits, else the double it names."""
+        value = float(text)
+        digits = text.lower().split("e")[0].replace(".", "").lstrip("0")
+        if not math.isfinite(value) or (value == 0 and digits.strip("0")):
+            self.fail(at, f"{text} is beyond the range of doubles; expected a number from about 1e-308 to 1.8e308")
+        return sympy.Rational(text) if len(digits.rstrip("0")) <= 15 else number(value)
+
     def _names(self, word, start):
-        parts, problem = self.names.split(word)
+        spelled, origin = _spelled(word)
+        parts, problem = self.names.split(spelled)
         if problem:
-            self.fail(start + problem[0], f"{problem[1]}; expected {self.names.expected()}")
+            self.fail(start + origin[problem[0]], f"{problem[1]}; expected {self.names.expected()}")
+        at = 0
         for part in parts:
             meaning = self.names.meaning(part)
-            yield ("function" if _is_function(meaning) else "value"), meaning, start, part
-            start += len(part)
+            yield ("function" if _is_function(meaning) else "value"), meaning, start + origin[at], part
+            at += len(part)
 
     def peek(self):
         return self.tokens[self.k]
@@ -222,9 +316,9 @@ class _Parser:
         while True:
             if self.is_op("*", "/"):
                 op = self.take()[1]
-                value = value * self.factor() if op == "*" else value / self.factor()
+                value = self.in_range(value * self.factor() if op == "*" else value / self.factor())
             elif self.peek()[0] in ("number", "value", "function") or self.is_op(*_OPEN):
-                value = value * self.factor()
+                value = self.in_range(value * self.factor())
             else:
                 return value
 
@@ -238,8 +332,15 @@ class _Parser:
             exponent = self.factor()
             if not (exponent.is_Rational and abs(exponent) <= MAX_EXPONENT):
                 self.fail(at + 1, f"the exponent {exponent} is not a number from -{MAX_EXPONENT} to {MAX_EXPONENT}")
-            return base ** exponent
+            return self.in_range(base ** exponent)
         return base
+
+    def in_range(self, value):
+        """value, unless its number (or numeric factor) is past the doubles: checked as the
+        formula is read, since (((2^8)^8)^8)... would not finish."""
+        number_in_range(value.as_coeff_Mul()[0] if value.is_Mul else value if value.is_Number else sympy.S.One,
+                        self.field)
+        return value
 
     def atom(self):
         token = self.take()

@@ -20,7 +20,7 @@ import casadi as ca
 import sympy
 
 from . import entries
-from .to_sympy import TrigPolynomials, symbol, to_sympy
+from .to_sympy import TrigPolynomials, fraction, symbol, to_sympy
 
 # Order of factors in a printed term: m g a … θ c s … θ̈ θ̇ (sign, |x|, …)
 _MASS, _GRAVITY, _PARAM, _JOINT, _TRIG, _ATOM, _RATE = range(7)
@@ -142,7 +142,7 @@ def terms(forms, form, notation):
     num, den = form
     if not den.is_ground:
         raise _Fraction(num, den)
-    scale = Fraction(1) / _fraction(den.LC)
+    scale = Fraction(1) / fraction(den.LC)
     products = _product_terms(forms, num, notation, scale)
     sums = _sum_terms(forms, num, notation, scale)
     # Sums of joint angles are the book's notation where they are all there is (planar
@@ -159,10 +159,6 @@ def terms(forms, form, notation):
 class _Fraction(Exception):
     def __init__(self, num, den):
         self.num, self.den = num, den
-
-
-def _fraction(q):
-    return Fraction(int(q.numerator), int(q.denominator))
 
 
 def _split(forms, monom, notation):
@@ -185,7 +181,7 @@ def _product_terms(forms, num, notation, scale):
                 if k:
                     unit = notation.trig(kind, [int(y == x) for y in forms.angles], forms.angles)
                     powers[unit] = k
-        out.append(Term.of(_fraction(coeff) * scale, powers))
+        out.append(Term.of(fraction(coeff) * scale, powers))
     return out
 
 
@@ -199,7 +195,7 @@ def _sum_terms(forms, num, notation, scale):
             if any(frequency):
                 full[notation.trig(kind, frequency, forms.angles)] = 1
             term = Term.of(1, full)
-            collected[term.factors] = collected.get(term.factors, 0) + r * _fraction(coeff) * scale
+            collected[term.factors] = collected.get(term.factors, 0) + r * fraction(coeff) * scale
     return [Term(c, f) for f, c in collected.items() if c]
 
 
@@ -372,9 +368,9 @@ def _printed(forms, form, notation):
     try:
         chosen = terms(forms, form, notation)
         return len(chosen), sum_tex(chosen)
-    except _Fraction as fraction:
+    except _Fraction as split:
         one = forms.ring.one
-        num, den = (form_tex(forms, (p, one), notation) for p in (fraction.num, fraction.den))
+        num, den = (form_tex(forms, (p, one), notation) for p in (split.num, split.den))
         return float("inf"), rf"\frac{{{num}}}{{{den}}}"
 
 

@@ -66,6 +66,11 @@ def number(value):
     return sympy.Float(value, 17)
 
 
+def fraction(q):
+    """A coefficient of a normal form (SymPy's QQ) as a Fraction."""
+    return Fraction(int(q.numerator), int(q.denominator))
+
+
 def symbol(name):
     """The SymPy symbol for a CasADi symbol, a parameter or a joint variable."""
     return sympy.Symbol(name, real=True)
