@@ -112,7 +112,7 @@ def test_formula_must_be_text(names):
     ("(a1 + a2 + a3 + m1 + m2 + m3 + g)^8 (a1 + a2 + a3 + m1 + m2 + m3 + g)^8",
      r"the formula expands to more than 5000 terms"),
     ("(" * 2000 + "a1" + ")" * 2000, r"nested too deeply"),
-    ("a1+" * 2000 + "a1", r"a formula of 6002 characters; expected at most 5000"),
+    ("a1+" * 40000 + "a1", r"a formula of 120002 characters; expected at most 100000"),
 ], ids=["tower", "symbolic exponent", "zero", "expansion", "nesting", "length"])
 def test_formulas_that_would_not_finish_are_refused(names, text, message):
     with pytest.raises(sd.SerialdynError, match=message):

@@ -8,9 +8,11 @@ import pytest
 import sympy
 
 import serialdyn as sd
+from pin_oracle import EXAMPLE_ROBOTS
+from serialdyn.cli import SHOWN
 from serialdyn import entries
 from serialdyn.formula import Names, parse
-from serialdyn.printing import repr_html, repr_latex
+from serialdyn.printing import parameter_tex, plain, repr_html, repr_latex
 
 TERMS = ("I", "Idot", "Iprime", "h", "gamma", "gravity", "C", "tau", "T", "V")
 
@@ -29,8 +31,8 @@ def unlatex(tex):
     """The printed LaTeX as a formula string for serialdyn.formula (an independent reading)."""
     rules = [(r"\\left\(", "("), (r"\\right\)", ")"), (r"\\frac\{(\d+)\}\{(\d+)\}", r"(\1/\2)"),
              (r"\\ddot\{\\theta\}_\{(\d+)\}", r"ddtheta\1"), (r"\\dot\{\\theta\}_\{(\d+)\}", r"dtheta\1"),
-             (r"\\theta_\{(\d+)\}", r"theta\1"), (r" \\cdot 10\^\{(-?\d+)\}", r"e\1"),
-             (r"\\(cos|sin)", r"\1 "), (r"([A-Za-z]+)_\{(\d+)\}", r"\1\2"), (r"\^\{(\d+)\}", r"^\1")]
+             (r"\\theta_\{(\d+)\}", r"theta\1"), (r" \\cdot 10\^\{(-?\d+)\}", r"e\1"), (r"\\mathrm\{(\w+)\}", r"\1"),
+             (r"\\(cos|sin)", r"\1 "), (r"([A-Za-z]+)_\{(\w+)\}", r"\1\2"), (r"\^\{(\d+)\}", r"^\1")]
     for pattern, replacement in rules:
         tex = re.sub(pattern, replacement, tex)
     assert "\\" not in tex, tex
@@ -94,13 +96,12 @@ def test_matrices_print_as_bmatrix(arm3):
     assert arm3.latex("tau").count(r" \\ ") == 2
 
 
-def test_numeric_robots_print_rounded_numbers(numeric2):
+def test_numeric_robots_print_numbers_that_read_back(numeric2):
     tex = numeric2.latex("tau1")
-    numbers = re.findall(r"\d+\.\d+", tex)
-    assert numbers and all(len(n.replace(".", "").lstrip("0")) <= 4 for n in numbers)
+    assert r"\frac" not in tex and "0.16025" in tex     # one style: decimals, exact (0.05 + 0.9 0.7^2/4)
     for name in ("I11", "I12", "tau1", "tau2", "V"):
         values = read_back(numeric2, name)
-        np.testing.assert_allclose(values[:, 0], values[:, 1], rtol=2e-3, atol=2e-3, err_msg=name)
+        np.testing.assert_allclose(values[:, 0], values[:, 1], rtol=1e-14, atol=1e-14, err_msg=name)
 
 
 def test_spatial_robot_uses_sums_of_parallel_joints():
@@ -108,7 +109,19 @@ def test_spatial_robot_uses_sums_of_parallel_joints():
     tex = puma.latex("dVdtheta3")
     assert "c_{23}" in tex and "s_{23}" in tex and r"\cos" not in tex
     values = read_back(puma, "dVdtheta2")
-    np.testing.assert_allclose(values[:, 0], values[:, 1], rtol=2e-3, atol=1e-3)
+    np.testing.assert_allclose(values[:, 0], values[:, 1], rtol=1e-13, atol=1e-13)
+
+
+def test_parameter_names_never_read_as_shorthands():
+    arm = sd.derive(sd.planar(2, lengths=["l1", "l2"], com=["lc1/l1", "lc2/l2"], masses=["c2", "m2"]))
+    tex = arm.latex("I22")
+    assert "l_{c2}" in tex and "lc_{2}" not in tex
+    assert r"\mathrm{c2}" in arm.latex("I11") and "c_{2}" in arm.latex("I11")
+    assert parameter_tex("alpha1") == r"\alpha_{1}" and parameter_tex("Izz3") == "I_{zz3}"
+    assert parameter_tex("s") == "s" and parameter_tex("s_1") == r"\mathrm{s\_1}"
+    texts = {name: plain(arm, name) for name in ("I11", "I12", "I22", "tau1")}
+    assert "lc2" in texts["I22"] and "c2 " in texts["I11"]
+    assert sd.check(arm, texts).wrong == []
 
 
 def test_friction_prints(numeric2):
@@ -135,3 +148,60 @@ def test_bad_names(arm3):
         arm3.latex("J11")
     with pytest.raises(sd.SerialdynError, match="is not an entry of I"):
         arm3.latex("I[4,1]")
+
+
+# What `serialdyn show` prints is text that sd.check reads back: exact, no round-off terms.
+PUMA = ("examples/puma560_standard.toml", "examples/puma560_modified.toml")
+
+
+def printed(eom, terms):
+    return {name: plain(eom, name) for term in terms for name in entries.entry_names(eom, term)}
+
+
+def assert_round_trip(eom, texts):
+    """sd.check finds every printed entry right (exactly, or up to the round-off of a numeric
+    chain's constants), and the printed formula evaluates to the entry to 1e-12."""
+    report = sd.check(eom, texts)
+    assert report.wrong == []
+    inputs = ca.vertcat(eom.theta, eom.dtheta, eom.ddtheta, eom.params)
+    symbols = [sympy.Symbol(inputs[k].name(), real=True) for k in range(inputs.numel())]
+    points = np.random.default_rng(5).uniform(-2, 2, (3, inputs.numel()))
+    values = {}
+    for verdict in report:
+        derived = ca.Function("derived", [inputs], [entries.entry(eom, verdict.name)])
+        text = sympy.lambdify(symbols, verdict.formula, "numpy")
+        values[verdict.name] = [(float(text(*p)), float(derived(p))) for p in points]
+    both = np.array(list(values.values()))
+    scale = np.abs(both[:, :, 1]).max()
+    for name, pairs in values.items():
+        pairs = np.array(pairs)
+        np.testing.assert_allclose(pairs[:, 0], pairs[:, 1], rtol=1e-12, atol=1e-12 * scale, err_msg=name)
+
+
+def numbers(text):
+    return re.findall(r"(?<![\w.])\d+\.?\d*(?:e-?\d+)?", text)
+
+
+@pytest.mark.parametrize("path", PUMA)
+def test_puma_prints_what_check_reads_back(path):
+    puma = sd.derive(sd.load(path))
+    texts = printed(puma, SHOWN)
+    assert_round_trip(puma, texts)
+    joined = " ".join(texts.values())
+    assert "/" not in joined and "cdot" not in joined and "e-1" not in joined.replace("e-1 ", "")
+    # at most 15 significant digits: the round-off of CasADi's folded constants is not printed
+    assert all(len(n.split("e")[0].replace(".", "").strip("0")) <= 15 for n in numbers(joined))
+    assert texts["gamma6"] == "0" if path.endswith("standard.toml") else True
+
+
+def test_panda_inertia_prints_what_check_reads_back():
+    panda = sd.derive(sd.from_urdf(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", tip="panda_hand"))
+    # rows 3 to 7: the long entries of the first two rows take a minute to print and check
+    texts = {f"I[{i},{j}]": plain(panda, f"I[{i},{j}]") for i in range(3, 8) for j in range(i, 8)}
+    assert_round_trip(panda, texts)
+
+
+def test_symbolic_chain_prints_what_check_reads_back(arm3):
+    texts = printed(arm3, SHOWN)
+    assert "1/4 m1 a1^2" in texts["I[1,1]"] and "." not in " ".join(texts.values())
+    assert_round_trip(arm3, texts)

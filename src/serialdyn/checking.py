@@ -10,7 +10,9 @@ up to their round-off, relative 1e-9.
 """
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
 from fractions import Fraction
 import html
 import math
@@ -23,7 +25,7 @@ from . import entries
 from .errors import SerialdynError, describe
 from .formula import Names, from_sympy, meaning, parse
 from .printing import Notation, form_tex
-from .to_sympy import TrigPolynomials, fraction, number, symbol, to_sympy
+from .to_sympy import TrigPolynomials, bound, fraction, number, symbol, to_sympy
 
 _POINTS = 4
 _ROUND_OFF = 1e-9
@@ -44,12 +46,17 @@ class EntryCheck:
     ok: bool
     formula: sympy.Expr
     derived: sympy.Expr
-    formula_tex: str
+    printed: Callable = field(repr=False, compare=False)
     difference: str
     point: dict = None
     formula_value: float = None
     derived_value: float = None
     variables: tuple = ()
+
+    @cached_property
+    def formula_tex(self):
+        """The formula in textbook LaTeX (printed on demand: a long entry takes seconds)."""
+        return self.printed()
 
     def where(self):
         """Where formula and derivation differ, in words ("" when they match)."""
@@ -220,7 +227,7 @@ def _verdict(eom, name, formula, names, notation, points, tolerance):
         raise SerialdynError(f"formulas[{name!r}]: the formula divides by zero (its denominator is 0 since "
                              "s_i^2 + c_i^2 = 1); expected a finite expression")
     num, den = forms.reduce(fn * dd - dn * fd), forms.reduce(fd * dd)
-    ok = _is_zero(num, forms, [fn * dd, dn * fd], tolerance)
+    ok = _is_zero(num, forms, [fn * dd, dn * fd], tolerance, max(bound(formula), bound(derived)))
 
     f = ca.Function("derived", groups, [target])
     derived_values = np.array([float(f(*_split(row, eom))) for row in points])
@@ -231,7 +238,9 @@ def _verdict(eom, name, formula, names, notation, points, tolerance):
     if ok and tolerance is None and not np.all(gaps[finite] < 1e-8):
         raise RuntimeError(f"serialdyn internal error: {name} is exactly equal but differs numerically "
                            f"by {gaps[finite].max():.3g}; please report it")
-    tex = form_tex(forms, (fn, fd), notation)
+    def tex():
+        return form_tex(forms, (fn, fd), notation)
+
     if ok:
         return EntryCheck(name, True, formula, derived, tex, "0")
     # the point where they differ most (where a value is not finite, if any: sqrt of a negative)
@@ -243,15 +252,19 @@ def _verdict(eom, name, formula, names, notation, points, tolerance):
                       tuple(k for k in labels if k in used))
 
 
-def _is_zero(num, forms, parts, tolerance=None):
+def _is_zero(num, forms, parts, tolerance=None, size=0.0):
     """num == 0, up to ``tolerance`` (relative to the largest coefficient of either side),
-    by default up to round-off where the constants are floating point."""
+    by default up to round-off where the constants are floating point (relative to the
+    largest coefficient or to the size of either side, to_sympy.bound: an entry that is
+    round-off alone, the γ6 of a PUMA 560, is 0)."""
     if num == 0:
         return True
     if tolerance is None and not forms.inexact:
         return False
     # exact rationals: coefficients may be past the doubles ((1e300 + a1)^8)
     scale = max((abs(fraction(c)) for p in parts for c in p.coeffs()), default=0)
+    if tolerance is None and math.isfinite(size):
+        scale = max(scale, Fraction(size))
     limit = Fraction(_ROUND_OFF if tolerance is None else tolerance)
     return all(abs(fraction(c)) <= limit * scale for c in num.coeffs())
 

@@ -22,7 +22,7 @@ import sys
 import sympy
 
 from .errors import SerialdynError, describe
-from .to_sympy import number, symbol
+from .to_sympy import number, postorder, symbol
 
 _TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
                     r"|(?P<name>[A-Za-z_θϑ][A-Za-z0-9_θϑ\u0307\u0308]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
@@ -100,7 +100,7 @@ def _is_function(meaning):
 
 
 # Bounds that keep an exact check finite: a formula from a book is far inside them.
-MAX_LENGTH = 5000
+MAX_LENGTH = 100_000  # characters: serialdyn show prints a 7-joint arm's I11 in 27,000
 MAX_EXPONENT = 8
 MAX_TERMS = 5_000
 MAX_DEGREE = 64
@@ -130,7 +130,7 @@ def bounded(value, field):
     """The formula, unless it is not a real finite expression of the allowed functions, or
     expands past MAX_TERMS monomials or MAX_DEGREE: what keeps sd.check's time bounded."""
     sizes = {}
-    for node in _postorder(value):
+    for node in postorder(value):
         _allowed(node, field)
         sizes[node] = _size(node, [sizes[a] for a in node.args])
         if sizes[node][0] > MAX_TERMS:
@@ -165,22 +165,6 @@ def number_in_range(value, field):
         raise SerialdynError(f"{field}: a number beyond the range of doubles (about 1.8e308) or of more than "
                              f"{MAX_BITS} bits; expected numbers that are doubles")
     return value
-
-
-def _postorder(root):
-    """The distinct nodes of an expression, each after its arguments."""
-    done, order, stack = set(), [], [(root, False)]
-    while stack:
-        node, ready = stack.pop()
-        if node in done:
-            continue
-        if ready:
-            done.add(node)
-            order.append(node)
-        else:
-            stack.append((node, True))
-            stack.extend((a, False) for a in node.args if a not in done)
-    return order
 
 
 def _size(node, args):
@@ -305,11 +289,12 @@ class _Parser:
         raise SerialdynError(f"{self.field}, column {at + 1}: {problem}\n    {self.text}\n    {' ' * at}^")
 
     def sum(self):
-        value = self.product()
+        # one Add of all the terms: adding them one by one is quadratic in a printed entry's length
+        terms = [self.product()]
         while self.is_op("+", "-"):
             sign = self.take()[1]
-            value = value + self.product() if sign == "+" else value - self.product()
-        return value
+            terms.append(self.product() if sign == "+" else -self.product())
+        return self.in_range(sympy.Add(*terms))
 
     def product(self):
         value = self.factor()

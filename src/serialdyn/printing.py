@@ -8,11 +8,19 @@ written the way books write it:
   s_{123}, whenever that takes fewer terms than products of c_i and s_i;
 - terms grouped by products of joint rates and accelerations, (…) θ̇1 θ̇2, then by the
   link masses, m_2 (…), with common factors and signs taken out of each group;
-- m1, a1, I1 as m_{1}, a_{1}, I_{1}; numbers that are not simple fractions to 4
-  significant digits.
+- m1, a1, I1 as m_{1}, a_{1}, I_{1}, multi-letter names as lc2 -> l_{c2}, a parameter that
+  would read as a shorthand (c2) upright, \\mathrm{c2};
+- numbers in one style for a whole chain: exact fractions (\\frac{1}{4}) where every number
+  of the chain is an integer or a book's fraction, else decimals, each the shortest that
+  reads back as the same double (0.4318, 5.846e-5 as 5.846 \\cdot 10^{-5}); a fraction
+  of a denominator above 1000, which only a formula brings in, as a decimal too;
+- no terms of round-off size: where a chain's constants are floating point, a term whose
+  coefficient is at most ROUND_OFF times the entry's size (bound()) is the round-off of
+  terms that cancelled, and is left out.
 """
 
 from dataclasses import dataclass
+import decimal
 from fractions import Fraction
 import re
 
@@ -20,7 +28,7 @@ import casadi as ca
 import sympy
 
 from . import entries
-from .to_sympy import TrigPolynomials, fraction, symbol, to_sympy
+from .to_sympy import TrigPolynomials, bound, fraction, number, symbol, to_sympy
 
 # Order of factors in a printed term: m g a … θ c s … θ̈ θ̇ (sign, |x|, …)
 _MASS, _GRAVITY, _PARAM, _JOINT, _TRIG, _ATOM, _RATE = range(7)
@@ -28,6 +36,16 @@ _RATE_NAME = re.compile(r"(dd|d)?theta(\d+)$")
 _ANGLE_NAME = re.compile(r"theta(\d+)(?::(\d+))?$")
 # Above this many CasADi operations in τ, a notebook shows only the structure of the equations.
 _DISPLAY_LIMIT = 600
+# Terms below this fraction of an entry's size (bound()) are round-off: below what changes the
+# entry's value in doubles (2.2e-16 of its size per operation). On the PUMA 560 and the Panda
+# such terms are below 1e-17 of the size, the dynamics' own terms above 1e-8.
+ROUND_OFF = 1e-15
+_BOOK_DENOMINATOR = 48
+# In a chain of fractions, a number of a larger denominator (a difference of 1e-13 m3) is a decimal.
+_FRACTION_DENOMINATOR = 1000
+_NAME = re.compile(r"([A-Za-z])([A-Za-z]*\d*)$")
+_GREEK = {"alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "iota", "kappa", "lambda", "mu", "nu",
+          "xi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi", "omega"}
 
 
 @dataclass(frozen=True)
@@ -69,6 +87,20 @@ class Notation:
         self.masses = {m.name() for m in bodies_masses if m.is_symbolic()}
         self.gravity = {s.name() for s in ca.symvar(eom.chain.gravity)}
         self.order = {name: k for k, name in enumerate(eom.param_names)}
+        self.decimal = not all(_is_book_number(c) for c in _constants(eom.function("tau")))
+
+    def number(self, q, tolerance=0):
+        """A coefficient in this chain's number style (see the module's docstring), as a
+        decimal the shortest within ``tolerance`` of q (0: that reads back as q's double)."""
+        if q.denominator == 1:
+            return str(q.numerator)
+        if not self.decimal and q.denominator <= _FRACTION_DENOMINATOR:
+            return rf"\frac{{{q.numerator}}}{{{q.denominator}}}"
+        text = _shortest(q, tolerance)
+        if "e" in text:
+            mantissa, exponent = text.split("e")
+            return rf"{mantissa} \cdot 10^{{{int(exponent)}}}"
+        return text
 
     def symbol(self, x):
         name = x.name
@@ -79,7 +111,7 @@ class Notation:
             kind = _JOINT if rate[1] is None else _RATE
             return Factor((kind, 0 if rate[1] == "dd" else 1, index), f"{tex}_{{{index}}}")
         kind = _MASS if name in self.masses else _GRAVITY if name in self.gravity else _PARAM
-        return Factor((kind, self.order.get(name, len(self.order)), name), sympy.latex(x))
+        return Factor((kind, self.order.get(name, len(self.order)), name), parameter_tex(name))
 
     def trig(self, kind, frequency, angles):
         """c_{23}-style factor for cos/sin of Σ k_x x (frequency: the k_x over angles)."""
@@ -90,8 +122,16 @@ class Notation:
             sep = "," if max(indices) > 9 else ""
             tex = f"{'c' if kind == 'cos' else 's'}_{{{sep.join(map(str, indices))}}}"
             return Factor((_TRIG, tuple(indices), kind), tex)
-        angle = sympy.latex(sum(k * x for x, k in used), symbol_names=self.names(angles))
-        return Factor((_TRIG, (99,) + tuple(frequency), kind), rf"\{kind}\left({angle}\right)")
+        return Factor((_TRIG, (99,) + tuple(frequency), kind), rf"\{kind}\left({self._angle(used)}\right)")
+
+    def _angle(self, used):
+        """Σ k_x x in LaTeX, 2 \\theta_{2} - \\theta_{3} (written directly: a chain prints thousands)."""
+        out = ""
+        for x, k in used:
+            sign = "-" if k < 0 else "+" if out else ""
+            size = "" if abs(k) == 1 else f"{abs(k)} "
+            out += f"{' ' if out else ''}{sign}{' ' if out else ''}{size}{self.symbol(x).tex}"
+        return out
 
     def atom(self, expression):
         names = self.names(expression.free_symbols)
@@ -99,6 +139,51 @@ class Notation:
 
     def names(self, symbols):
         return {x: self.symbol(x).tex for x in symbols}
+
+
+def parameter_tex(name):
+    """A parameter as books print it: m1 -> m_{1}, lc2 -> l_{c2}, alpha1 -> \\alpha_{1}; never
+    like the shorthands c_{2}, s_{23}: a parameter c2 is upright, \\mathrm{c2}."""
+    match = _NAME.match(name)
+    letters = re.match(r"[A-Za-z]*", name)[0]
+    if match and letters not in _GREEK and match[2]:
+        tex = f"{match[1]}_{{{match[2]}}}"
+    else:
+        tex = sympy.latex(sympy.Symbol(name))
+    if re.match(r"[cs]_\{", tex):
+        return r"\mathrm{" + name.replace("_", r"\_") + "}"
+    return tex
+
+
+def _constants(function):
+    """The numbers of a casadi.Function's instructions."""
+    return {function.instruction_constant(k) for k in range(function.n_instructions())
+            if function.instruction_id(k) == ca.OP_CONST}
+
+
+def _is_book_number(value):
+    q = number(value)
+    return q.is_Rational and _BOOK_DENOMINATOR % q.q == 0
+
+
+def _shortest(q, tolerance=0):
+    """The shortest decimal within ``tolerance`` of q, or else that reads back as the same
+    double as q (Python's repr), in the exponent style of formulas (5.846e-5); q past the
+    doubles in 17 digits."""
+    try:
+        text = repr(float(q))
+        text = next((t for t in (f"{float(q):.{k}e}" for k in range(16)) if abs(Fraction(t) - q) <= tolerance),
+                    text)
+        if "e" in text and -5 < int(text.split("e")[1]) < 16:
+            text = repr(float(text))
+    except OverflowError:
+        with decimal.localcontext() as context:
+            context.prec = 17
+            text = f"{decimal.Decimal(q.numerator) / decimal.Decimal(q.denominator):e}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        return f"{mantissa.removesuffix('.0')}e{int(exponent)}"
+    return text.removesuffix(".0")
 
 
 def _joints(angle):
@@ -137,8 +222,10 @@ def _parallel(previous, joint):
 
 
 # From a normal form to printed terms
-def terms(forms, form, notation):
-    """The normal form num/den as printed Terms (recombined into c_{ij} where shorter)."""
+def terms(forms, form, notation, size=None):
+    """The normal form num/den as printed Terms (recombined into c_{ij} where shorter),
+    without the round-off of floating-point constants: terms at most ROUND_OFF times
+    ``size`` (bound() of the expression), or of the largest term when no size is given."""
     num, den = form
     if not den.is_ground:
         raise _Fraction(num, den)
@@ -151,8 +238,8 @@ def terms(forms, form, notation):
     chosen = sums if plain and len(sums) <= len(products) else products
     if forms.inexact and chosen:
         # round-off in a numeric chain's constants, not part of the dynamics
-        largest = max(abs(t.coeff) for t in chosen)
-        chosen = [t for t in chosen if abs(t.coeff) > 1e-12 * largest]
+        scale = Fraction(size) if size is not None else max(abs(t.coeff) for t in chosen)
+        chosen = [t for t in chosen if abs(t.coeff) > Fraction(ROUND_OFF) * scale]
     return chosen
 
 
@@ -245,31 +332,17 @@ def _canonical(kind, freq, r):
 
 
 # From printed terms to LaTeX
-def _number(q):
-    """A book's fraction (halves, quarters, thirds…) as \\frac{p}{q}, other numbers to 4
-    significant digits."""
-    if q.denominator == 1:
-        return str(q.numerator)
-    if q.denominator <= 48 and 48 % q.denominator == 0 and abs(q.numerator) < 1000:
-        return rf"\frac{{{q.numerator}}}{{{q.denominator}}}"
-    text = f"{float(q):.4g}"
-    if "e" in text:
-        mantissa, exponent = text.split("e")
-        return rf"{mantissa} \cdot 10^{{{int(exponent)}}}"
-    return text
-
-
 def _factors_tex(factors):
     return " ".join(f.tex if k == 1 else (f"{{{f.tex}}}^{{{k}}}" if f.kind == _TRIG and "left" in f.tex
                                           else f"{f.tex}^{{{k}}}") for f, k in factors)
 
 
-def _body(coeff, factors):
-    """|coeff| Π factors, the sign left to the caller."""
+def _body(coeff, factors, number):
+    """|coeff| Π factors, the sign left to the caller; number(q) prints the coefficient."""
     size, rest = abs(coeff), _factors_tex(factors)
     if not rest:
-        return _number(size)
-    return rest if size == 1 else f"{_number(size)} {rest}"
+        return number(size)
+    return rest if size == 1 else f"{number(size)} {rest}"
 
 
 def _join(items):
@@ -297,18 +370,18 @@ def _common(terms):
     return (-coeff if all(t.coeff < 0 for t in terms) else coeff), {f: k for f, k in powers.items() if k}
 
 
-def _grouped(outside, inner, after=False, masses=True):
+def _grouped(outside, inner, number, after=False, masses=True):
     """outside · (Σ inner) as one (negative, body) item, common factors taken out; the
     outside factors go behind the parentheses when ``after`` (rates), else in front."""
     coeff, common = _common(inner)
     inner = [_divide(t, common, coeff) for t in inner]
     if len(inner) == 1:
         merged = Term.of(coeff * inner[0].coeff, _merge(inner[0].powers(), common, outside))
-        return merged.coeff < 0, _body(merged.coeff, merged.factors)
+        return merged.coeff < 0, _body(merged.coeff, merged.factors, number)
     front = Term.of(1, _merge(common, {} if after else outside)).factors
     behind = Term.of(1, outside if after else {}).factors
-    parts = [_body(coeff, front) if front or abs(coeff) != 1 else "",
-             rf"\left({_join(_items(inner, masses))}\right)", _factors_tex(behind)]
+    parts = [_body(coeff, front, number) if front or abs(coeff) != 1 else "",
+             rf"\left({_join(_items(inner, number, masses))}\right)", _factors_tex(behind)]
     return coeff < 0, " ".join(part for part in parts if part)
 
 
@@ -320,7 +393,7 @@ def _merge(*powers):
     return out
 
 
-def _items(terms, masses=True):
+def _items(terms, number, masses=True):
     """A sum's (negative, body) items: terms without a mass first, then m_i (…) per mass."""
     loose, groups = [], {}
     for t in terms:
@@ -329,9 +402,9 @@ def _items(terms, masses=True):
             groups.setdefault(mass[0], []).append(_divide(t, {mass[0]: 1}, Fraction(1)))
         else:
             loose.append(t)
-    items = [(t.coeff < 0, _body(t.coeff, t.factors)) for t in sorted(loose, key=Term.key)]
+    items = [(t.coeff < 0, _body(t.coeff, t.factors, number)) for t in sorted(loose, key=Term.key)]
     for mass in sorted(groups, key=lambda f: f.key):
-        items.append(_grouped({mass: 1}, sorted(groups[mass], key=Term.key), masses=False))
+        items.append(_grouped({mass: 1}, sorted(groups[mass], key=Term.key), number, masses=False))
     return items
 
 
@@ -344,8 +417,8 @@ def _rates_key(rates):
             sorted(((key[1], key[2], -k) for key, k in powers.items())))
 
 
-def sum_tex(terms):
-    """Σ terms grouped by products of joint rates, then by mass."""
+def sum_tex(terms, number):
+    """Σ terms grouped by products of joint rates, then by mass; number(q) prints a coefficient."""
     by_rates = {}
     for t in terms:
         rates = {f: k for f, k in t.factors if f.kind == _RATE}
@@ -354,23 +427,25 @@ def sum_tex(terms):
     items = []
     for key in sorted(by_rates, key=lambda r: _rates_key(dict(r))):
         inner = by_rates[key]
-        items += _items(inner) if not key else [_grouped(dict(key), inner, after=True)]
+        items += _items(inner, number) if not key else [_grouped(dict(key), inner, number, after=True)]
     return _join(items)
 
 
-def form_tex(forms, form, notation):
-    """LaTeX of one normal form."""
-    return _printed(forms, form, notation)[1]
+def form_tex(forms, form, notation, size=None):
+    """LaTeX of one normal form (of an expression of ``size``, see terms())."""
+    return _printed(forms, form, notation, size)[1]
 
 
-def _printed(forms, form, notation):
+def _printed(forms, form, notation, size=None):
     """(number of terms, LaTeX) of one normal form."""
     try:
-        chosen = terms(forms, form, notation)
-        return len(chosen), sum_tex(chosen)
+        chosen = terms(forms, form, notation, size)
+        # digits of round-off size go as the terms do
+        tolerance = Fraction(ROUND_OFF) * Fraction(size) if forms.inexact and size is not None else 0
+        return len(chosen), sum_tex(chosen, lambda q: notation.number(q, tolerance))
     except _Fraction as split:
         one = forms.ring.one
-        num, den = (form_tex(forms, (p, one), notation) for p in (split.num, split.den))
+        num, den = (form_tex(forms, (p, one), notation, size) for p in (split.num, split.den))
         return float("inf"), rf"\frac{{{num}}}{{{den}}}"
 
 
@@ -384,7 +459,7 @@ def texts(eom, value):
         converted = to_sympy(value, meaning)
         flat = list(converted) if isinstance(converted, sympy.MatrixBase) else [converted]
         forms = TrigPolynomials(flat)
-        candidates.append([_printed(forms, forms(e), notation) for e in flat])
+        candidates.append([_printed(forms, forms(e), notation, bound(e)) for e in flat])
     return [min(options, key=lambda o: o[0])[1] for options in zip(*candidates)]
 
 
@@ -435,6 +510,7 @@ def _html(text):
 
 # LaTeX of the printer -> the plain text sd.check reads back (c23, dtheta1, a1^2, 1/4 m1).
 _PLAIN = [
+    (re.compile(r"(\d) \\cdot 10\^\{(-?\d+)\}"), r"\1e\2"),
     (re.compile(r"\\(dd|d)ot\{\\theta\}_\{(\d+)\}"), lambda m: f"{m[1]}theta{m[2]}"),
     (re.compile(r"\\theta_\{(\d+)\}"), r"theta\1"),
     (re.compile(r"\\frac\{([^{}]*)\}\{([^{}]*)\}"), r"(\1)/(\2)"),
@@ -448,9 +524,26 @@ _PLAIN = [
 ]
 
 
+_SHORTHAND = re.compile(r"(?<![A-Za-z\\])([cs])_\{([0-9,]+)\}")
+
+
+def _plain_shorthand(kind, joints, params):
+    """c_{23} as c23, unless a parameter is called that or a joint has two digits: cos(theta2 + theta3)."""
+    name = kind + "".join(joints)
+    if name not in params and all(len(j) == 1 for j in joints):
+        return name
+    return f"{'cos' if kind == 'c' else 'sin'}({' + '.join(f'theta{j}' for j in joints)})"
+
+
 def plain(eom, name):
     """One entry in plain text, in the notation of ``latex`` and of ``sd.check``'s formulas."""
     text = latex(eom, name)
+    # parameters by their names first: l_{c2} is lc2, \mathrm{c2} the parameter c2
+    printed = {parameter_tex(p): p for p in eom.param_names}
+    for tex in sorted((t for t, p in printed.items() if t != p), key=len, reverse=True):
+        text = text.replace(tex, printed[tex])
+    text = _SHORTHAND.sub(lambda m: _plain_shorthand(m[1], m[2].split(",") if "," in m[2] else list(m[2]),
+                                                                 eom.param_names), text)
     for pattern, replacement in _PLAIN:
         text = pattern.sub(replacement, text)
     return " ".join(text.split())

@@ -270,3 +270,46 @@ def _walk(root, visit):
             stack.append((node, True))
             stack.extend((c, False) for c in children if c not in done)
     return done[root]
+
+
+def postorder(root):
+    """The distinct nodes of an expression, each after its arguments."""
+    done, order, stack = set(), [], [(root, False)]
+    while stack:
+        node, ready = stack.pop()
+        if node in done:
+            continue
+        if ready:
+            done.add(node)
+            order.append(node)
+        else:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in done)
+    return order
+
+
+def bound(expression):
+    """The size of an expression as computed: the sum of the magnitudes of everything it is
+    made of, with each c_i, s_i, rate and parameter taken as 1 (the scale of its round-off)."""
+    sizes = {}
+    for node in postorder(expression):
+        args = [sizes[a] for a in node.args]
+        if node.is_Number:
+            sizes[node] = _overflowing(lambda: abs(float(node)))
+        elif node.is_Add:
+            sizes[node] = sum(args)
+        elif node.is_Mul:
+            sizes[node] = math.prod(args)
+        elif node.is_Pow and node.exp.is_Integer and node.exp > 0:
+            sizes[node] = _overflowing(lambda: args[0] ** int(node.exp))
+        else:
+            sizes[node] = 1.0
+    return sizes[expression]
+
+
+def _overflowing(value):
+    """value(), or inf where that overflows (a formula's (1e300 + a1)^8)."""
+    try:
+        return value()
+    except OverflowError:
+        return math.inf
