@@ -1,5 +1,8 @@
 """sd.check on the seed's planar 3R: formulas derived by hand here are ok, the seed's wrong ones wrong."""
 
+import subprocess
+import sys
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -247,3 +250,19 @@ def test_every_formula_gets_a_verdict_or_a_serialdyn_error(arm3, formula, verdic
     else:
         with pytest.raises(sd.SerialdynError, match=verdict):
             sd.check(arm3, {"I33": formula})
+
+
+def test_discoverable():
+    assert {"check", "CheckReport", "as_sympy"} <= set(dir(sd))
+    doc = sd.check.__doc__
+    assert all(word in doc for word in ("rtol", "I[1,1]", "dVdtheta1", "CheckReport", "report.wrong"))
+    code = "import sys, serialdyn; assert 'sympy' not in sys.modules and 'check' in dir(serialdyn)"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_entries_as_sympy(arm3):
+    assert sympy.simplify(sd.as_sympy(arm3, "I[1,1]") - hand_inertia()[0, 0]) == 0
+    assert sd.as_sympy(arm3, "I").shape == (3, 3)
+    assert sympy.simplify(sd.as_sympy(arm3, arm3.I[2, 2]) - hand_inertia()[2, 2]) == 0
+    with pytest.raises(sd.SerialdynError, match="is not a term or entry"):
+        sd.as_sympy(arm3, "J11")

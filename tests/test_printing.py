@@ -142,8 +142,10 @@ def test_jupyter_display(arm3):
 
 
 def test_bad_names(arm3):
-    with pytest.raises(sd.SerialdynError, match="is not a term or entry"):
-        arm3.latex("forward_dynamics")
+    for name in ("forward_dynamics", "forward_dynamics1"):
+        with pytest.raises(sd.SerialdynError, match=r"is not a term or entry \(forward dynamics is numeric") as error:
+            arm3.latex(name)
+        assert "forward_dynamics" not in str(error.value).split("expected one of")[1]   # not listed as valid
     with pytest.raises(sd.SerialdynError, match="is not a term or entry"):
         arm3.latex("J11")
     with pytest.raises(sd.SerialdynError, match="is not an entry of I"):
@@ -205,3 +207,8 @@ def test_symbolic_chain_prints_what_check_reads_back(arm3):
     texts = printed(arm3, SHOWN)
     assert "1/4 m1 a1^2" in texts["I[1,1]"] and "." not in " ".join(texts.values())
     assert_round_trip(arm3, texts)
+
+
+def test_latex_of_any_expression(arm3):
+    assert arm3.latex(arm3.I[2, 2]) == arm3.latex("I33")
+    assert arm3.latex(ca.vertcat(arm3.I[2, 2], 0)).startswith(r"\begin{bmatrix}")

@@ -15,8 +15,8 @@ from .urdf import from_urdf
 
 __version__ = "0.1.0"
 
-# sd.check and sd.CheckReport bring SymPy along (0.3 s); they are imported on first use.
-_LAZY = {"check": "checking", "CheckReport": "checking"}
+# sd.check, sd.CheckReport and sd.as_sympy bring SymPy along (0.3 s); they are imported on first use.
+_LAZY = {"check": "checking", "CheckReport": "checking", "as_sympy": "to_sympy"}
 
 
 def __getattr__(name):
@@ -28,7 +28,11 @@ def __getattr__(name):
     globals()[name] = value
     return value
 
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 __all__ = [
     "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
-    "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar",
+    "as_sympy", "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar",
 ]

@@ -8,10 +8,13 @@ the energies.
 import re
 
 from .errors import SerialdynError, describe
-from .numeric import MATRICES, SCALARS, TERMS
+from .numeric import MATRICES, SCALARS, TERMS as ALL_TERMS
 
 # People's names for terms, where they differ from the attribute.
 ALIASES = {"dVdtheta": "gravity", "M": "I"}
+# The terms that have entries to print and check: forward dynamics, θ̈ = I⁻¹(τ - …), is a
+# numeric function of τ (eom.forward_dynamics), not a formula of the book's.
+TERMS = tuple(t for t in ALL_TERMS if t != "forward_dynamics")
 _PATTERN = re.compile(r"^(?P<term>[A-Za-z]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
 
 
@@ -19,8 +22,10 @@ def parse(eom, name):
     """(term, row, column) of a name, indices 0-based, None where the name takes none."""
     match = _PATTERN.match(name.strip()) if isinstance(name, str) else None
     if not match or ALIASES.get(match["term"], match["term"]) not in TERMS:
+        hint = (" (forward dynamics is numeric: eom.forward_dynamics(theta, dtheta, tau))"
+                if isinstance(name, str) and name.startswith("forward_dynamics") else "")
         raise SerialdynError(
-            f"name: {describe(name)} is not a term or entry; expected one of {sorted(TERMS)} "
+            f"name: {describe(name)} is not a term or entry{hint}; expected one of {sorted(TERMS)} "
             "or an entry such as tau1, h2, I11, I[1,2], Idot12, Iprime23, dVdtheta1"
         )
     term = ALIASES.get(match["term"], match["term"])

@@ -469,8 +469,9 @@ def matrix_tex(rows):
 
 
 def latex(eom, name):
-    """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-    return expression_latex(eom, entries.entry(eom, name))
+    """LaTeX of a term or entry ("tau", "I[1,1]", "h2"), or of any casadi.SX of the chain's
+    symbols (a twist, a momentum, T - V), in textbook notation."""
+    return expression_latex(eom, name if isinstance(name, (ca.SX, ca.DM)) else entries.entry(eom, name))
 
 
 def expression_latex(eom, value):

@@ -111,6 +111,17 @@ def to_sympy(expression, meaning=symbol):
     return matrix[0, 0] if expression.shape == (1, 1) else matrix
 
 
+def as_sympy(eom, name):
+    """A term or entry ("I[1,1]", "h2", "tau", "T") or any casadi.SX of the chain's symbols,
+    as SymPy, exactly (a Matrix for a term): symbols named as in sd.check's formulas
+    (theta1, dtheta1, ddtheta1, the parameters), real; numbers exact where the double is
+    a simple fraction."""
+    from . import entries
+
+    value = name if isinstance(name, (ca.SX, ca.DM)) else entries.entry(eom, name)
+    return to_sympy(value)
+
+
 def _op_name(op):
     return next((name for name in dir(ca) if name.startswith("OP_") and getattr(ca, name) == op), str(op))
 
