@@ -2,8 +2,11 @@
 
 import subprocess
 import sys
+import time
 
 import casadi as ca
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 import numpy as np
 import pytest
 import sympy
@@ -266,3 +269,40 @@ def test_entries_as_sympy(arm3):
     assert sympy.simplify(sd.as_sympy(arm3, arm3.I[2, 2]) - hand_inertia()[2, 2]) == 0
     with pytest.raises(sd.SerialdynError, match="is not a term or entry"):
         sd.as_sympy(arm3, "J11")
+
+
+# Fuzzing: any text or number as a formula gets a verdict or a SerialdynError, quickly.
+_TOKENS = ["a1", "a2", "m2", "I1", "g", "c1", "s12", "c2", "theta1", "dtheta2", "ddtheta1", "θ1", "θ\u03072",
+           "θ\u03081", "pi", "sin", "cos", "sqrt", "sign", "+", "-", "*", "/", "^", "**", "(", ")", "[", "]", "{",
+           "0", "1", "8", "2.5", "1e300", "1e-320", "1e999", "0.3333333333333333", "x", "$", "·", "e", ".", ""]
+_ATOMS = st.sampled_from(["a1", "m2", "c1", "s2", "s12", "dtheta1", "θ1", "1", "0", "1e300", "-8", "c1^2 + s1^2 - 1"])
+
+
+def _combined(children):
+    return st.one_of(
+        st.tuples(children, st.sampled_from(["+", "-", " ", "*", "/"]), children).map(lambda t: f"{t[0]} {t[1]} {t[2]}"),
+        st.tuples(children, st.sampled_from(["8", "-8", "1/3", "0", "2"])).map(lambda t: f"({t[0]})^{t[1]}"),
+        st.tuples(st.sampled_from(["sin", "cos", "sqrt", "sign"]), children).map(lambda t: f"{t[0]}({t[1]})"))
+
+
+FORMULAS = st.one_of(st.lists(st.sampled_from(_TOKENS), max_size=25).map(" ".join),
+                     st.recursive(_ATOMS, _combined, max_leaves=12),
+                     st.text(max_size=30), st.floats(), st.integers())
+
+
+@pytest.fixture(scope="module")
+def arm2():
+    return sd.derive(sd.planar(2))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow],
+          database=None)
+@given(formula=FORMULAS)
+def test_any_formula_gets_a_verdict_or_a_serialdyn_error(arm2, formula):
+    start = time.perf_counter()
+    try:
+        report = sd.check(arm2, {"I11": formula})
+        assert len(report) == 1
+    except sd.SerialdynError:
+        pass
+    assert time.perf_counter() - start < 10

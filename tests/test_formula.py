@@ -156,8 +156,9 @@ def test_numbers_of_16_digits_are_doubles(names):
     ("sqrt(-1)", r"I is not a real number"),
     ("(-8)^(1/3)", r"is not a real number"),
     ("1e300 1e300 a1", r"a number beyond the range of doubles"),
+    ("0/0 + a1", r"divides by zero"),
 ], ids=["1e999999999", "1e5000", "underflow", "401 digits", "number tower", "symbol tower", "degree",
-        "trig expansion", "multiple angle", "sqrt(-1)", "cube root", "product"])
+        "trig expansion", "multiple angle", "sqrt(-1)", "cube root", "product", "0/0"])
 def test_formulas_that_would_not_finish_or_are_not_real_are_refused(names, text, message):
     with pytest.raises(sd.SerialdynError, match=message):
         read(text, names)

@@ -156,6 +156,8 @@ def _allowed(node, field):
 
 def number_in_range(value, field):
     """value, unless it is beyond the doubles or has more digits than a double."""
+    if not (value.is_Rational or value.is_Float):   # 0/0, 1/0
+        raise SerialdynError(f"{field}: the formula divides by zero; expected a finite expression")
     if value.is_Float:
         finite = math.isfinite(float(value))
     else:
