@@ -306,3 +306,9 @@ def test_any_formula_gets_a_verdict_or_a_serialdyn_error(arm2, formula):
     except sd.SerialdynError:
         pass
     assert time.perf_counter() - start < 10
+
+
+def test_rtol_on_a_numeric_robot():
+    puma = sd.derive(sd.load("examples/puma560_standard.toml"))
+    assert sd.check(puma, {"I[5,5]": "1.036"}).wrong == ["I[5,5]"]
+    assert sd.check(puma, {"I[5,5]": "1.036"}, rtol=1e-3).ok == ["I[5,5]"]
