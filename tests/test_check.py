@@ -246,6 +246,8 @@ def test_rtol_accepts_typed_numbers():
     ("sqrt(a1 - 5)", "wrong"),
     ("(1e300 + a1)^8", "wrong"),
     (sympy.Function("f")(a1), "is not a function"),
+    (10**400, "beyond the range of doubles"),
+    (float("inf"), "is not a formula"),
 ])
 def test_every_formula_gets_a_verdict_or_a_serialdyn_error(arm3, formula, verdict):
     if verdict == "wrong":
@@ -285,9 +287,24 @@ def _combined(children):
         st.tuples(st.sampled_from(["sin", "cos", "sqrt", "sign"]), children).map(lambda t: f"{t[0]}({t[1]})"))
 
 
+_SYMPY_ATOMS = st.sampled_from([a1, m1, t1, dtheta[0], sympy.Symbol("c12"), sympy.Symbol("q"), sympy.Integer(0),
+                                 sympy.Float("1e300"), sympy.Rational(1, 3), sympy.pi, sympy.I, sympy.oo])
+
+
+def _sympy_combined(children):
+    return st.one_of(
+        st.tuples(children, children).map(lambda t: t[0] + t[1]),
+        st.tuples(children, children).map(lambda t: t[0] * t[1]),
+        st.tuples(children, st.sampled_from([-1, 2, 8, sympy.Rational(1, 2)])).map(lambda t: t[0] ** t[1]),
+        st.tuples(st.sampled_from([sympy.sin, sympy.cos, sympy.exp, sympy.Function("f"),
+                                   lambda x: sympy.Derivative(x, a1, evaluate=False)]),
+                  children).map(lambda t: t[0](t[1])))
+
+
 FORMULAS = st.one_of(st.lists(st.sampled_from(_TOKENS), max_size=25).map(" ".join),
                      st.recursive(_ATOMS, _combined, max_leaves=12),
-                     st.text(max_size=30), st.floats(), st.integers())
+                     st.recursive(_SYMPY_ATOMS, _sympy_combined, max_leaves=8),
+                     st.text(max_size=30), st.floats(), st.integers(-10**400, 10**400))
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ import sympy
 
 from . import entries
 from .errors import SerialdynError, describe
-from .formula import Names, from_sympy, meaning, parse
+from .formula import Names, bounded, from_sympy, meaning, parse
 from .printing import Notation, form_tex
 from .to_sympy import TrigPolynomials, bound, fraction, number, symbol, to_sympy
 
@@ -193,8 +193,10 @@ def _read(formula, names, field):
         if not isinstance(formula, sympy.Expr):
             raise SerialdynError(f"{field}: {describe(formula)} is not a SymPy expression; expected a scalar")
         return from_sympy(formula, names, field)
-    if isinstance(formula, (int, float)) and not isinstance(formula, bool) and math.isfinite(formula):
-        return number(float(formula))
+    if isinstance(formula, int) and not isinstance(formula, bool):
+        return bounded(sympy.Integer(formula), field)          # 10**400 is past the doubles
+    if isinstance(formula, float) and math.isfinite(formula):
+        return number(formula)
     raise SerialdynError(f"{field}: {describe(formula)} is not a formula; expected a string, "
                          "a SymPy expression or a casadi.SX")
 
