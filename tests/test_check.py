@@ -282,7 +282,7 @@ _ATOMS = st.sampled_from(["a1", "m2", "c1", "s2", "s12", "dtheta1", "θ1", "1", 
 
 def _combined(children):
     return st.one_of(
-        st.tuples(children, st.sampled_from(["+", "-", " ", "*", "/"]), children).map(lambda t: f"{t[0]} {t[1]} {t[2]}"),
+        st.tuples(children, st.sampled_from(["+", "-", " ", "*", "/"]), children).map(" ".join),
         st.tuples(children, st.sampled_from(["8", "-8", "1/3", "0", "2"])).map(lambda t: f"({t[0]})^{t[1]}"),
         st.tuples(st.sampled_from(["sin", "cos", "sqrt", "sign"]), children).map(lambda t: f"{t[0]}({t[1]})"))
 

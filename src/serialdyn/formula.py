@@ -112,7 +112,8 @@ _ALLOWED = (sympy.sin, sympy.cos, sympy.tan, sympy.asin, sympy.acos, sympy.atan,
             sympy.cosh, sympy.tanh, sympy.exp, sympy.log, sympy.Abs, sympy.sign, sympy.floor, sympy.ceiling,
             sympy.Min, sympy.Max, sympy.Piecewise)
 _PIECES = (sympy.Symbol, sympy.Number, sympy.NumberSymbol, sympy.Add, sympy.Mul, sympy.Pow, sympy.Tuple,
-           sympy.logic.boolalg.BooleanAtom, sympy.core.relational.Relational, sympy.functions.elementary.piecewise.ExprCondPair)
+           sympy.logic.boolalg.BooleanAtom, sympy.core.relational.Relational,
+           sympy.functions.elementary.piecewise.ExprCondPair)
 
 
 def parse(text, names, field):
