@@ -1,6 +1,12 @@
 """sd.check on the seed's planar 3R: formulas derived by hand here are ok, the seed's wrong ones wrong."""
 
+import subprocess
+import sys
+import time
+
 import casadi as ca
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 import numpy as np
 import pytest
 import sympy
@@ -215,3 +221,111 @@ def test_points_are_where_they_differ(arm3):
                           dtheta=[point[f"dtheta{i}"] for i in (1, 2, 3)],
                           params={k: point[k] for k in arm3.param_names})
     assert report["h3"].derived_value == pytest.approx(float(np.ravel(value)[2]))
+
+
+def test_bad_equations_and_tolerances(arm3):
+    with pytest.raises(sd.SerialdynError, match=r"eom: 3 is not equations of motion"):
+        sd.check(3, {})
+    for rtol in (-1, 1, "0.1", float("nan"), True):
+        with pytest.raises(sd.SerialdynError, match=r"rtol: .* is not a tolerance"):
+            sd.check(arm3, {}, rtol=rtol)
+
+
+def test_rtol_accepts_typed_numbers():
+    arm = sd.derive(sd.planar(lengths=[1.0, 0.7], masses=[1.3, 0.9], inertias=[0.1, 0.05]))
+    exact = arm.evaluate("I", theta=[0, 0])[1, 1]          # 0.16025
+    typed = {"I22": f"{exact:.4g}"}
+    assert sd.check(arm, typed).wrong == ["I22"]
+    assert sd.check(arm, typed, rtol=1e-3).ok == ["I22"]
+    assert sd.check(arm, {"I22": "0.17"}, rtol=1e-3).wrong == ["I22"]
+
+
+@pytest.mark.parametrize("formula, verdict", [
+    ("1/(c1^2 + s1^2 - 1)", "divides by zero"),
+    ("sin(1e300) + I3", "wrong"),
+    ("sqrt(a1 - 5)", "wrong"),
+    ("(1e300 + a1)^8", "wrong"),
+    (sympy.Function("f")(a1), "is not a function"),
+    (10**400, "beyond the range of doubles"),
+    (float("inf"), "is not a formula"),
+])
+def test_every_formula_gets_a_verdict_or_a_serialdyn_error(arm3, formula, verdict):
+    if verdict == "wrong":
+        assert sd.check(arm3, {"I33": formula}).wrong == ["I33"]
+    else:
+        with pytest.raises(sd.SerialdynError, match=verdict):
+            sd.check(arm3, {"I33": formula})
+
+
+def test_discoverable():
+    assert {"check", "CheckReport", "as_sympy"} <= set(dir(sd))
+    doc = sd.check.__doc__
+    assert all(word in doc for word in ("rtol", "I[1,1]", "dVdtheta1", "CheckReport", "report.wrong"))
+    code = "import sys, serialdyn; assert 'sympy' not in sys.modules and 'check' in dir(serialdyn)"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_entries_as_sympy(arm3):
+    assert sympy.simplify(sd.as_sympy(arm3, "I[1,1]") - hand_inertia()[0, 0]) == 0
+    assert sd.as_sympy(arm3, "I").shape == (3, 3)
+    assert sympy.simplify(sd.as_sympy(arm3, arm3.I[2, 2]) - hand_inertia()[2, 2]) == 0
+    with pytest.raises(sd.SerialdynError, match="is not a term or entry"):
+        sd.as_sympy(arm3, "J11")
+
+
+# Fuzzing: any text or number as a formula gets a verdict or a SerialdynError, quickly.
+_TOKENS = ["a1", "a2", "m2", "I1", "g", "c1", "s12", "c2", "theta1", "dtheta2", "ddtheta1", "θ1", "θ\u03072",
+           "θ\u03081", "pi", "sin", "cos", "sqrt", "sign", "+", "-", "*", "/", "^", "**", "(", ")", "[", "]", "{",
+           "0", "1", "8", "2.5", "1e300", "1e-320", "1e999", "0.3333333333333333", "x", "$", "·", "e", ".", ""]
+_ATOMS = st.sampled_from(["a1", "m2", "c1", "s2", "s12", "dtheta1", "θ1", "1", "0", "1e300", "-8", "c1^2 + s1^2 - 1"])
+
+
+def _combined(children):
+    return st.one_of(
+        st.tuples(children, st.sampled_from(["+", "-", " ", "*", "/"]), children).map(" ".join),
+        st.tuples(children, st.sampled_from(["8", "-8", "1/3", "0", "2"])).map(lambda t: f"({t[0]})^{t[1]}"),
+        st.tuples(st.sampled_from(["sin", "cos", "sqrt", "sign"]), children).map(lambda t: f"{t[0]}({t[1]})"))
+
+
+_SYMPY_ATOMS = st.sampled_from([a1, m1, t1, dtheta[0], sympy.Symbol("c12"), sympy.Symbol("q"), sympy.Integer(0),
+                                 sympy.Float("1e300"), sympy.Rational(1, 3), sympy.pi, sympy.I, sympy.oo])
+
+
+def _sympy_combined(children):
+    return st.one_of(
+        st.tuples(children, children).map(lambda t: t[0] + t[1]),
+        st.tuples(children, children).map(lambda t: t[0] * t[1]),
+        st.tuples(children, st.sampled_from([-1, 2, 8, sympy.Rational(1, 2)])).map(lambda t: t[0] ** t[1]),
+        st.tuples(st.sampled_from([sympy.sin, sympy.cos, sympy.exp, sympy.Function("f"),
+                                   lambda x: sympy.Derivative(x, a1, evaluate=False)]),
+                  children).map(lambda t: t[0](t[1])))
+
+
+FORMULAS = st.one_of(st.lists(st.sampled_from(_TOKENS), max_size=25).map(" ".join),
+                     st.recursive(_ATOMS, _combined, max_leaves=12),
+                     st.recursive(_SYMPY_ATOMS, _sympy_combined, max_leaves=8),
+                     st.text(max_size=30), st.floats(), st.integers(-10**400, 10**400))
+
+
+@pytest.fixture(scope="module")
+def arm2():
+    return sd.derive(sd.planar(2))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow],
+          database=None)
+@given(formula=FORMULAS)
+def test_any_formula_gets_a_verdict_or_a_serialdyn_error(arm2, formula):
+    start = time.perf_counter()
+    try:
+        report = sd.check(arm2, {"I11": formula})
+        assert len(report) == 1
+    except sd.SerialdynError:
+        pass
+    assert time.perf_counter() - start < 10
+
+
+def test_rtol_on_a_numeric_robot():
+    puma = sd.derive(sd.load("examples/puma560_standard.toml"))
+    assert sd.check(puma, {"I[5,5]": "0.1713"}).wrong == ["I[5,5]"]
+    assert sd.check(puma, {"I[5,5]": "0.1713"}, rtol=1e-3).ok == ["I[5,5]"]

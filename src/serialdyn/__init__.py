@@ -16,8 +16,8 @@ from .errors import PhysicalConsistencyWarning, SerialdynError
 
 __version__ = "0.1.0"
 
-# sd.check and sd.CheckReport bring SymPy along (0.3 s); they are imported on first use.
-_LAZY = {"check": "notation.checking", "CheckReport": "notation.checking"}
+# sd.check, sd.CheckReport and sd.as_sympy bring SymPy along (0.3 s); they are imported on first use.
+_LAZY = {"check": "notation.checking", "CheckReport": "notation.checking", "as_sympy": "notation.to_sympy"}
 
 
 def __getattr__(name):
@@ -29,7 +29,11 @@ def __getattr__(name):
     globals()[name] = value
     return value
 
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 __all__ = [
     "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
-    "check", "derive", "dh", "from_mjcf", "from_urdf", "generate_c", "load", "planar",
+    "as_sympy", "check", "derive", "dh", "from_mjcf", "from_urdf", "generate_c", "load", "planar",
 ]

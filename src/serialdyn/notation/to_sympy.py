@@ -66,6 +66,11 @@ def number(value):
     return sympy.Float(value, 17)
 
 
+def fraction(q):
+    """A coefficient of a normal form (SymPy's QQ) as a Fraction."""
+    return Fraction(int(q.numerator), int(q.denominator))
+
+
 def symbol(name):
     """The SymPy symbol for a CasADi symbol, a parameter or a joint variable."""
     return sympy.Symbol(name, real=True)
@@ -104,6 +109,17 @@ def to_sympy(expression, meaning=symbol):
     for value, r, c in zip(out, rows, cols):
         matrix[r, c] = value
     return matrix[0, 0] if expression.shape == (1, 1) else matrix
+
+
+def as_sympy(eom, name):
+    """A term or entry ("I[1,1]", "h2", "tau", "T") or any casadi.SX of the chain's symbols,
+    as SymPy, exactly (a Matrix for a term): symbols named as in sd.check's formulas
+    (theta1, dtheta1, ddtheta1, the parameters), real; numbers exact where the double is
+    a simple fraction."""
+    from . import entries
+
+    value = name if isinstance(name, (ca.SX, ca.DM)) else entries.entry(eom, name)
+    return to_sympy(value)
 
 
 def _op_name(op):
@@ -265,3 +281,46 @@ def _walk(root, visit):
             stack.append((node, True))
             stack.extend((c, False) for c in children if c not in done)
     return done[root]
+
+
+def postorder(root):
+    """The distinct nodes of an expression, each after its arguments."""
+    done, order, stack = set(), [], [(root, False)]
+    while stack:
+        node, ready = stack.pop()
+        if node in done:
+            continue
+        if ready:
+            done.add(node)
+            order.append(node)
+        else:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in done)
+    return order
+
+
+def bound(expression):
+    """The size of an expression as computed: the sum of the magnitudes of everything it is
+    made of, with each c_i, s_i, rate and parameter taken as 1 (the scale of its round-off)."""
+    sizes = {}
+    for node in postorder(expression):
+        args = [sizes[a] for a in node.args]
+        if node.is_Number:
+            sizes[node] = _overflowing(lambda: abs(float(node)))
+        elif node.is_Add:
+            sizes[node] = sum(args)
+        elif node.is_Mul:
+            sizes[node] = math.prod(args)
+        elif node.is_Pow and node.exp.is_Integer and node.exp > 0:
+            sizes[node] = _overflowing(lambda: args[0] ** int(node.exp))
+        else:
+            sizes[node] = 1.0
+    return sizes[expression]
+
+
+def _overflowing(value):
+    """value(), or inf where that overflows (a formula's (1e300 + a1)^8)."""
+    try:
+        return value()
+    except OverflowError:
+        return math.inf
