@@ -18,11 +18,9 @@ from pathlib import Path
 
 from . import __version__
 from .errors import SerialdynError
-from .mechanics.terms import TERMS
+from .notation.entries import TERMS as SHOWABLE
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
-# θ̈ = I⁻¹(τ - ...) is a linear solve, not a formula to print.
-SHOWABLE = tuple(term for term in TERMS if term != "forward_dynamics")
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 SUMMARY = "Derive the equations of motion of a serial robot arm; print them or write them as C."
 EXAMPLES = """examples:
