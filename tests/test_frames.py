@@ -263,3 +263,25 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
         fast.frame_pose("link1", thetas[0], params)
     with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(3,\)"):
         fast.frame_jacobian("tool", [0.0, 0.0], params)
+
+
+def test_the_seed_3r_jacobian_entries_check_against_the_book_s_closed_forms():
+    """sd.check reads a frame's entries: v_x = -(a1 s1 + a2 s12 + a3 s123) θ̇..., ω_z = 1."""
+    eom = sd.derive(sd.planar(3))
+    report = sd.check(eom, {
+        "J(tool)[4,1]": "-a1 s1 - a2 s12 - a3 s123", "J(tool)[4,2]": "-a2 s12 - a3 s123", "J(tool)[4,3]": "-a3 s123",
+        "J(tool)[5,1]": "a1 c1 + a2 c12 + a3 c123", "J(tool)[5,3]": "a3 c123", "J(tool)[3,2]": "1",
+        "J(tool, local)[4,3]": "0", "J(tool, local)[5,3]": "a3",
+        "pose(tool)[1,4]": "a1 c1 + a2 c12 + a3 c123", "pose(tool)[1,1]": "c123",
+        "Jdot(tool)[4]": "-a1 c1 dtheta1^2 - a2 c12 (dtheta1 + dtheta2)^2 - a3 c123 (dtheta1 + dtheta2 + dtheta3)^2",
+        "J(tool)[5,2]": "a2 c2 + a3 c123",     # wrong: c12, not c2
+    })
+    assert report.wrong == ["J(tool)[5,2]"], report.wrong
+    from serialdyn.notation.entries import entry_names
+    assert entry_names(eom, "Jdot(tool)")[:2] == ["Jdot(tool)[1]", "Jdot(tool)[2]"]
+    assert len(entry_names(eom, "J(tool, local)")) == 18
+    assert "a_{3}" in eom.latex("J(tool)[4,3]")
+    with pytest.raises(sd.SerialdynError, match=r"not an entry of J\(tool\), which is 6x3"):
+        sd.check(eom, {"J(tool)[7,1]": "0"})
+    with pytest.raises(sd.SerialdynError, match=r"frame: 'hand' is not a frame"):
+        sd.check(eom, {"J(hand)[1,1]": "0"})
