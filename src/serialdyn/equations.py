@@ -32,6 +32,15 @@ class EquationsOfMotion(EulerLagrange):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction)."""
         return self.evaluate("forward_dynamics", theta=theta, dtheta=dtheta, tau=tau, params=params)
 
+    def inverse_dynamics_derivatives(self, theta, dtheta, ddtheta, params=None):
+        """(∂τ/∂θ, ∂τ/∂θ̇): each (n, n), or (N, n, n) for N states."""
+        return self.evaluate("inverse_dynamics_derivatives", theta=theta, dtheta=dtheta, ddtheta=ddtheta,
+                             params=params)
+
+    def forward_dynamics_derivatives(self, theta, dtheta, tau, params=None):
+        """(∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ = I⁻¹) at θ̈ = FD(θ, θ̇, τ): each (n, n), or (N, n, n)."""
+        return self.evaluate("forward_dynamics_derivatives", theta=theta, dtheta=dtheta, tau=tau, params=params)
+
     def latex(self, name):
         """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
         from .notation.printing import latex

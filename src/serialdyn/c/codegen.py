@@ -27,9 +27,9 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from ..mechanics import christoffel, crba, newton_euler
+from ..mechanics import christoffel, crba, derivatives, newton_euler
 from ..mechanics.lagrange import EulerLagrange
-from ..mechanics.terms import TERMS
+from ..mechanics.terms import GROUPS, TERMS, inputs
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -55,12 +55,28 @@ FUNCTIONS = {
     "potential_energy": ("V", "V", "V, one value"),
 }
 
+# Functions of several outputs, each NDOF*NDOF column-major: C name suffix -> (group of
+# terms.GROUPS, what they hold). Each comes with NAME_<suffix>_stacked, all its outputs in one
+# array one after the other, which is what the _batch functions loop over.
+DERIVATIVES = {
+    "inverse_dynamics_derivatives": ("inverse_dynamics_derivatives",
+                                     "d tau/d theta and d tau/d dtheta, NDOF*NDOF each, column-major"),
+    "forward_dynamics_derivatives": ("forward_dynamics_derivatives",
+                                     "d ddtheta/d theta and d ddtheta/d dtheta at ddtheta = the forward dynamics, "
+                                     "and d ddtheta/d tau = I^-1, NDOF*NDOF each, column-major; returns 1 "
+                                     "if I is not positive definite, its outputs untouched"),
+}
+
 # Terms that only the generated code needs: their inputs and what they are.
 HELPERS = {
     "link_table": (("theta",), f"per link the {crba.LINK_TABLE} numbers of crba.link_table"),
     "coriolis_table": (("theta", "dtheta"), f"per link the {christoffel.LINK_TABLE} numbers of christoffel.link_table"),
     "inertia_times": (("theta", "v"), "I(theta) v"),
     "coriolis_matrix_times": (("theta", "dtheta", "v"), "C(theta, dtheta) v"),
+    "tau_wrt_theta_times": (("theta", "dtheta", "ddtheta", "v"), "(d tau/d theta) v"),
+    "viscous": (("dtheta",), "the diagonal of d friction/d dtheta: the viscous coefficients b"),
+    "tau_derivatives": (("theta", "dtheta", "ddtheta"),
+                        "d tau/d theta, then d tau/d dtheta, NDOF*NDOF each, column-major"),
 }
 RECURSIVE = {
     "I": lambda eom, v: crba.mass_matrix(eom.chain, eom.theta),
@@ -72,11 +88,36 @@ RECURSIVE = {
                                  newton_euler.coriolis_matrix(eom.chain, eom.theta, eom.dtheta)),
     "link_table": lambda eom, v: crba.link_table(eom.chain, eom.theta),
     "coriolis_table": lambda eom, v: christoffel.link_table(eom.chain, eom.theta, eom.dtheta),
+    "tau_derivatives": lambda eom, v: recursive_tau_derivatives(eom),
+    "tau_wrt_theta_times": lambda eom, v: ca.jtimes(RECURSIVE["tau"](eom, v), eom.theta, v),
+    "viscous": lambda eom, v: viscous(eom),
 }
 LAGRANGE = {
     "inertia_times": lambda eom, v: ca.jtimes(eom.p, eom.dtheta, v),   # ∂(I θ̇)/∂θ̇ v
     "coriolis_matrix_times": lambda eom, v: 0.5 * ca.jtimes(eom.coriolis, eom.dtheta, v),
+    "tau_derivatives": lambda eom, v: ca.vertcat(ca.vec(eom.tau_wrt_theta), ca.vec(eom.tau_wrt_dtheta)),
+    "tau_wrt_theta_times": lambda eom, v: ca.jtimes(eom.tau, eom.theta, v),
+    "viscous": lambda eom, v: viscous(eom),
 }
+
+
+def recursive_tau_derivatives(eom):
+    """[∂τ/∂θ; ∂τ/∂θ̇] (each vec'd) by forward mode through Newton–Euler's τ, ∂τ/∂θ̇ either so
+    or as 2 C + diag(b) with the recursive C, whichever takes fewer instructions: 2 C wins on
+    the Panda (6153 against 8135 for both matrices), they tie on the UR5 (2853, 2961)."""
+    tau = RECURSIVE["tau"](eom, None)
+    wrt_theta = ca.vec(derivatives.tau_wrt_theta(tau, eom.theta))
+    by_tau = ca.vertcat(wrt_theta, ca.vec(derivatives.tau_wrt_dtheta(tau, eom.dtheta)))
+    by_C = ca.vertcat(wrt_theta, ca.vec(derivatives.tau_wrt_dtheta_by_coriolis_matrix(
+        RECURSIVE["C"](eom, None), eom.friction, eom.dtheta)))
+    symbols = [eom.theta, eom.dtheta, eom.ddtheta, eom.params]
+    return min((by_tau, by_C), key=lambda e: ca.Function("size", symbols, [e]).n_instructions())
+
+
+def viscous(eom):
+    """b, the diagonal of ∂friction/∂θ̇ (Coulomb friction's derivative is 0, see
+    mechanics.derivatives)."""
+    return ca.diag(ca.jacobian(eom.friction, eom.dtheta))
 
 
 def smallest(eom, *expressions):
@@ -112,16 +153,17 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     c_name(name)
     if formulation not in FORMULATIONS:
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
-    chosen = list(FUNCTIONS) if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
-    unknown = [f for f in chosen or [] if f not in FUNCTIONS]
+    known = list(FUNCTIONS) + list(DERIVATIVES)
+    chosen = known if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
+    unknown = [f for f in chosen or [] if f not in known]
     if not chosen or unknown:
         raise SerialdynError(f"functions: {describe(functions)} names {unknown or 'nothing'}; "
-                             f"expected a list of some of {list(FUNCTIONS)}")
+                             f"expected a list of some of {known}")
     unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops))
     for suffix in chosen:
         unit.export(suffix)
-    if batch:
-        for function in [f for f in unit.functions.values() if f.exported]:
+    if batch:   # of one output each: the derivatives through their _stacked form
+        for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
             unit.add(batch_function(name, eom.n, function))
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -180,6 +222,8 @@ class Unit:
         cname = f"{self.name}_{suffix}"
         if cname in self.functions:
             return self.functions[cname]
+        if suffix in DERIVATIVES:
+            return self.derivatives(suffix)
         term, output, note = FUNCTIONS[suffix]
         inputs = TERMS[term] + ("params",)
         if suffix == "forward_dynamics":
@@ -308,13 +352,97 @@ class Unit:
                                exported=False))
         return self.functions[cname]
 
+    def derivatives(self, suffix):
+        """NAME_<suffix> of several outputs (see DERIVATIVES), and NAME_<suffix>_stacked."""
+        group, note = DERIVATIVES[suffix]
+        cname, names, n = f"{self.name}_{suffix}", GROUPS[group], self.eom.n
+        args = [f"const double *{x}" for x in inputs(group) + ("params",)] + [f"double *{x}" for x in names]
+        if suffix == "inverse_dynamics_derivatives":
+            stacked = self.tau_derivatives()
+            body = [f"double both[{2 * n * n}];", "int k;",
+                    f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
+                    f"for (k = 0; k < {n * n}; ++k) {{",
+                    f"    tau_wrt_theta[k] = both[k];", f"    tau_wrt_dtheta[k] = both[{n * n} + k];", "}",
+                    "return 0;"]
+            function = self.add(CFunction(cname, args, body, note, stacked.operations, n * n,
+                                          2 * n * n + stacked.work))
+            self.add(stacked_function(function, n, stacked))
+        else:
+            function = self.add(self.forward_derivatives(cname, args, note))
+            self.add(stacked_function(function, n))
+        return function
+
+    def tau_derivatives(self):
+        """[∂τ/∂θ, ∂τ/∂θ̇] into one array: straight-line, or with ``loops`` ∂τ/∂θ column by
+        column from directional derivatives of τ, and ∂τ/∂θ̇ = 2 C + diag(b) from the C of
+        NAME_coriolis_matrix (its loops compiled once for both)."""
+        if not self.loops:
+            return self.helper("tau_derivatives")
+        cname, n = f"{self.name}_tau_derivatives_columns", self.eom.n
+        if cname not in self.functions:
+            helper, coriolis, b = (self.helper("tau_wrt_theta_times"), self.export("coriolis_matrix"),
+                                   self.helper("viscous"))
+            body = [f"double unit[{n}];", "int k;",
+                    f"for (k = 0; k < {n}; ++k) unit[k] = 0.0;",
+                    f"for (k = 0; k < {n}; ++k) {{",
+                    "    unit[k] = 1.0;",
+                    f"    {helper.cname}(theta, dtheta, ddtheta, unit, params, out + k * {n});",
+                    "    unit[k] = 0.0;", "}",
+                    f"{coriolis.cname}(theta, dtheta, params, out + {n * n});",
+                    f"for (k = 0; k < {n * n}; ++k) out[{n * n} + k] *= 2.0;",
+                    f"{b.cname}(dtheta, params, unit);",
+                    f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += unit[k];",
+                    "return 0;"]
+            args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
+            self.add(CFunction(cname, args, body, HELPERS["tau_derivatives"][1] + "; column by column",
+                               n * helper.operations + coriolis.operations + b.operations + n * n + n, 2 * n * n,
+                               n + max(helper.work, coriolis.work, b.work), exported=False))
+        return self.functions[cname]
+
+    def forward_derivatives(self, cname, args, note):
+        """∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ) and ∂θ̈/∂τ = I⁻¹, with the one Cholesky factor
+        of I that gives θ̈; nothing written before I is known to be positive definite."""
+        n = self.eom.n
+        mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
+        factor, apply = self.cholesky_factor(), self.cholesky_apply()
+        body = [f"double inertia[{n * n}], ddtheta[{n}], both[{2 * n * n}];", "int j, k;",
+                f"{mass.cname}(theta, params, inertia);",
+                f"if ({factor.cname}(inertia)) return 1;",
+                f"{bias.cname}(theta, dtheta, params, ddtheta);",
+                f"for (k = 0; k < {n}; ++k) ddtheta[k] = tau[k] - ddtheta[k];",
+                f"{apply.cname}(inertia, ddtheta);",
+                f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
+                f"for (k = 0; k < {n}; ++k) {{  /* column k of each: -I^-1 (d tau/dx) e_k, I^-1 e_k */",
+                f"    double *x = ddtheta_wrt_theta + k * {n}, *v = ddtheta_wrt_dtheta + k * {n}, "
+                f"*t = ddtheta_wrt_tau + k * {n};",
+                f"    for (j = 0; j < {n}; ++j) {{",
+                f"        x[j] = -both[k * {n} + j];",
+                f"        v[j] = -both[{n * n} + k * {n} + j];",
+                "        t[j] = j == k ? 1.0 : 0.0;",
+                "    }",
+                f"    {apply.cname}(inertia, x);", f"    {apply.cname}(inertia, v);", f"    {apply.cname}(inertia, t);",
+                "}", "return 0;"]
+        operations = (mass.operations + factor.operations + bias.operations + n + apply.operations * (1 + 3 * n)
+                      + stacked.operations + 2 * n * n)
+        work = n * n + n + 2 * n * n + max(mass.work, bias.work, stacked.work)
+        return CFunction(cname, args, body, note, operations, n * n, work)
+
     def cholesky(self):
         """x <- A⁻¹ x by A = L Lᵀ, L over A's lower triangle: n³/3 + 2n² operations."""
         cname, n = f"{self.name}_cholesky_solve", self.eom.n
         if cname not in self.functions:
-            def at(row, col):   # column-major
-                return f"A[{col} * {n} + {row}]"
+            factor, apply = self.cholesky_factor(), self.cholesky_apply()
+            body = [f"if ({factor.cname}(A)) return 1;", f"{apply.cname}(A, x);", "return 0;"]
+            note = "x <- A^-1 x for symmetric positive definite A; 1 if A is not"
+            self.add(CFunction(cname, ["double *A", "double *x"], body, note,
+                               factor.operations + apply.operations, n, exported=False))
+        return self.functions[cname]
 
+    def cholesky_factor(self):
+        """A's lower triangle <- L with A = L Lᵀ (n³/3 operations); 1 if A is not positive definite."""
+        cname, n = f"{self.name}_cholesky_factor", self.eom.n
+        if cname not in self.functions:
+            at = column_major("A", n)
             body = ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{",
                     f"    double d = {at('j', 'j')};",
@@ -326,7 +454,17 @@ class Unit:
                     f"        double s = {at('i', 'j')};",
                     f"        for (k = 0; k < j; ++k) s -= {at('i', 'k')} * {at('j', 'k')};",
                     f"        {at('i', 'j')} = s / d;",
-                    "    }", "}",
+                    "    }", "}", "return 0;"]
+            note = "L Lt = A into A's lower triangle for symmetric positive definite A; 1 if A is not"
+            self.add(CFunction(cname, ["double *A"], body, note, n ** 3 // 3, n * n, exported=False))
+        return self.functions[cname]
+
+    def cholesky_apply(self):
+        """x <- (L Lᵀ)⁻¹ x, L from cholesky_factor in A's lower triangle: 2n² operations."""
+        cname, n = f"{self.name}_cholesky_apply", self.eom.n
+        if cname not in self.functions:
+            at = column_major("A", n)
+            body = ["int i, k;",
                     f"for (i = 0; i < {n}; ++i) {{  /* L y = x */",
                     f"    for (k = 0; k < i; ++k) x[i] -= {at('i', 'k')} * x[k];",
                     f"    x[i] /= {at('i', 'i')};", "}",
@@ -334,10 +472,19 @@ class Unit:
                     f"    for (k = i + 1; k < {n}; ++k) x[i] -= {at('k', 'i')} * x[k];",
                     f"    x[i] /= {at('i', 'i')};", "}",
                     "return 0;"]
-            note = "x <- A^-1 x for symmetric positive definite A; 1 if A is not"
-            self.add(CFunction(cname, ["double *A", "double *x"], body, note,
-                               n ** 3 // 3 + 2 * n * n, n, exported=False))
+            self.add(CFunction(cname, ["const double *A", "double *x"], body,
+                               "x <- (L Lt)^-1 x, L in A's lower triangle", 2 * n * n, n, exported=False))
         return self.functions[cname]
+
+
+def column_major(array, n):
+    """C for entry (row, col) of an n x n column-major array."""
+    return lambda row, col: f"{array}[{col} * {n} + {row}]"
+
+
+def outputs(function):
+    """The output arguments of a C function: those not const."""
+    return [a for a in function.args if a.startswith("double *")]
 
 
 def power(link, at, moment, force=None):
@@ -363,6 +510,18 @@ def columns(cname, inputs, output, note, helper, n):
 
 def helper_inputs(function):
     return [arg.split("*")[-1] for arg in function.args[:-1]]
+
+
+def stacked_function(function, n, computed_by=None):
+    """NAME_<f>_stacked(inputs..., out): ``function``'s n x n outputs one after the other in
+    out; by a call of ``function``, or of ``computed_by``, which fills out so itself."""
+    count = len(outputs(function))
+    inputs = [a.split("*")[-1] for a in function.args[:-count]]
+    call = (f"{computed_by.cname}({', '.join(inputs)}, out)" if computed_by else
+            f"{function.cname}({', '.join(inputs + [f'out + {k * n * n}' for k in range(count)])})")
+    return CFunction(f"{function.cname}_stacked", function.args[:-count] + ["double *out"], [f"return {call};"],
+                     f"{function.cname} with its outputs one after the other in out ({count}*NDOF*NDOF)",
+                     function.operations, count * n * n, function.work)
 
 
 def batch_function(name, n, single):

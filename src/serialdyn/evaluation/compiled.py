@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..c.codegen import FUNCTIONS, generate_c
+from ..c.codegen import DERIVATIVES, FUNCTIONS, generate_c
 from ..errors import SerialdynError, describe
-from ..mechanics.terms import MATRICES, SCALARS, TERMS
+from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
 from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
 from .caller import load_caller
 from .numeric import as_params, as_states
@@ -28,6 +28,8 @@ from .numeric import as_params, as_states
 NAME = "model"
 DEFAULT_FLAGS = ("-O2",)
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
+# Every compiled function: one output each, the derivatives' outputs side by side (_stacked).
+SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 
 
 def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
@@ -50,9 +52,9 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
     library = _load(path)
-    functions = {s: getattr(library, f"{NAME}_{s}_batch") for s in FUNCTIONS}
+    functions = {s: getattr(library, f"{NAME}_{s}{'_stacked' if s in DERIVATIVES else ''}_batch") for s in SUFFIXES}
     for suffix, function in functions.items():
-        function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(TERMS[FUNCTIONS[suffix][0]]) + 2)
+        function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(_inputs(suffix)) + 2)
         function.restype = ctypes.c_int
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller)
@@ -81,10 +83,10 @@ class Compiled:
         self.eom, self.n, self.param_names = eom, eom.n, eom.param_names
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
         self._functions = functions
-        self._sizes = {s: _size(FUNCTIONS[s][0], self.n) for s in FUNCTIONS}
+        self._sizes = {s: _size(s, self.n) for s in SUFFIXES}
         p = len(eom.param_names)
         self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
-                                  *self._sizes[s]) if caller else _not_accepted) for s in FUNCTIONS}
+                                  *self._sizes[s]) if caller else _not_accepted) for s in SUFFIXES}
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, out=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -134,6 +136,30 @@ class Compiled:
         """V = -Σ m_i gᵀ c_i."""
         return self._call("potential_energy", params, out, theta)
 
+    def inverse_dynamics_derivatives(self, theta, dtheta, ddtheta, params=None, out=None):
+        """(∂τ/∂θ, ∂τ/∂θ̇), each (n, n) or (N, n, n); ``out``: a tuple of two such arrays."""
+        return self._split("inverse_dynamics_derivatives", params, out, theta, dtheta, ddtheta)
+
+    def forward_dynamics_derivatives(self, theta, dtheta, tau, params=None, out=None):
+        """(∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ = I⁻¹) at θ̈ = FD(θ, θ̇, τ), each (n, n) or (N, n, n);
+        ``out``: a tuple of three such arrays."""
+        return self._split("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
+
+    def _split(self, suffix, params, out, *inputs):
+        """The C's k column-major matrices, one after the other, as k arrays (..., n, n): new
+        ones, or ``out``'s, filled."""
+        count = len(GROUPS[DERIVATIVES[suffix][0]])
+        if out is not None and not (isinstance(out, tuple) and len(out) == count):
+            raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
+        stacked = self._call(suffix, params, None, *inputs)
+        columns = stacked.reshape(stacked.shape[:-1] + (count, self.n, self.n))
+        parts = [np.swapaxes(columns[..., k, :, :], -1, -2) for k in range(count)]
+        if out is None:
+            return tuple(np.ascontiguousarray(part) for part in parts)
+        for target, part in zip(out, parts):
+            _checked_out(target, part.shape, [])[...] = part
+        return out
+
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
         """A term by its name in numeric.TERMS ("tau", "I", "C", ...), as eom.evaluate."""
         if name not in SUFFIX:
@@ -149,8 +175,7 @@ class Compiled:
 
     def _checked(self, suffix, params, out, inputs):
         """The validating path: SerialdynError for bad input, else the C on converted arrays."""
-        term = FUNCTIONS[suffix][0]
-        arrays, count = self._states(term, inputs)
+        arrays, count = self._states(_inputs(suffix), inputs)
         if self.param_names:
             params = as_params(params, self.param_names)
         elif params is not None and len(np.atleast_1d(params)):
@@ -166,16 +191,16 @@ class Compiled:
                                  "(and params) with positive masses and inertias")
         return float(target) if out is None and not shape else target
 
-    def _states(self, term, inputs):
+    def _states(self, names, inputs):
         """(C-order float64 arrays, all (N, n) or all (n,), and N or 0), from as_states."""
-        checked = [as_states(x, self.n, key) for x, key in zip(inputs, TERMS[term])]
+        checked = [as_states(x, self.n, key) for x, key in zip(inputs, names)]
         counts = {batch for _, batch in checked if batch is not None}
         if len(counts) > 1:
-            raise SerialdynError(f"{', '.join(TERMS[term])}: {sorted(counts)} states; expected one number of "
+            raise SerialdynError(f"{', '.join(names)}: {sorted(counts)} states; expected one number of "
                                  "states for all (or single states, shared)")
         count = counts.pop() if counts else 0
         if count > 2 ** 31 - 1:
-            raise SerialdynError(f"{TERMS[term][0]}: {count} states; expected at most {2 ** 31 - 1} a call")
+            raise SerialdynError(f"{names[0]}: {count} states; expected at most {2 ** 31 - 1} a call")
         shape = (count, self.n) if count else (self.n,)
         return [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape)) for a, _ in checked], count
 
@@ -189,10 +214,11 @@ class Compiled:
             return 0 if result is out else result
         if self.backend == "ctypes":
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
-        term = FUNCTIONS[suffix][0]
-        value = self.eom.evaluate(term, **dict(zip(TERMS[term], arrays)), params=params)
-        out[...] = value
-        return int(suffix == "forward_dynamics" and not np.all(np.isfinite(out)))
+        term = DERIVATIVES[suffix][0] if suffix in DERIVATIVES else FUNCTIONS[suffix][0]
+        value = self.eom.evaluate(term, **dict(zip(_inputs(suffix), arrays)), params=params)
+        out[...] = (np.swapaxes(np.stack(value, axis=-3), -1, -2).reshape(out.shape) if suffix in DERIVATIVES
+                    else value)
+        return int(suffix.startswith("forward_dynamics") and not np.all(np.isfinite(out)))
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
@@ -202,9 +228,18 @@ def _not_accepted(*args):
     return None
 
 
-def _size(term, n):
-    """(rows, cols) of a term's value in C, and the rank of its numpy value."""
+def _size(suffix, n):
+    """(rows, cols) of a function's output in C, and the rank of its numpy value; the
+    derivatives' k matrices as one vector, one column-major matrix after the other."""
+    if suffix in DERIVATIVES:
+        return len(GROUPS[DERIVATIVES[suffix][0]]) * n * n, 1, 1
+    term = FUNCTIONS[suffix][0]
     return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
+
+
+def _inputs(suffix):
+    """The state inputs of a compiled function, params aside."""
+    return inputs(DERIVATIVES[suffix][0]) if suffix in DERIVATIVES else TERMS[FUNCTIONS[suffix][0]]
 
 
 def _checked_out(out, shape, arrays):

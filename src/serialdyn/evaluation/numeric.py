@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SerialdynError, describe
-from ..mechanics.terms import TERMS, checked, kind
+from ..mechanics.terms import GROUPS, inputs, kind
 
 
 class Evaluator:
@@ -16,11 +16,12 @@ class Evaluator:
         self._mapped = {}
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
-        """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
+        """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n));
+        for a group of terms (terms.GROUPS), the tuple of their values."""
         eom = self.eom
         given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}
         args, count = [], None
-        for key in TERMS[checked(name)]:
+        for key in inputs(name):
             states, batch = as_states(given[key], eom.n, key)
             if batch is not None:
                 if count not in (None, batch):
@@ -32,7 +33,10 @@ class Evaluator:
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         f = eom.function(name) if count is None else self._map(name, count)
-        return shape_output(f.call(args)[0], kind(name), eom.n, count)
+        values = f.call(args)
+        if name in GROUPS:
+            return tuple(shape_output(v, kind(t), eom.n, count) for v, t in zip(values, GROUPS[name]))
+        return shape_output(values[0], kind(name), eom.n, count)
 
     def _map(self, name, count):
         if (name, count) not in self._mapped:

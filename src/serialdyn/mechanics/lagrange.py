@@ -13,9 +13,9 @@ import casadi as ca
 
 from ..descriptions.chain import Chain
 from ..errors import SerialdynError, describe
-from . import energy, terms
+from . import derivatives, energy, terms
 from .kinematics import links
-from .linalg import cholesky_solve
+from .linalg import cholesky_factor, factored_solve
 
 
 class EulerLagrange:
@@ -153,9 +153,41 @@ class EulerLagrange:
         return self.coriolis + self.gravity + self.friction
 
     @cached_property
+    def cholesky(self):
+        """L with I = L Lᵀ (rows of SX), shared by the forward dynamics and its derivatives."""
+        return cholesky_factor(self.I)
+
+    @cached_property
     def forward_dynamics_expr(self):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve."""
-        return cholesky_solve(self.I, self.tau_in - self.bias)
+        return factored_solve(self.cholesky, self.tau_in - self.bias)
+
+    # Derivatives for optimal control (see mechanics.derivatives)
+    @cached_property
+    def tau_wrt_theta(self):
+        """∂τ/∂θ = ∂(I θ̈)/∂θ + ∂(h - ½ γ)/∂θ + ∂²V/∂θ²."""
+        return derivatives.tau_wrt_theta(self.tau, self.theta)
+
+    @cached_property
+    def tau_wrt_dtheta(self):
+        """∂τ/∂θ̇ = ∂(h - ½ γ)/∂θ̇ + ∂friction/∂θ̇ = 2 C + diag(b)."""
+        return derivatives.tau_wrt_dtheta(self.tau, self.dtheta)
+
+    @cached_property
+    def ddtheta_wrt_theta(self):
+        """∂θ̈/∂θ = -I⁻¹ ∂τ/∂θ at θ̈ = FD(θ, θ̇, τ)."""
+        at = derivatives.at_acceleration(self.tau_wrt_theta, self.ddtheta, self.forward_dynamics_expr)
+        return derivatives.ddtheta_wrt(self.cholesky, at)
+
+    @cached_property
+    def ddtheta_wrt_dtheta(self):
+        """∂θ̈/∂θ̇ = -I⁻¹ ∂τ/∂θ̇ (which holds no θ̈)."""
+        return derivatives.ddtheta_wrt(self.cholesky, self.tau_wrt_dtheta)
+
+    @cached_property
+    def ddtheta_wrt_tau(self):
+        """∂θ̈/∂τ = I⁻¹."""
+        return derivatives.ddtheta_wrt_tau(self.cholesky)
 
     # The registry's view of the terms
     def expression(self, name):

@@ -24,9 +24,21 @@ TERMS = {
     "T": ("theta", "dtheta"),
     "V": ("theta",),
     "forward_dynamics": ("theta", "dtheta", "tau"),
+    "tau_wrt_theta": ("theta", "dtheta", "ddtheta"),
+    "tau_wrt_dtheta": ("theta", "dtheta"),
+    "ddtheta_wrt_theta": ("theta", "dtheta", "tau"),
+    "ddtheta_wrt_dtheta": ("theta", "dtheta"),
+    "ddtheta_wrt_tau": ("theta",),
 }
 SCALARS = ("T", "V")
-MATRICES = ("I", "Idot", "Iprime", "C")
+MATRICES = ("I", "Idot", "Iprime", "C", "tau_wrt_theta", "tau_wrt_dtheta", "ddtheta_wrt_theta",
+            "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
+# Functions of several terms at once, name -> the terms, its outputs in this order.
+GROUPS = {
+    "inverse_dynamics_derivatives": ("tau_wrt_theta", "tau_wrt_dtheta"),
+    "forward_dynamics_derivatives": ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau"),
+}
+_ORDER = ("theta", "dtheta", "ddtheta", "tau")
 # Terms whose attribute on the equations of motion is not their name.
 _ATTRIBUTE = {"forward_dynamics": "forward_dynamics_expr"}
 # Inputs whose symbol on the equations of motion is not their name.
@@ -35,7 +47,19 @@ _SYMBOL = {"tau": "tau_in"}
 
 def input_names(term, n_params):
     """The inputs of a term's casadi.Function: its TERMS entry, then params if any."""
-    return TERMS[term] + (("params",) if n_params else ())
+    return inputs(term) + (("params",) if n_params else ())
+
+
+def inputs(name):
+    """What a term or a group depends on, in the contract's order (params aside)."""
+    return tuple(x for x in _ORDER if any(x in TERMS[term] for term in outputs(name)))
+
+
+def outputs(name):
+    """The terms a function name computes: a group's, or the term itself."""
+    if name in GROUPS:
+        return GROUPS[name]
+    return (checked(name),)
 
 
 def kind(term):
@@ -46,7 +70,8 @@ def kind(term):
 def checked(term):
     """``term`` if the registry knows it, else an error listing those it knows."""
     if term not in TERMS:
-        raise SerialdynError(f"name: {describe(term)} is not a term; expected one of {sorted(TERMS)}")
+        raise SerialdynError(f"name: {describe(term)} is not a term; expected one of {sorted(TERMS)} "
+                             f"(or, for a function, of {sorted(GROUPS)})")
     return term
 
 
@@ -55,8 +80,9 @@ def expression(eom, term):
     return getattr(eom, _ATTRIBUTE.get(checked(term), term))
 
 
-def function(eom, term):
-    """casadi.Function of one term, inputs named theta, dtheta, ddtheta, tau, params."""
-    names = input_names(checked(term), len(eom.param_names))
-    inputs = [getattr(eom, _SYMBOL.get(k, k)) for k in names]
-    return ca.Function(term, inputs, [expression(eom, term)], list(names), [term])
+def function(eom, name):
+    """casadi.Function of one term, or of a group's terms (outputs named as the terms),
+    inputs named theta, dtheta, ddtheta, tau, params."""
+    names, terms = input_names(name, len(eom.param_names)), outputs(name)
+    symbols = [getattr(eom, _SYMBOL.get(k, k)) for k in names]
+    return ca.Function(name, symbols, [expression(eom, t) for t in terms], list(names), list(terms))

@@ -1,0 +1,323 @@
+"""Partial derivatives of the dynamics: eom.tau_wrt_theta, ..., their CasADi Functions, the
+numeric and compiled methods and the generated C.
+
+Checked against Pinocchio's computeRNEADerivatives and computeABADerivatives on arms of
+example-robot-data and the odd arm, with the joints' friction added to Pinocchio's side by
+hand (its algorithms have none: ∂τ/∂θ̇ += diag(b), and the ABA taken at τ - friction, so
+∂θ̈/∂θ̇ -= I⁻¹ diag(b)); against fourth-order central differences of serialdyn's own τ and
+θ̈; the C against CasADi, under the sanitizers, and from several threads.
+"""
+
+import ctypes
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import serialdyn as sd
+from cbuild import SANITIZE, compile_c
+from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
+
+ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
+# name -> (URDF, tip): a continuous joint (kinova), damping and friction (xarm), a
+# prismatic joint and unaligned axes (odd)
+ARMS = {
+    "panda": (EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", "panda_hand"),
+    "ur5": (EXAMPLE_ROBOTS / "ur_description/urdf/ur5_robot.urdf", "wrist_3_link"),
+    "kinova": (EXAMPLE_ROBOTS / "kinova_description/robots/kinova.urdf", "j2s6s200_link_6"),
+    "xarm": (EXAMPLE_ROBOTS / "xarm_description/urdf/xarm7.urdf", "link7"),
+    "odd": (ODD_ARM, "l4"),
+}
+INVERSE = "inverse_dynamics_derivatives"
+FORWARD = "forward_dynamics_derivatives"
+RTOL = 1e-9
+POINTER = ctypes.POINTER(ctypes.c_double)
+
+
+@pytest.fixture(scope="module")
+def arms():
+    return {name: sd.derive(sd.from_urdf(path, tip=tip)) for name, (path, tip) in ARMS.items()}
+
+
+@pytest.fixture(scope="module")
+def library(arms, tmp_path_factory):
+    """The two derivative functions of every arm, of the odd arm also with loops, and of the
+    symbolic planar 3R, in one shared object (-O1: the test is of correctness)."""
+    directory = tmp_path_factory.mktemp("derivatives")
+    units = dict(arms, odd_loops=arms["odd"], planar=sd.derive(sd.planar(3)))
+    sources = [sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=name == "odd_loops")[1]
+               for name, eom in units.items()]
+    return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O1", "-fPIC", "-shared"]))), units
+
+
+def c_call(dll, name, function, n, *inputs, params=None, outputs=2, fill=0.0):
+    """NAME_<function>(inputs..., params, outputs...): (status, the n x n outputs)."""
+    arrays = [np.ascontiguousarray(x, dtype=float) for x in inputs]
+    outs = [np.full(n * n, fill) for _ in range(outputs)]
+    p = None if params is None else np.ascontiguousarray(params, dtype=float)
+    status = getattr(dll, f"{name}_{function}")(*(a.ctypes.data_as(POINTER) for a in arrays),
+                                                None if p is None else p.ctypes.data_as(POINTER),
+                                                *(o.ctypes.data_as(POINTER) for o in outs))
+    return status, [o.reshape(n, n).T for o in outs]   # column-major
+
+
+def states(n, seed, count=3):
+    """(θ, θ̇, θ̈, τ), θ̇ kept away from 0 so that Coulomb friction is smooth around it."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        theta, ddtheta, tau = (rng.uniform(-s, s, n) for s in (np.pi, 3.0, 5.0))
+        dtheta = rng.choice([-1.0, 1.0], n) * rng.uniform(0.2, 2.0, n)
+        out.append((theta, dtheta, ddtheta, tau))
+    return out
+
+
+def pinocchio_derivatives(oracle, theta, dtheta, ddtheta, tau):
+    """(∂τ/∂θ, ∂τ/∂θ̇), (∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ) from Pinocchio, the joints' viscous friction
+    b θ̇ added (Coulomb's derivative is 0 away from θ̇ = 0)."""
+    model, data, q = oracle.model, oracle.data, oracle.q(theta)
+    b = np.diag(model.damping)
+    wrt_q, wrt_v, _ = pin.computeRNEADerivatives(model, data, q, dtheta, ddtheta)
+    inverse = (wrt_q.copy(), wrt_v + b)
+    pin.computeABADerivatives(model, data, q, dtheta, tau - oracle.friction(dtheta))
+    minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+    forward = (data.ddq_dq.copy(), data.ddq_dv - minv @ b, minv)
+    return inverse, forward
+
+
+def assert_close(ours, theirs, what, rtol=RTOL):
+    for k, (a, b) in enumerate(zip(ours, theirs)):
+        error = relative_error(a, b)
+        assert error <= rtol, f"{what}, output {k}: relative error {error:.2e} > {rtol:.0e}"
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_against_pinocchio(arms, library, name):
+    """CasADi's evaluation of the Euler-Lagrange derivatives and the generated C (Newton-Euler)
+    against Pinocchio's analytical derivatives."""
+    eom, (dll, _) = arms[name], library
+    oracle = Oracle.from_urdf(*ARMS[name])
+    assert [j.name for j in eom.chain.joints] == oracle.joint_names
+    for theta, dtheta, ddtheta, tau in states(eom.n, seed=eom.n):
+        inverse, forward = pinocchio_derivatives(oracle, theta, dtheta, ddtheta, tau)
+        assert_close(eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta), inverse, f"{name} inverse")
+        assert_close(eom.forward_dynamics_derivatives(theta, dtheta, tau), forward, f"{name} forward")
+        status, c_inverse = c_call(dll, name, INVERSE, eom.n, theta, dtheta, ddtheta)
+        assert status == 0
+        assert_close(c_inverse, inverse, f"{name} inverse, C")
+        status, c_forward = c_call(dll, name, FORWARD, eom.n, theta, dtheta, tau, outputs=3)
+        assert status == 0
+        assert_close(c_forward, forward, f"{name} forward, C")
+
+
+def central_difference(f, x, h):
+    """df/dx by the fourth-order central difference [f(x-2h) - 8 f(x-h) + 8 f(x+h) - f(x+2h)] / 12h,
+    one column per coordinate of x; f maps (N, n) states to (N, n) values."""
+    n = x.shape[0]
+    steps = np.array([-2, -1, 1, 2])[:, None, None] * h * np.eye(n)[None]   # (4, n, n)
+    values = f((x[None, None, :] + steps).reshape(-1, n)).reshape(4, n, n)
+    return (values[0] - 8 * values[1] + 8 * values[2] - values[3]).T / (12 * h)
+
+
+# The step: the truncation error is h⁴/30 |f⁽⁵⁾|, the rounding error about 1.5 ε |f| / h
+# (ε = 2.2e-16), so h = 2e-4 keeps rounding near 2e-12 relative. θ̈ of the xArm, whose I⁻¹
+# reaches 7e3 at the wrist, has large fifth derivatives in θ: measured on it, h = 1e-3 errs by
+# 3e-9 (truncation), 3e-4 and 1e-4 by 1e-11 to 3e-11, 3e-5 by 1e-10 (rounding). 2e-4 is two
+# orders below the tolerance on every arm here, and a wrong entry shows (see the next test).
+STEP = 2e-4
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm", "odd"])
+def test_against_central_differences(arms, library, name):
+    """Both functions against differences of serialdyn's own τ and θ̈ (friction included)."""
+    eom, (dll, _) = arms[name], library
+    for theta, dtheta, ddtheta, tau in states(eom.n, seed=11, count=2):
+        inverse = (central_difference(lambda x: eom.inverse_dynamics(x, dtheta, ddtheta), theta, STEP),
+                   central_difference(lambda x: eom.inverse_dynamics(theta, x, ddtheta), dtheta, STEP))
+        forward = (central_difference(lambda x: eom.forward_dynamics(x, dtheta, tau), theta, STEP),
+                   central_difference(lambda x: eom.forward_dynamics(theta, x, tau), dtheta, STEP),
+                   central_difference(lambda x: eom.forward_dynamics(theta, dtheta, x), tau, STEP))
+        assert_close(eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta), inverse, f"{name} inverse")
+        assert_close(eom.forward_dynamics_derivatives(theta, dtheta, tau), forward, f"{name} forward")
+        assert_close(c_call(dll, name, INVERSE, eom.n, theta, dtheta, ddtheta)[1], inverse, f"{name} inverse, C")
+        assert_close(c_call(dll, name, FORWARD, eom.n, theta, dtheta, tau, outputs=3)[1], forward,
+                     f"{name} forward, C")
+
+
+def test_the_differences_can_fail(arms):
+    """The check above sees an error of 1e-8 relative in one entry."""
+    eom = arms["odd"]
+    theta, dtheta, ddtheta, _ = states(eom.n, seed=11)[0]
+    expected = central_difference(lambda x: eom.inverse_dynamics(x, dtheta, ddtheta), theta, STEP)
+    wrong = eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)[0].copy()
+    wrong[1, 2] += 1e-8 * np.max(np.abs(wrong))
+    assert relative_error(wrong, expected) > RTOL
+
+
+def test_coulomb_friction_has_derivative_zero_even_at_rest(arms, library):
+    """At θ̇ = 0, where sign has no derivative, ∂τ/∂θ̇ is diag(b): Coriolis terms vanish and
+    Coulomb friction contributes 0 by convention."""
+    eom, (dll, _) = arms["xarm"], library
+    assert any(not j.coulomb.is_zero() for j in eom.chain.joints)
+    b = np.diag([float(j.viscous) for j in eom.chain.joints])
+    theta, zero = np.linspace(-1, 1, eom.n), np.zeros(eom.n)
+    assert np.allclose(eom.inverse_dynamics_derivatives(theta, zero, zero)[1], b, rtol=0, atol=1e-15)
+    assert np.allclose(c_call(dll, "xarm", INVERSE, eom.n, theta, zero, zero)[1][1], b, rtol=0, atol=1e-15)
+
+
+def test_loops_equal_straight_line_code(arms, library):
+    dll, _ = library
+    eom = arms["odd"]
+    for theta, dtheta, ddtheta, tau in states(eom.n, seed=5):
+        for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
+            straight = c_call(dll, "odd", function, eom.n, theta, dtheta, x, outputs=count)[1]
+            looped = c_call(dll, "odd_loops", function, eom.n, theta, dtheta, x, outputs=count)[1]
+            assert_close(looped, straight, function, 1e-13)
+
+
+def test_symbolic_parameters_and_not_positive_definite(library):
+    """With params (planar 3R): the C equals CasADi; with every mass and inertia 0, I is not
+    positive definite and the forward one returns 1 and writes nothing."""
+    dll, units = library
+    eom = units["planar"]
+    rng = np.random.default_rng(3)
+    params = rng.uniform(0.5, 2.0, len(eom.param_names))
+    theta, dtheta, ddtheta, tau = states(3, seed=3)[0]
+    assert_close(c_call(dll, "planar", INVERSE, 3, theta, dtheta, ddtheta, params=params)[1],
+                 eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta, params=params), "planar inverse", 1e-12)
+    assert_close(c_call(dll, "planar", FORWARD, 3, theta, dtheta, tau, params=params, outputs=3)[1],
+                 eom.forward_dynamics_derivatives(theta, dtheta, tau, params=params), "planar forward", 1e-12)
+    massless = np.where([name[0] in "mI" for name in eom.param_names], 0.0, params)
+    status, outs = c_call(dll, "planar", FORWARD, 3, theta, dtheta, tau, params=massless, outputs=3, fill=7.0)
+    assert status == 1 and all(np.all(o == 7.0) for o in outs)
+
+
+def test_threads_calling_at_once_get_identical_results(arms, library):
+    """ctypes releases the GIL: four threads run the C at the same time, on shared inputs."""
+    dll, _ = library
+    n = arms["panda"].n
+    inputs = np.random.default_rng(4).uniform(-2.0, 2.0, (100, 3, n))
+
+    def run(_):
+        return [c_call(dll, "panda", FORWARD, n, *x, outputs=3)[1] for x in inputs]
+
+    serial = run(None)
+    start = threading.Barrier(4)
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda k: (start.wait(), run(k))[1], range(4)))
+    for result in results:
+        assert all(np.array_equal(a, b) for ours, theirs in zip(result, serial) for a, b in zip(ours, theirs))
+
+
+SANITIZED_DRIVER = r"""
+#include <stdio.h>
+#include "odd.h"
+
+/* Reads theta, dtheta, ddtheta, tau (odd_NDOF values each) per line; prints the five matrices. */
+int main(void)
+{
+    double x[4 * odd_NDOF], out[5 * odd_NDOF * odd_NDOF];
+    int k;
+    for (;;) {
+        for (k = 0; k < 4 * odd_NDOF; ++k)
+            if (scanf("%lf", &x[k]) != 1) return 0;
+        if (odd_inverse_dynamics_derivatives(x, x + odd_NDOF, x + 2 * odd_NDOF, NULL, out,
+                                             out + odd_NDOF * odd_NDOF) != 0) return 2;
+        if (odd_forward_dynamics_derivatives(x, x + odd_NDOF, x + 3 * odd_NDOF, NULL, out + 2 * odd_NDOF * odd_NDOF,
+                                             out + 3 * odd_NDOF * odd_NDOF, out + 4 * odd_NDOF * odd_NDOF) != 0) return 3;
+        for (k = 0; k < 5 * odd_NDOF * odd_NDOF; ++k) printf("%.17g\n", out[k]);
+    }
+}
+"""
+
+
+def test_under_the_sanitizers(arms, tmp_path):
+    """The odd arm's C, built with -fsanitize=address,undefined, equals CasADi."""
+    import subprocess
+
+    eom = arms["odd"]
+    header, source = sd.generate_c(eom, tmp_path, "odd", functions=[INVERSE, FORWARD])
+    (tmp_path / "driver.c").write_text(SANITIZED_DRIVER)
+    program = compile_c([tmp_path / "driver.c", source], tmp_path / "driver", [f"-I{tmp_path}", *SANITIZE])
+    given = states(eom.n, seed=9)
+    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate(s)) for s in given) + "\n"
+    result = subprocess.run([str(program)], input=text, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    values = np.array(result.stdout.split(), dtype=float).reshape(len(given), 5, eom.n, eom.n)
+    for (theta, dtheta, ddtheta, tau), got in zip(given, values):
+        expected = (eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
+                    + eom.forward_dynamics_derivatives(theta, dtheta, tau))
+        assert_close(np.swapaxes(got, -1, -2), expected, "sanitized", 1e-12)
+
+
+def test_functions_inputs_and_outputs_are_named_as_the_contract_says(arms):
+    eom = arms["odd"]
+    inverse, forward = eom.function(INVERSE), eom.function(FORWARD)
+    assert inverse.name_in() == ["theta", "dtheta", "ddtheta"]
+    assert inverse.name_out() == ["tau_wrt_theta", "tau_wrt_dtheta"]
+    assert forward.name_in() == ["theta", "dtheta", "tau"]
+    assert forward.name_out() == ["ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau"]
+    assert eom.function("ddtheta_wrt_tau").name_in() == ["theta"]
+    assert eom.function("tau_wrt_dtheta").name_in() == ["theta", "dtheta"]
+    theta, dtheta, ddtheta, tau = states(eom.n, seed=1)[0]
+    by_keyword = forward(theta=theta, dtheta=dtheta, tau=tau)
+    assert np.allclose(np.array(by_keyword["ddtheta_wrt_tau"]), np.linalg.inv(eom.mass_matrix(theta)), rtol=1e-12)
+    assert ca.jacobian(eom.tau, eom.ddtheta).shape == eom.tau_wrt_theta.shape   # ∂τ/∂θ̈ is I: not a term
+
+
+def test_a_symbolic_chain_has_params_last(library):
+    _, units = library
+    eom = units["planar"]
+    assert eom.function(FORWARD).name_in() == ["theta", "dtheta", "tau", "params"]
+
+
+def test_batches_and_validation(arms):
+    eom = arms["odd"]
+    rng = np.random.default_rng(2)
+    theta, dtheta, ddtheta = (rng.uniform(-1, 1, (4, eom.n)) for _ in range(3))
+    batch = eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
+    assert [x.shape for x in batch] == [(4, eom.n, eom.n)] * 2
+    single = eom.inverse_dynamics_derivatives(theta[2], dtheta[2], ddtheta[2])
+    assert all(np.array_equal(b[2], s) for b, s in zip(batch, single))
+    with pytest.raises(sd.SerialdynError, match="dtheta: shape"):
+        eom.inverse_dynamics_derivatives(theta[0], dtheta[0, :2], ddtheta[0])
+    with pytest.raises(sd.SerialdynError, match="not a term"):
+        eom.function("inverse_dynamics_derivative")
+
+
+@pytest.fixture(scope="module")
+def compiled(arms, tmp_path_factory):
+    return arms["odd"].compile(cache=tmp_path_factory.mktemp("cache"))
+
+
+def test_compiled_equals_casadi_for_one_state_and_batches(arms, compiled):
+    eom = arms["odd"]
+    rng = np.random.default_rng(6)
+    theta, dtheta, ddtheta, tau = (rng.uniform(-1, 1, (5, eom.n)) for _ in range(4))
+    for method, third in (("inverse_dynamics_derivatives", ddtheta), ("forward_dynamics_derivatives", tau)):
+        expected = getattr(eom, method)(theta, dtheta, third)
+        got = getattr(compiled, method)(theta, dtheta, third)
+        assert all(g.flags.c_contiguous and g.shape == (5, eom.n, eom.n) for g in got)
+        assert_close(got, expected, method, 1e-12)
+        one = getattr(compiled, method)(theta[1], dtheta[1], third[1])
+        assert all(o.shape == (eom.n, eom.n) and np.array_equal(o, g[1]) for o, g in zip(one, got))
+        shared = getattr(compiled, method)(theta, dtheta[1], third[1].tolist())   # shared and converted
+        assert_close([s[1] for s in shared], one, f"{method}, shared", 0)
+        out = tuple(np.empty((5, eom.n, eom.n)) for _ in expected)
+        assert getattr(compiled, method)(theta, dtheta, third, out=out) is out
+        assert all(np.array_equal(o, g) for o, g in zip(out, got))
+
+
+def test_compiled_validation(arms, compiled):
+    n = arms["odd"].n
+    zero = np.zeros(n)
+    with pytest.raises(sd.SerialdynError, match="out: "):
+        compiled.inverse_dynamics_derivatives(zero, zero, zero, out=np.empty((n, n)))
+    with pytest.raises(sd.SerialdynError, match="out: "):
+        compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(np.empty((n, n)), np.empty((n, n + 1))))
+    with pytest.raises(sd.SerialdynError, match="tau: "):
+        compiled.forward_dynamics_derivatives(zero, zero, [np.nan] * n)
