@@ -1,0 +1,217 @@
+"""The derivatives of the dynamics: formulations by size, the generated C by time, and
+eom.compile() in batches against a Python loop over Pinocchio's derivatives.
+
+    python benchmarks/derivatives.py [--robots panda ur5 ...] [--states 100000] [--loop 20000]
+                                     [--repeats 7] [--flags=-O2] [--flags "-O3 -march=native"]
+
+Robots: the five arms of benchmarks/c_vs_pinocchio.py (the Panda with its fingers locked,
+UR5, Kinova JACO2, xArm7, Z1), read with ``friction=False``: Pinocchio's derivatives have
+no joint friction. Before any time is taken, serialdyn's values must equal Pinocchio's at
+random states (relative 1e-9).
+
+1. Size: casadi.Function.n_instructions() of each formulation of [∂τ/∂θ, ∂τ/∂θ̇] and of
+   [∂θ̈/∂θ, ∂θ̈/∂θ̇] (see mechanics/derivatives.py and c/codegen.py), and the C operations
+   that generate_c reports for its two functions.
+2. C: ns per state of NAME_inverse_dynamics_derivatives and NAME_forward_dynamics_derivatives
+   (through their _stacked_batch functions, 1000 states a call, ctypes' cost spread over
+   them), compiled with each --flags, and the compile time of the two functions alone.
+3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default),
+   against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
+   --loop states; the ratio is of the per-state medians.
+
+Pinocchio's C++ derivatives are not timed here (benchmarks/pinocchio_cpp builds only the
+six algorithms of c_vs_pinocchio.py). Every entry is timed in turn within each repeat, with
+the thread's CPU time; the tables give medians.
+"""
+
+import argparse
+import ctypes
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+import serialdyn as sd  # noqa: E402
+from serialdyn.c import codegen  # noqa: E402
+from serialdyn.mechanics import derivatives, newton_euler  # noqa: E402
+from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
+
+ARMS = {
+    "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "wrist_3_link"),
+    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_link_6"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link7"),
+    "z1": ("z1_description/urdf/z1.urdf", "gripperMover"),
+}
+FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
+
+
+def sizes(eom):
+    """{formulation: n_instructions} of the inverse dynamics' and the forward dynamics' derivatives."""
+    th, dth, ddth, tau_in = eom.theta, eom.dtheta, eom.ddtheta, eom.tau_in
+    E = ca.SX.eye(eom.n)
+
+    def count(inputs, *outputs):
+        return ca.Function("f", inputs + [eom.params], [ca.densify(o) for o in outputs]).n_instructions()
+
+    state = [th, dth, ddth]
+    ne = newton_euler.tau(eom.chain, th, dth, ddth)
+    C = codegen.RECURSIVE["C"](eom, None)
+    fd = eom.forward_dynamics_expr
+    return {
+        "tau: forward mode, Newton-Euler": count(state, ca.jacobian(ne, th), ca.jacobian(ne, dth)),
+        "tau: forward mode, Newton-Euler; 2C + diag(b)": count(
+            state, ca.jacobian(ne, th), derivatives.tau_wrt_dtheta_by_coriolis_matrix(C, eom.friction, dth)),
+        "tau: reverse mode, Newton-Euler": count(state, ca.jtimes(ne, th, E, True).T, ca.jtimes(ne, dth, E, True).T),
+        "tau: forward mode, Lagrange (eom.tau)": count(state, eom.tau_wrt_theta, eom.tau_wrt_dtheta),
+        "tau: generate_c (recursive)": count(state, codegen.RECURSIVE["tau_derivatives"](eom, None)),
+        "ddtheta: jacobian of FD (Lagrange)": count([th, dth, tau_in], ca.jacobian(fd, th), ca.jacobian(fd, dth)),
+        "ddtheta: -I^-1 dtau/dx at FD (Lagrange)": count([th, dth, tau_in], eom.ddtheta_wrt_theta,
+                                                         eom.ddtheta_wrt_dtheta),
+    }
+
+
+def c_operations(eom, name):
+    with tempfile.TemporaryDirectory() as tmp:
+        source = Path(sd.generate_c(eom, tmp, name, functions=FUNCTIONS)[1]).read_text()
+    listing = source.split("operations per call", 1)[1].split("*/", 1)[0]
+    return {f: int(listing.split(f"{name}_{f} ")[1].split()[0]) for f in FUNCTIONS}
+
+
+def build(eom, name, flags, directory):
+    """(the loaded library, compile seconds) of the two derivative functions."""
+    _, source = sd.generate_c(eom, directory, name, functions=FUNCTIONS, batch=True)
+    library = Path(directory) / f"{name}{abs(hash(tuple(flags)))}.so"
+    start = time.perf_counter()
+    subprocess.run(["gcc", *flags, "-fPIC", "-shared", "-o", str(library), source, "-lm"], check=True)
+    return ctypes.CDLL(str(library)), time.perf_counter() - start
+
+
+def c_timer(dll, name, function, n, states, outputs):
+    batch = getattr(dll, f"{name}_{function}_stacked_batch")
+    batch.restype = ctypes.c_int
+    out = np.empty((len(states[0]), outputs * n * n))
+    args = [ctypes.c_int(len(states[0]))] + [ctypes.c_void_p(x.ctypes.data) for x in states]
+    args += [None, ctypes.c_void_p(out.ctypes.data)]
+
+    def run():
+        start = time.thread_time()
+        assert batch(*args) == 0
+        return (time.thread_time() - start) / len(out) * 1e9   # out referenced: kept alive
+    return run
+
+
+def python_timers(fast, oracle, states, loop):
+    theta, dtheta, ddtheta, tau = states
+    model, data = oracle.model, oracle.data
+    qs = [oracle.q(t) for t in theta[:loop]]
+
+    def per_state(f, count):
+        def run():
+            start = time.thread_time()
+            f()
+            return (time.thread_time() - start) / count * 1e6
+        return run
+
+    def rnea_loop():
+        for k in range(loop):
+            pin.computeRNEADerivatives(model, data, qs[k], dtheta[k], ddtheta[k])
+
+    def aba_loop():
+        for k in range(loop):
+            pin.computeABADerivatives(model, data, qs[k], dtheta[k], tau[k])
+
+    N = len(theta)
+    return {
+        "inverse: serialdyn batch": per_state(lambda: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
+        "inverse: loop over pin.computeRNEADerivatives": per_state(rnea_loop, loop),
+        "forward: serialdyn batch": per_state(lambda: fast.forward_dynamics_derivatives(theta, dtheta, tau), N),
+        "forward: loop over pin.computeABADerivatives": per_state(aba_loop, loop),
+    }
+
+
+def check(eom, oracle, rng):
+    for _ in range(3):
+        theta, dtheta, ddtheta, tau = (rng.uniform(-2, 2, eom.n) for _ in range(4))
+        q = oracle.q(theta)
+        ours = eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
+        # copies: the bindings return views of data, which the next call overwrites
+        theirs = tuple(x.copy() for x in pin.computeRNEADerivatives(oracle.model, oracle.data, q, dtheta, ddtheta)[:2])
+        ours += eom.forward_dynamics_derivatives(theta, dtheta, tau)[:2]
+        theirs += pin.computeABADerivatives(oracle.model, oracle.data, q, dtheta, tau)[:2]
+        for a, b in zip(ours, theirs):
+            assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), "serialdyn and Pinocchio disagree"
+
+
+def median(values):
+    return float(np.median(values))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robots", nargs="+", default=list(ARMS), choices=list(ARMS))
+    parser.add_argument("--states", type=int, default=100_000)
+    parser.add_argument("--loop", type=int, default=20_000)
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--flags", action="append", default=None)
+    parser.add_argument("--cache", default=None, help="eom.compile()'s cache directory")
+    args = parser.parse_args()
+    flag_sets = [f.split() for f in (args.flags or ["-O2", "-O3 -march=native"])]
+    print(f"python {platform.python_version()}, casadi {ca.__version__}, pinocchio {pin.__version__}, "
+          f"{subprocess.run(['gcc', '--version'], capture_output=True, text=True).stdout.splitlines()[0]}")
+    rng = np.random.default_rng(1)
+    with tempfile.TemporaryDirectory() as tmp:
+        for robot in args.robots:
+            path, tip = ARMS[robot]
+            eom = sd.derive(sd.from_urdf(EXAMPLE_ROBOTS / path, tip=tip, friction=False))
+            oracle = Oracle.from_urdf(EXAMPLE_ROBOTS / path, tip, friction=False)
+            check(eom, oracle, rng)
+            print(f"\n## {robot} (n = {eom.n})\n\nn_instructions:")
+            for label, count in sizes(eom).items():
+                print(f"  {label:<50} {count:>7}")
+            print("C operations (generate_c):", c_operations(eom, robot))
+
+            states = [np.ascontiguousarray(rng.uniform(-2, 2, (1000, eom.n))) for _ in range(3)]
+            timers, compile_seconds = {}, {}
+            for flags in flag_sets:
+                dll, seconds = build(eom, robot, flags, tmp)
+                compile_seconds[" ".join(flags)] = seconds
+                for function, outputs in zip(FUNCTIONS, (2, 3)):
+                    timers[f"{function} {' '.join(flags)}"] = c_timer(dll, robot, function, eom.n, states, outputs)
+            samples = {k: [] for k in timers}
+            for _ in range(args.repeats):
+                for key, run in timers.items():
+                    samples[key].append(run())
+            print("C, ns per state (median):")
+            for key, values in samples.items():
+                print(f"  {key:<50} {median(values):>9.0f}")
+            print("compile seconds of the two functions:", {k: round(v, 1) for k, v in compile_seconds.items()})
+
+            if robot != args.robots[0]:
+                continue
+            fast = eom.compile(cache=args.cache)
+            big = [rng.uniform(-2, 2, (args.states, eom.n)) for _ in range(4)]
+            timers = python_timers(fast, oracle, big, args.loop)
+            samples = {k: [] for k in timers}
+            for _ in range(max(3, args.repeats // 2)):
+                for key, run in timers.items():
+                    samples[key].append(run())
+            medians = {k: median(v) for k, v in samples.items()}
+            print(f"Python, us per state (median), batch of {args.states} against a loop over {args.loop}:")
+            for key, value in medians.items():
+                print(f"  {key:<50} {value:>9.3f}")
+            for what in ("inverse", "forward"):
+                mine, theirs = (v for k, v in medians.items() if k.startswith(what))
+                print(f"  {what}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
