@@ -321,3 +321,19 @@ def test_compiled_validation(arms, compiled):
         compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(np.empty((n, n)), np.empty((n, n + 1))))
     with pytest.raises(sd.SerialdynError, match="tau: "):
         compiled.forward_dynamics_derivatives(zero, zero, [np.nan] * n)
+
+
+def test_the_minimum_effort_example_solves_with_both_jacobians():
+    """examples/min_effort_panda.py: IPOPT through casadi.Opti with serialdyn's derivatives as
+    the dynamics' Jacobian reaches the optimum that finite differences reach."""
+    import importlib.util
+
+    path = Path(__file__).parent.parent / "examples" / "min_effort_panda.py"
+    spec = importlib.util.spec_from_file_location("min_effort_panda", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    results = example.main(["--intervals", "8"])
+    exact, approximate = results["serialdyn"], results["finite differences"]
+    assert exact["status"] == approximate["status"] == "Solve_Succeeded"
+    assert abs(exact["cost"] - approximate["cost"]) <= 1e-6 * exact["cost"]
+    assert np.allclose(exact["theta"][:, -1], example.GOAL, atol=1e-6)
