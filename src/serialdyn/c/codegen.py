@@ -404,7 +404,7 @@ class Unit:
         of I that gives θ̈; nothing written before I is known to be positive definite."""
         n = self.eom.n
         mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
-        factor, apply = self.cholesky_factor(), self.cholesky_apply()
+        factor, apply, columns = self.cholesky_factor(), self.cholesky_apply(), self.cholesky_apply_columns()
         body = [f"double inertia[{n * n}], ddtheta[{n}], both[{2 * n * n}];", "int j, k;",
                 f"{mass.cname}(theta, params, inertia);",
                 f"if ({factor.cname}(inertia)) return 1;",
@@ -412,16 +412,16 @@ class Unit:
                 f"for (k = 0; k < {n}; ++k) ddtheta[k] = tau[k] - ddtheta[k];",
                 f"{apply.cname}(inertia, ddtheta);",
                 f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
-                f"for (k = 0; k < {n}; ++k) {{  /* column k of each: -I^-1 (d tau/dx) e_k, I^-1 e_k */",
-                f"    double *x = ddtheta_wrt_theta + k * {n}, *v = ddtheta_wrt_dtheta + k * {n}, "
-                f"*t = ddtheta_wrt_tau + k * {n};",
+                f"for (k = 0; k < {n}; ++k) {{  /* column k of each: -(d tau/dx) e_k, e_k */",
                 f"    for (j = 0; j < {n}; ++j) {{",
-                f"        x[j] = -both[k * {n} + j];",
-                f"        v[j] = -both[{n * n} + k * {n} + j];",
-                "        t[j] = j == k ? 1.0 : 0.0;",
-                "    }",
-                f"    {apply.cname}(inertia, x);", f"    {apply.cname}(inertia, v);", f"    {apply.cname}(inertia, t);",
-                "}", "return 0;"]
+                f"        ddtheta_wrt_theta[k * {n} + j] = -both[k * {n} + j];",
+                f"        ddtheta_wrt_dtheta[k * {n} + j] = -both[{n * n} + k * {n} + j];",
+                f"        ddtheta_wrt_tau[k * {n} + j] = j == k ? 1.0 : 0.0;",
+                "    }", "}",
+                f"{columns.cname}(inertia, ddtheta_wrt_theta, {n});",
+                f"{columns.cname}(inertia, ddtheta_wrt_dtheta, {n});",
+                f"{columns.cname}(inertia, ddtheta_wrt_tau, {n});",
+                "return 0;"]
         operations = (mass.operations + factor.operations + bias.operations + n + apply.operations * (1 + 3 * n)
                       + stacked.operations + 2 * n * n)
         work = n * n + n + 2 * n * n + max(mass.work, bias.work, stacked.work)
@@ -463,17 +463,35 @@ class Unit:
         """x <- (L Lᵀ)⁻¹ x, L from cholesky_factor in A's lower triangle: 2n² operations."""
         cname, n = f"{self.name}_cholesky_apply", self.eom.n
         if cname not in self.functions:
-            at = column_major("A", n)
-            body = ["int i, k;",
-                    f"for (i = 0; i < {n}; ++i) {{  /* L y = x */",
-                    f"    for (k = 0; k < i; ++k) x[i] -= {at('i', 'k')} * x[k];",
-                    f"    x[i] /= {at('i', 'i')};", "}",
-                    f"for (i = {n - 1}; i >= 0; --i) {{  /* L^T x = y */",
-                    f"    for (k = i + 1; k < {n}; ++k) x[i] -= {at('k', 'i')} * x[k];",
-                    f"    x[i] /= {at('i', 'i')};", "}",
-                    "return 0;"]
-            self.add(CFunction(cname, ["const double *A", "double *x"], body,
+            columns = self.cholesky_apply_columns()
+            self.add(CFunction(cname, ["const double *A", "double *x"], [f"return {columns.cname}(A, x, 1);"],
                                "x <- (L Lt)^-1 x, L in A's lower triangle", 2 * n * n, n, exported=False))
+        return self.functions[cname]
+
+    def cholesky_apply_columns(self):
+        """X <- (L Lᵀ)⁻¹ X for the ``count`` columns of X (n x count, column-major), row by row
+        across the columns, one reciprocal of L_ii per row: the columns' substitutions are
+        independent, so they overlap where one column's chain of divisions would wait."""
+        cname, n = f"{self.name}_cholesky_apply_columns", self.eom.n
+        if cname not in self.functions:
+            at = column_major("A", n)
+            body = ["int i, k, c;",
+                    f"for (i = 0; i < {n}; ++i) {{  /* L Y = X */",
+                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    "    for (c = 0; c < count; ++c) {",
+                    f"        double *x = X + c * {n}, s = x[i];",
+                    f"        for (k = 0; k < i; ++k) s -= {at('i', 'k')} * x[k];",
+                    "        x[i] = s * r;", "    }", "}",
+                    f"for (i = {n - 1}; i >= 0; --i) {{  /* L^T X = Y */",
+                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    "    for (c = 0; c < count; ++c) {",
+                    f"        double *x = X + c * {n}, s = x[i];",
+                    f"        for (k = i + 1; k < {n}; ++k) s -= {at('k', 'i')} * x[k];",
+                    "        x[i] = s * r;", "    }", "}",
+                    "return 0;"]
+            self.add(CFunction(cname, ["const double *A", "double *X", "int count"], body,
+                               "X <- (L Lt)^-1 X for count columns, L in A's lower triangle", 2 * n * n, n,
+                               exported=False))
         return self.functions[cname]
 
 
