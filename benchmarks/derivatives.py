@@ -66,16 +66,21 @@ def sizes(eom):
     ne = newton_euler.tau(eom.chain, th, dth, ddth)
     C = codegen.RECURSIVE["C"](eom, None)
     fd = eom.forward_dynamics_expr
+    lagrange = [derivatives.tau_wrt_theta(eom.tau, th), derivatives.tau_wrt_dtheta(eom.tau, dth)]
+    at_fd = derivatives.at_acceleration(lagrange[0], ddth, fd)
     return {
-        "tau: forward mode, Newton-Euler": count(state, ca.jacobian(ne, th), ca.jacobian(ne, dth)),
+        "tau: forward mode, Newton-Euler (eom.tau_wrt_*)": count(state, eom.tau_wrt_theta, eom.tau_wrt_dtheta),
         "tau: forward mode, Newton-Euler; 2C + diag(b)": count(
             state, ca.jacobian(ne, th), derivatives.tau_wrt_dtheta_by_coriolis_matrix(C, eom.friction, dth)),
         "tau: reverse mode, Newton-Euler": count(state, ca.jtimes(ne, th, E, True).T, ca.jtimes(ne, dth, E, True).T),
-        "tau: forward mode, Lagrange (eom.tau)": count(state, eom.tau_wrt_theta, eom.tau_wrt_dtheta),
+        "tau: forward mode, Lagrange (eom.tau)": count(state, *lagrange),
         "tau: generate_c (recursive)": count(state, codegen.RECURSIVE["tau_derivatives"](eom, None)),
         "ddtheta: jacobian of FD (Lagrange)": count([th, dth, tau_in], ca.jacobian(fd, th), ca.jacobian(fd, dth)),
-        "ddtheta: -I^-1 dtau/dx at FD (Lagrange)": count([th, dth, tau_in], eom.ddtheta_wrt_theta,
-                                                         eom.ddtheta_wrt_dtheta),
+        "ddtheta: -I^-1 dtau/dx at FD, dtau/dx of Lagrange": count(
+            [th, dth, tau_in], derivatives.ddtheta_wrt(eom.cholesky, at_fd),
+            derivatives.ddtheta_wrt(eom.cholesky, lagrange[1])),
+        "ddtheta: -I^-1 dtau/dx at FD, of Newton-Euler (eom.ddtheta_wrt_*)": count(
+            [th, dth, tau_in], eom.ddtheta_wrt_theta, eom.ddtheta_wrt_dtheta),
     }
 
 
@@ -176,7 +181,7 @@ def main():
             check(eom, oracle, rng)
             print(f"\n## {robot} (n = {eom.n})\n\nn_instructions:")
             for label, count in sizes(eom).items():
-                print(f"  {label:<50} {count:>7}")
+                print(f"  {label:<66} {count:>7}")
             print("C operations (generate_c):", c_operations(eom, robot))
 
             states = [np.ascontiguousarray(rng.uniform(-2, 2, (1000, eom.n))) for _ in range(3)]

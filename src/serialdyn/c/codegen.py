@@ -95,7 +95,8 @@ RECURSIVE = {
 LAGRANGE = {
     "inertia_times": lambda eom, v: ca.jtimes(eom.p, eom.dtheta, v),   # ∂(I θ̇)/∂θ̇ v
     "coriolis_matrix_times": lambda eom, v: 0.5 * ca.jtimes(eom.coriolis, eom.dtheta, v),
-    "tau_derivatives": lambda eom, v: ca.vertcat(ca.vec(eom.tau_wrt_theta), ca.vec(eom.tau_wrt_dtheta)),
+    "tau_derivatives": lambda eom, v: ca.vertcat(ca.vec(derivatives.tau_wrt_theta(eom.tau, eom.theta)),
+                                                 ca.vec(derivatives.tau_wrt_dtheta(eom.tau, eom.dtheta))),
     "tau_wrt_theta_times": lambda eom, v: ca.jtimes(eom.tau, eom.theta, v),
     "viscous": lambda eom, v: viscous(eom),
 }
@@ -104,7 +105,8 @@ LAGRANGE = {
 def recursive_tau_derivatives(eom):
     """[∂τ/∂θ; ∂τ/∂θ̇] (each vec'd) by forward mode through Newton–Euler's τ, ∂τ/∂θ̇ either so
     or as 2 C + diag(b) with the recursive C, whichever takes fewer instructions: 2 C wins on
-    the Panda (6153 against 8135 for both matrices), they tie on the UR5 (2853, 2961)."""
+    the five arms of docs/derivatives.md (the Panda: 6574 against 8136 for both matrices, the
+    UR5: 3023 against 3137)."""
     tau = RECURSIVE["tau"](eom, None)
     wrt_theta = ca.vec(derivatives.tau_wrt_theta(tau, eom.theta))
     by_tau = ca.vertcat(wrt_theta, ca.vec(derivatives.tau_wrt_dtheta(tau, eom.dtheta)))

@@ -13,7 +13,7 @@ import casadi as ca
 
 from ..descriptions.chain import Chain
 from ..errors import SerialdynError, describe
-from . import derivatives, energy, terms
+from . import derivatives, energy, newton_euler, terms
 from .kinematics import links
 from .linalg import cholesky_factor, factored_solve
 
@@ -164,14 +164,20 @@ class EulerLagrange:
 
     # Derivatives for optimal control (see mechanics.derivatives)
     @cached_property
+    def recursive_tau(self):
+        """τ by the Newton–Euler recursion: the same τ in half the operations of ``tau``, and
+        so are its derivatives (docs/derivatives.md measures both)."""
+        return newton_euler.tau(self.chain, self.theta, self.dtheta, self.ddtheta)
+
+    @cached_property
     def tau_wrt_theta(self):
-        """∂τ/∂θ = ∂(I θ̈)/∂θ + ∂(h - ½ γ)/∂θ + ∂²V/∂θ²."""
-        return derivatives.tau_wrt_theta(self.tau, self.theta)
+        """∂τ/∂θ = ∂(I θ̈)/∂θ + ∂(h - ½ γ)/∂θ + ∂²V/∂θ², forward mode through Newton–Euler."""
+        return derivatives.tau_wrt_theta(self.recursive_tau, self.theta)
 
     @cached_property
     def tau_wrt_dtheta(self):
-        """∂τ/∂θ̇ = ∂(h - ½ γ)/∂θ̇ + ∂friction/∂θ̇ = 2 C + diag(b)."""
-        return derivatives.tau_wrt_dtheta(self.tau, self.dtheta)
+        """∂τ/∂θ̇ = ∂(h - ½ γ)/∂θ̇ + ∂friction/∂θ̇ = 2 C + diag(b), forward mode through Newton–Euler."""
+        return derivatives.tau_wrt_dtheta(self.recursive_tau, self.dtheta)
 
     @cached_property
     def ddtheta_wrt_theta(self):
