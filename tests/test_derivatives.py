@@ -46,12 +46,12 @@ def arms():
 @pytest.fixture(scope="module")
 def library(arms, tmp_path_factory):
     """The two derivative functions of every arm, of the odd arm also with loops, and of the
-    symbolic planar 3R, in one shared object (-O1: the test is of correctness)."""
+    symbolic planar 3R, in one shared object (-O0: the test is of correctness)."""
     directory = tmp_path_factory.mktemp("derivatives")
     units = dict(arms, odd_loops=arms["odd"], planar=sd.derive(sd.planar(3)))
     sources = [sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=name == "odd_loops")[1]
                for name, eom in units.items()]
-    return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O1", "-fPIC", "-shared"]))), units
+    return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O0", "-fPIC", "-shared"]))), units
 
 
 def c_call(dll, name, function, n, *inputs, params=None, outputs=2, fill=0.0):
@@ -321,6 +321,10 @@ def test_compiled_validation(arms, compiled):
         compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(np.empty((n, n)), np.empty((n, n + 1))))
     with pytest.raises(sd.SerialdynError, match="tau: "):
         compiled.forward_dynamics_derivatives(zero, zero, [np.nan] * n)
+    buffer = np.zeros(n * n * n)   # n states of theta, inside the first output
+    with pytest.raises(sd.SerialdynError, match="out: shares memory"):
+        compiled.inverse_dynamics_derivatives(buffer[:n * n].reshape(n, n), zero, zero,
+                                              out=(buffer.reshape(n, n, n), np.empty((n, n, n))))
 
 
 def test_the_minimum_effort_example_solves_with_both_jacobians():

@@ -157,7 +157,7 @@ class Compiled:
         if out is None:
             return tuple(np.ascontiguousarray(part) for part in parts)
         for target, part in zip(out, parts):
-            _checked_out(target, part.shape, [])[...] = part
+            _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
         return out
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
