@@ -341,3 +341,29 @@ def test_the_minimum_effort_example_solves_with_both_jacobians():
     assert exact["status"] == approximate["status"] == "Solve_Succeeded"
     assert abs(exact["cost"] - approximate["cost"]) <= 1e-6 * exact["cost"]
     assert np.allclose(exact["theta"][:, -1], example.GOAL, atol=1e-6)
+
+
+def test_the_lqr_example_in_c_computes_numpy_s_gain_and_regulates(arms, tmp_path):
+    """examples/panda_lqr/lqr.c on the generated derivatives: its first Riccati gain equals
+    the same recursion in numpy on CasADi's derivatives, and the closed loop settles."""
+    import subprocess
+
+    eom = arms["panda"]
+    _, source = sd.generate_c(eom, tmp_path, "panda", functions=["gravity", "forward_dynamics", FORWARD])
+    example = Path(__file__).parent.parent / "examples" / "panda_lqr" / "lqr.c"
+    program = compile_c([example, source], tmp_path / "lqr", [f"-I{tmp_path}", "-O1"])
+    result = subprocess.run([str(program)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    gain = np.array(result.stdout.split(), dtype=float).reshape(7, 14)
+
+    n, dt = 7, 0.01
+    theta0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    wrt_theta, wrt_dtheta, wrt_tau = eom.forward_dynamics_derivatives(
+        theta0, np.zeros(n), eom.evaluate("gravity", theta=theta0))
+    A = np.eye(2 * n) + dt * np.block([[np.zeros((n, n)), np.eye(n)], [wrt_theta, wrt_dtheta]])
+    B = dt * np.vstack([np.zeros((n, n)), wrt_tau])
+    Q, P = np.diag([100.0] * n + [1.0] * n), np.diag([100.0] * n + [1.0] * n)
+    for _ in range(100):
+        K = np.linalg.solve(0.01 * np.eye(n) + B.T @ P @ B, B.T @ P @ A)
+        P = Q + A.T @ P @ (A - B @ K)
+    assert np.max(np.abs(gain - K)) <= 1e-9 * np.max(np.abs(K))
