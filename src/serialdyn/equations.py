@@ -44,20 +44,29 @@ class EquationsOfMotion(EulerLagrange):
         """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction)."""
         return self.evaluate("forward_dynamics", theta=theta, dtheta=dtheta, tau=tau, params=params)
 
+    def inverse_dynamics_derivatives(self, theta, dtheta, ddtheta, params=None):
+        """(∂τ/∂θ, ∂τ/∂θ̇): each (n, n), or (N, n, n) for N states."""
+        return self.evaluate("inverse_dynamics_derivatives", theta=theta, dtheta=dtheta, ddtheta=ddtheta,
+                             params=params)
+
+    def forward_dynamics_derivatives(self, theta, dtheta, tau, params=None):
+        """(∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ = I⁻¹) at θ̈ = FD(θ, θ̇, τ): each (n, n), or (N, n, n)."""
+        return self.evaluate("forward_dynamics_derivatives", theta=theta, dtheta=dtheta, tau=tau, params=params)
+
     # Frames and task space, in numbers
     def frame_pose(self, frame, theta, params=None):
         """T_0f: (4, 4), or (N, 4, 4) for N states."""
-        return self.evaluator.call(self.frame_function("pose", frame), "matrix", theta=theta, params=params)
+        return self.evaluator.call(self.frame_function("pose", frame), ("matrix",), theta=theta, params=params)[0]
 
     def frame_jacobian(self, frame, theta, reference="world", params=None):
         """J (6, n), or (N, 6, n): rows [ω; v] on the world's axes ("world") or the frame's ("local")."""
-        return self.evaluator.call(self.frame_function("jacobian", frame, reference), "matrix", theta=theta,
-                                   params=params)
+        return self.evaluator.call(self.frame_function("jacobian", frame, reference), ("matrix",), theta=theta,
+                                   params=params)[0]
 
     def frame_jacobian_dot_dtheta(self, frame, theta, dtheta, reference="world", params=None):
         """J̇ θ̇ (6,), or (N, 6): the classical acceleration of the frame at θ̈ = 0."""
-        return self.evaluator.call(self.frame_function("jacobian_dot_dtheta", frame, reference), "vector",
-                                   theta=theta, dtheta=dtheta, params=params)
+        return self.evaluator.call(self.frame_function("jacobian_dot_dtheta", frame, reference), ("vector",),
+                                   theta=theta, dtheta=dtheta, params=params)[0]
 
     def wrench_torques(self, frame, theta, wrench, reference="world", params=None):
         """Jᵀ w: the joint torques that balance a wrench w = [n; f] at the frame's origin."""

@@ -18,15 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..c.codegen import FRAME_FUNCTIONS, FUNCTIONS, frame_identifiers, generate_c
+from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, frame_identifiers, generate_c
 from ..errors import SerialdynError, describe
-from ..mechanics.terms import MATRICES, SCALARS, TERMS
+from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
 from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
 from .caller import load_caller
 from .numeric import as_params, as_states, not_positive_definite
 
 NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
+# Every compiled function: one output each, the derivatives' outputs side by side (_stacked).
+SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 
 
 def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
@@ -57,7 +59,8 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
 def _bound(eom, path, directory, command, frames):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
-    functions = {s: _batch(library, f"{NAME}_{s}_batch", len(TERMS[FUNCTIONS[s][0]])) for s in FUNCTIONS}
+    functions = {s: _batch(library, f"{NAME}_{s}{'_stacked' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
+                 for s in SUFFIXES}
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
     caller = load_caller(directory, command)
@@ -96,10 +99,10 @@ class Compiled:
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
         self.frames = tuple(frames or ())
         self._functions = functions
-        self._sizes = {s: _size(FUNCTIONS[s][0], self.n) for s in FUNCTIONS}
+        self._sizes = {s: _size(s, self.n) for s in SUFFIXES}
         p = len(eom.param_names)
         self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
-                                  *self._sizes[s]) if caller else _not_accepted) for s in FUNCTIONS}
+                                  *self._sizes[s]) if caller else _not_accepted) for s in SUFFIXES}
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, out=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -149,6 +152,30 @@ class Compiled:
         """V = -Σ m_i gᵀ c_i."""
         return self._call("potential_energy", params, out, theta)
 
+    def inverse_dynamics_derivatives(self, theta, dtheta, ddtheta, params=None, out=None):
+        """(∂τ/∂θ, ∂τ/∂θ̇), each (n, n) or (N, n, n); ``out``: a tuple of two such arrays."""
+        return self._split("inverse_dynamics_derivatives", params, out, theta, dtheta, ddtheta)
+
+    def forward_dynamics_derivatives(self, theta, dtheta, tau, params=None, out=None):
+        """(∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ = I⁻¹) at θ̈ = FD(θ, θ̇, τ), each (n, n) or (N, n, n);
+        ``out``: a tuple of three such arrays."""
+        return self._split("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
+
+    def _split(self, suffix, params, out, *inputs):
+        """The C's k column-major matrices, one after the other, as k arrays (..., n, n): new
+        ones, or ``out``'s, filled."""
+        count = len(GROUPS[DERIVATIVES[suffix][0]])
+        if out is not None and not (isinstance(out, tuple) and len(out) == count):
+            raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
+        stacked = self._call(suffix, params, None, *inputs)
+        columns = stacked.reshape(stacked.shape[:-1] + (count, self.n, self.n))
+        parts = [np.swapaxes(columns[..., k, :, :], -1, -2) for k in range(count)]
+        if out is None:
+            return tuple(np.ascontiguousarray(part) for part in parts)
+        for target, part in zip(out, parts):
+            _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
+        return out
+
     def frame_pose(self, frame, theta, params=None):
         """T_0f: (4, 4), or (N, 4, 4), of a frame compiled with compile(frames=[...])."""
         return self._frame("pose", frame, params, theta)
@@ -169,14 +196,7 @@ class Compiled:
             method = {"pose": "frame_pose", "jacobian": "frame_jacobian",
                       "jacobian_dot_dtheta": "frame_jacobian_dot_dtheta"}[kind]
             return getattr(self.eom, method)(frame, *inputs, params=params)
-        names = FRAME_FUNCTIONS[kind][0]
-        checked = [as_states(x, self.n, key) for x, key in zip(inputs, names)]
-        counts = {batch for _, batch in checked if batch is not None}
-        if len(counts) > 1:
-            raise SerialdynError(f"{', '.join(names)}: {sorted(counts)} states; expected one number of states for all")
-        count = counts.pop() if counts else 0
-        shape = (count, self.n) if count else (self.n,)
-        arrays = [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape)) for a, _ in checked]
+        arrays, count = self._states(FRAME_FUNCTIONS[kind][0], inputs)
         params = self._params(params)
         rows, cols = {"pose": (4, 4), "jacobian": (6, self.n), "jacobian_dot_dtheta": (6, 1)}[kind]
         raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
@@ -207,8 +227,7 @@ class Compiled:
 
     def _checked(self, suffix, params, out, inputs):
         """The validating path: SerialdynError for bad input, else the C on converted arrays."""
-        term = FUNCTIONS[suffix][0]
-        arrays, count = self._states(term, inputs)
+        arrays, count = self._states(_inputs(suffix), inputs)
         params = self._params(params)
         rows, cols, rank = self._sizes[suffix]
         shape = ((count,) if count else ()) + (rows, cols)[:rank]
@@ -217,16 +236,16 @@ class Compiled:
             raise not_positive_definite(arrays[0], count)
         return float(target) if out is None and not shape else target
 
-    def _states(self, term, inputs):
+    def _states(self, names, inputs):
         """(C-order float64 arrays, all (N, n) or all (n,), and N or 0), from as_states."""
-        checked = [as_states(x, self.n, key) for x, key in zip(inputs, TERMS[term])]
+        checked = [as_states(x, self.n, key) for x, key in zip(inputs, names)]
         counts = {batch for _, batch in checked if batch is not None}
         if len(counts) > 1:
-            raise SerialdynError(f"{', '.join(TERMS[term])}: {sorted(counts)} states; expected one number of "
+            raise SerialdynError(f"{', '.join(names)}: {sorted(counts)} states; expected one number of "
                                  "states for all (or single states, shared)")
         count = counts.pop() if counts else 0
         if count > 2 ** 31 - 1:
-            raise SerialdynError(f"{TERMS[term][0]}: {count} states; expected at most {2 ** 31 - 1} a call")
+            raise SerialdynError(f"{names[0]}: {count} states; expected at most {2 ** 31 - 1} a call")
         shape = (count, self.n) if count else (self.n,)
         return [np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape)) for a, _ in checked], count
 
@@ -240,9 +259,11 @@ class Compiled:
             return 0 if result is out else result
         if self.backend == "ctypes":
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
-        term = FUNCTIONS[suffix][0]
-        out[...] = self.eom.evaluate(term, **dict(zip(TERMS[term], arrays)), params=params)
-        return 0
+        term = DERIVATIVES[suffix][0] if suffix in DERIVATIVES else FUNCTIONS[suffix][0]
+        value = self.eom.evaluate(term, **dict(zip(_inputs(suffix), arrays)), params=params)
+        out[...] = (np.swapaxes(np.stack(value, axis=-3), -1, -2).reshape(out.shape) if suffix in DERIVATIVES
+                    else value)
+        return int(suffix.startswith("forward_dynamics") and not np.all(np.isfinite(out)))
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
@@ -269,9 +290,18 @@ def _not_accepted(*args):
     return None
 
 
-def _size(term, n):
-    """(rows, cols) of a term's value in C, and the rank of its numpy value."""
+def _size(suffix, n):
+    """(rows, cols) of a function's output in C, and the rank of its numpy value; the
+    derivatives' k matrices as one vector, one column-major matrix after the other."""
+    if suffix in DERIVATIVES:
+        return len(GROUPS[DERIVATIVES[suffix][0]]) * n * n, 1, 1
+    term = FUNCTIONS[suffix][0]
     return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
+
+
+def _inputs(suffix):
+    """The state inputs of a compiled function, params aside."""
+    return inputs(DERIVATIVES[suffix][0]) if suffix in DERIVATIVES else TERMS[FUNCTIONS[suffix][0]]
 
 
 def _checked_out(out, shape, arrays):

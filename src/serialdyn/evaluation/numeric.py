@@ -5,7 +5,7 @@ import numpy as np
 
 from ..descriptions.symbols import MAGNITUDE
 from ..errors import SerialdynError, describe
-from ..mechanics.terms import checked, kind
+from ..mechanics.terms import GROUPS, kind, outputs
 
 
 class Evaluator:
@@ -17,17 +17,19 @@ class Evaluator:
         self._mapped = {}
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None):
-        """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
-        value = self.call(self.eom.function(checked(name)), kind(name), theta=theta, dtheta=dtheta, ddtheta=ddtheta,
-                          tau=tau, params=params)
-        if name == "forward_dynamics" and not np.all(np.isfinite(value)):
-            raise not_positive_definite(theta, len(value) if np.ndim(value) == 2 else 0)
-        return value
+        """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n));
+        for a group of terms (terms.GROUPS), the tuple of their values."""
+        kinds = tuple(kind(t) for t in outputs(name))
+        values = self.call(self.eom.function(name), kinds, theta=theta, dtheta=dtheta, ddtheta=ddtheta, tau=tau,
+                           params=params)
+        if name == "forward_dynamics" and not np.all(np.isfinite(values[0])):
+            raise not_positive_definite(theta, len(values[0]) if np.ndim(values[0]) == 2 else 0)
+        return values if name in GROUPS else values[0]
 
-    def call(self, function, shape, params=None, **given):
+    def call(self, function, kinds, params=None, **given):
         """``function`` (inputs named theta, dtheta, ddtheta, tau, params) at one state or N
-        states; its output shaped as ``shape`` says ("scalar", "vector" or "matrix"), with a
-        leading N for N states."""
+        states: its outputs, each shaped as ``kinds`` says ("scalar", "vector" or "matrix"),
+        with a leading N for N states."""
         eom = self.eom
         args, count = [], None
         for key in function.name_in():
@@ -44,7 +46,8 @@ class Evaluator:
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         f = function if count is None else self._map(function, count)
-        return shape_output(f.call(args)[0], shape, function.size_out(0), count)
+        return tuple(shape_output(value, shape, function.size_out(k), count)
+                     for k, (value, shape) in enumerate(zip(f.call(args), kinds)))
 
     def _map(self, function, count):
         key = (function.name(), function.size_out(0), count)

@@ -13,9 +13,9 @@ import casadi as ca
 
 from ..descriptions.chain import Chain
 from ..errors import SerialdynError, describe
-from . import energy, frames, terms
+from . import derivatives, energy, frames, newton_euler, terms
 from .kinematics import links
-from .linalg import cholesky_solve
+from .linalg import cholesky_factor, factored_solve
 
 
 class EulerLagrange:
@@ -153,10 +153,48 @@ class EulerLagrange:
         return self.coriolis + self.gravity + self.friction
 
     @cached_property
+    def cholesky(self):
+        """L with I = L Lᵀ (rows of SX), shared by the forward dynamics and its derivatives."""
+        return cholesky_factor(self.I)
+
+    @cached_property
     def forward_dynamics_expr(self):
-        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve; NaN where I is
-        not positive definite, which ``evaluate`` turns into a SerialdynError."""
-        return cholesky_solve(self.I, self.tau_in - self.bias)
+        """θ̈ = I⁻¹ (τ - h + ½ γ - ∂V/∂θ - friction), by a Cholesky solve; not finite where I
+        is not positive definite, which numeric evaluation turns into a SerialdynError."""
+        return factored_solve(self.cholesky, self.tau_in - self.bias)
+
+    # Derivatives for optimal control (see mechanics.derivatives)
+    @cached_property
+    def recursive_tau(self):
+        """τ by the Newton–Euler recursion: the same τ in half the operations of ``tau``, and
+        so are its derivatives (docs/derivatives.md measures both)."""
+        return newton_euler.tau(self.chain, self.theta, self.dtheta, self.ddtheta)
+
+    @cached_property
+    def tau_wrt_theta(self):
+        """∂τ/∂θ = ∂(I θ̈)/∂θ + ∂(h - ½ γ)/∂θ + ∂²V/∂θ², forward mode through Newton–Euler."""
+        return derivatives.tau_wrt_theta(self.recursive_tau, self.theta)
+
+    @cached_property
+    def tau_wrt_dtheta(self):
+        """∂τ/∂θ̇ = ∂(h - ½ γ)/∂θ̇ + ∂friction/∂θ̇ = 2 C + diag(b), forward mode through Newton–Euler."""
+        return derivatives.tau_wrt_dtheta(self.recursive_tau, self.dtheta)
+
+    @cached_property
+    def ddtheta_wrt_theta(self):
+        """∂θ̈/∂θ = -I⁻¹ ∂τ/∂θ at θ̈ = FD(θ, θ̇, τ)."""
+        at = derivatives.at_acceleration(self.tau_wrt_theta, self.ddtheta, self.forward_dynamics_expr)
+        return derivatives.ddtheta_wrt(self.cholesky, at)
+
+    @cached_property
+    def ddtheta_wrt_dtheta(self):
+        """∂θ̈/∂θ̇ = -I⁻¹ ∂τ/∂θ̇ (which holds no θ̈)."""
+        return derivatives.ddtheta_wrt(self.cholesky, self.tau_wrt_dtheta)
+
+    @cached_property
+    def ddtheta_wrt_tau(self):
+        """∂θ̈/∂τ = I⁻¹."""
+        return derivatives.ddtheta_wrt_tau(self.cholesky)
 
     # Frames and task space
     @property
