@@ -12,6 +12,8 @@ from .descriptions.planar import planar
 from .descriptions.urdf import from_urdf
 from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
+from .identification.base import BaseParameters
+from .identification.model import Regressor, regressor
 
 __version__ = "0.1.0"
 
@@ -29,6 +31,6 @@ def __getattr__(name):
     return value
 
 __all__ = [
-    "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
-    "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar",
+    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning",
+    "Regressor", "SerialdynError", "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar", "regressor",
 ]

@@ -1,0 +1,204 @@
+"""The regressor and the base parameters (serialdyn.identification).
+
+Y π = τ against serialdyn's own τ (Euler–Lagrange by differentiation, independent of the
+Newton–Euler recursion that builds Y), Y against Pinocchio's computeJointTorqueRegressor
+column by column, y_T π = T and y_V π = V, the count of base parameters against the rank of
+Pinocchio's regressor, and the planar 3R's grouped parameters worked out by hand.
+"""
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+from pin_oracle import EXAMPLE_ROBOTS, Oracle
+from random_chains import random_chain
+
+import serialdyn as sd
+
+ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
+# (URDF, tip or None for serialdyn's own choice)
+ARMS = [(ODD_ARM, "fingertip")] + [(EXAMPLE_ROBOTS / path, tip) for path, tip in [
+    ("panda_description/urdf/panda.urdf", "panda_hand"),
+    ("ur_description/urdf/ur5_robot.urdf", None),
+    ("kinova_description/robots/kinova.urdf", None),
+    ("xarm_description/urdf/xarm7.urdf", None),
+    ("tiago_description/robots/tiago.urdf", "arm_7_link"),      # a prismatic torso first
+    ("double_pendulum_description/urdf/double_pendulum.urdf", None),
+]]
+DH_ROWS = [dict(a=0.0, alpha=np.pi / 2, d=0.3, theta=0.0), dict(a=0.4, alpha=0.0, d=0.0, theta=0.2),
+           dict(a=0.0, alpha=-np.pi / 2, d=0.1, theta=0.0, joint="prismatic"), dict(a=0.1, alpha=0.3, d=0.2, theta=0.0)]
+
+
+def dh_bodies(rng):
+    return [sd.Body(rng.uniform(1, 3), rng.uniform(-0.1, 0.1, 3).tolist(), np.diag(rng.uniform(0.03, 0.05, 3)).tolist())
+            for _ in DH_ROWS]
+
+
+def states(rng, n, count=4):
+    return tuple(rng.uniform(-s, s, (count, n)) for s in (np.pi, 2.0, 3.0))
+
+
+def relative(ours, theirs):
+    return np.abs(ours - theirs).max() / max(np.abs(theirs).max(), 1e-300)
+
+
+def builders():
+    """name -> a function building that numeric chain."""
+    planar = lambda: sd.planar(lengths=[0.5, 0.4, 0.3], masses=[2.0, 1.5, 1.0], inertias=[0.1, 0.05, 0.02],
+                               viscous=[0.1, 0.2, 0.3], coulomb=[0.5, 0.4, 0.3], armature=[0.01, 0.02, 0.03])
+    out = {"planar": planar, "random": lambda: random_chain(5, np.random.default_rng(3), friction=True, armature=True)}
+    for convention in ("standard", "modified"):
+        out[f"dh-{convention}"] = lambda c=convention: sd.dh(DH_ROWS, c, dh_bodies(np.random.default_rng(3)))
+    for path, tip in ARMS:
+        out[path.name] = lambda path=path, tip=tip: sd.from_urdf(path, tip=tip)
+    return out
+
+
+BUILDERS = builders()
+
+
+@pytest.fixture(scope="module", params=list(BUILDERS))
+def regressed(request):
+    eom = sd.derive(BUILDERS[request.param]())
+    return eom, sd.regressor(eom, friction=True, armature=True)
+
+
+def test_y_pi_is_tau(regressed):
+    eom, reg = regressed
+    theta, dtheta, ddtheta = states(np.random.default_rng(eom.n), eom.n)
+    W = reg.evaluate(theta, dtheta, ddtheta)
+    assert W.shape == (4 * eom.n, reg.p)
+    assert relative(W @ reg.values, eom.inverse_dynamics(theta, dtheta, ddtheta).reshape(-1)) < 1e-12
+    assert relative(reg.evaluate(theta[1], dtheta[1], ddtheta[1]), W[eom.n:2 * eom.n]) == 0
+
+
+def test_energy_regressors_give_t_and_v(regressed):
+    eom, reg = regressed
+    theta, dtheta, _ = states(np.random.default_rng(1), eom.n)
+    assert relative(reg.kinetic(theta, dtheta) @ reg.values, eom.evaluate("T", theta=theta, dtheta=dtheta)) < 1e-12
+    offsets = reg.potential(theta) @ reg.values - eom.evaluate("V", theta=theta)
+    assert np.ptp(offsets) < 1e-12 * np.abs(eom.evaluate("V", theta=theta)).max()
+
+
+def test_base_regressor_times_beta_is_tau(regressed):
+    eom, reg = regressed
+    base = reg.base
+    theta, dtheta, ddtheta = states(np.random.default_rng(7), eom.n)
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta).reshape(-1)
+    assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.values, tau) < 1e-12
+    assert np.allclose(base.K[:, base.indices], np.eye(base.b))
+
+
+def pinocchio_regressor(oracle, theta, dtheta, ddtheta):
+    return pin.computeJointTorqueRegressor(oracle.model, oracle.data, oracle.q(theta), dtheta, ddtheta).copy()
+
+
+def pinocchio_parameters(model):
+    return np.concatenate([model.inertias[k].toDynamicParameters() for k in range(1, model.njoints)])
+
+
+PIN_ARMS = ARMS + [(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", "panda_link7")]
+
+
+@pytest.mark.parametrize("path, tip", PIN_ARMS, ids=[f"{p.name}:{t}" for p, t in PIN_ARMS])
+def test_y_is_pinocchio_s_regressor_column_by_column(path, tip):
+    """Same order, same parameters: serialdyn's body frame i is Pinocchio's joint frame i
+    (the file's digits kept, snap=0: right angles snapped differ by ~1e-11)."""
+    eom = sd.derive(sd.from_urdf(path, tip=tip, snap=0))
+    oracle = Oracle.from_urdf(path, tip or eom.chain.link_names[-1], friction=False)
+    reg = sd.regressor(eom)
+    assert relative(reg.values, pinocchio_parameters(oracle.model)) < 1e-12
+    rng = np.random.default_rng(2)
+    for theta, dtheta, ddtheta in zip(*states(rng, eom.n, 3)):
+        ours, theirs = reg.evaluate(theta, dtheta, ddtheta), pinocchio_regressor(oracle, theta, dtheta, ddtheta)
+        for column in range(reg.p):
+            assert np.abs(ours[:, column] - theirs[:, column]).max() <= 1e-12 * np.abs(theirs).max(), reg.names[column]
+
+
+def test_y_is_pinocchio_s_regressor_on_random_chains():
+    for seed in range(4):
+        chain = random_chain(4, np.random.default_rng(seed))
+        reg, oracle = sd.regressor(sd.derive(chain)), Oracle.from_chain(chain)
+        assert relative(reg.values, pinocchio_parameters(oracle.model)) < 1e-12
+        theta, dtheta, ddtheta = (x[0] for x in states(np.random.default_rng(seed), 4, 1))
+        assert relative(reg.evaluate(theta, dtheta, ddtheta), pinocchio_regressor(oracle, theta, dtheta, ddtheta)) < 1e-12
+
+
+@pytest.mark.parametrize("path, tip", ARMS, ids=[p.name for p, _ in ARMS])
+def test_base_count_is_the_rank_of_pinocchio_s_stacked_regressor(path, tip):
+    eom = sd.derive(sd.from_urdf(path, tip=tip))
+    oracle = Oracle.from_urdf(path, tip or eom.chain.link_names[-1], friction=False)
+    rng = np.random.default_rng(11)
+    W = np.vstack([pinocchio_regressor(oracle, *s) for s in zip(*states(rng, eom.n, 60))])
+    W = W[:, np.linalg.norm(W, axis=0) > 1e-10 * np.linalg.norm(W, axis=0).max()]
+    singular = np.linalg.svd(W / np.linalg.norm(W, axis=0), compute_uv=False)
+    assert sd.regressor(eom).base.b == np.sum(singular > 1e-8 * singular[0])
+
+
+def test_planar_3r_base_parameters_are_the_classic_grouped_ones():
+    """Frames at the joints, links along x, rotation about z, gravity in the plane: only ZZ,
+    MX, MY and M of each body act, and the masses beyond joint i act on it as point masses
+    at frame i+1's origin, a_i along x:
+
+        ZZ1R = ZZ1 + a1² (M2 + M3),  MX1R = MX1 + a1 (M2 + M3),  ZZ2R = ZZ2 + a2² M3,
+        MX2R = MX2 + a2 M3,  MY1, MY2, ZZ3, MX3, MY3.
+    """
+    a1, a2, a3 = 0.5, 0.4, 0.3
+    eom = sd.derive(sd.planar(lengths=[a1, a2, a3]))          # masses m_i and inertias I_i symbolic
+    base = sd.regressor(eom).base
+    hand = {"MX1R": {"MX1": 1, "M2": a1, "M3": a1}, "MY1": {"MY1": 1},
+            "ZZ1R": {"ZZ1": 1, "M2": a1 ** 2, "M3": a1 ** 2},
+            "MX2R": {"MX2": 1, "M3": a2}, "MY2": {"MY2": 1}, "ZZ2R": {"ZZ2": 1, "M3": a2 ** 2},
+            "MX3": {"MX3": 1}, "MY3": {"MY3": 1}, "ZZ3": {"ZZ3": 1}}
+    assert base.names == tuple(hand)
+    names = sd.regressor(eom).names
+    K = np.array([[hand[b].get(name, 0.0) for name in names] for b in hand])
+    assert np.abs(base.K - K).max() < 1e-12
+    assert base.combinations[2] == "ZZ1R = ZZ1 + 0.25 M2 + 0.25 M3"
+    # In the chain's symbols, with MX_i = m_i a_i / 2 and ZZ_i = I_i + m_i a_i² / 4:
+    values = dict(m1=2.0, m2=1.5, m3=1.0, I1=0.1, I2=0.05, I3=0.02)
+    m1, m2, m3, I1, I2, I3 = values.values()
+    expected = [m1 * a1 / 2 + a1 * (m2 + m3), 0, I1 + m1 * a1 ** 2 / 4 + a1 ** 2 * (m2 + m3),
+                m2 * a2 / 2 + a2 * m3, 0, I2 + m2 * a2 ** 2 / 4 + a2 ** 2 * m3, m3 * a3 / 2, 0, I3 + m3 * a3 ** 2 / 4]
+    assert np.abs(base.parameter_values(values) - expected).max() < 1e-12
+
+
+def test_symbolic_geometry_regresses_and_needs_numbers_for_the_base():
+    """sd.planar(3): Y in a_i and g, π in m_i, I_i, a_i; Y π = τ at any values. The base
+    parameters need the geometry's numbers (base_at), the inertial symbols may stay."""
+    eom = sd.derive(sd.planar(3))
+    reg = sd.regressor(eom)
+    rng = np.random.default_rng(5)
+    params = dict(zip(eom.param_names, rng.uniform(0.2, 2.0, len(eom.param_names))))
+    theta, dtheta, ddtheta = states(rng, 3)
+    W = reg.evaluate(theta, dtheta, ddtheta, params=params)
+    assert relative(W @ reg.parameter_values(params),
+                    eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
+    with pytest.raises(sd.SerialdynError, match=r"depends on the chain's symbols \['a1', 'a2', 'g'\]"):
+        reg.base
+    geometry = {k: params[k] for k in ("a1", "a2", "g")}
+    base = reg.base_at(geometry)
+    assert base.b == 9
+    assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.parameter_values(params),
+                    W @ reg.parameter_values(params)) < 1e-12
+
+
+def test_names_are_pinocchio_s_order_in_textbook_form():
+    reg = sd.regressor(sd.derive(sd.planar(lengths=[1.0, 1.0])), friction=True, armature=True)
+    assert reg.names[:10] == ("M1", "MX1", "MY1", "MZ1", "XX1", "XY1", "YY1", "XZ1", "YZ1", "ZZ1")
+    assert reg.names[20:] == ("FV1", "FC1", "IA1", "FV2", "FC2", "IA2")
+    assert isinstance(reg.Y, ca.SX) and reg.Y.shape == (2, 26)
+
+
+def test_bad_arguments_are_errors():
+    eom = sd.derive(sd.planar(lengths=[1.0]))
+    with pytest.raises(sd.SerialdynError, match="friction: 'yes' is not a flag"):
+        sd.regressor(eom, friction="yes")
+    with pytest.raises(sd.SerialdynError, match="eom: .* is not an sd.EquationsOfMotion"):
+        sd.regressor("robot")
+    with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(1,\) or \(N, 1\)"):
+        sd.regressor(eom).evaluate([0.0, 1.0], [0.0], [0.0])
+    with pytest.raises(sd.SerialdynError, match="params: missing"):
+        sd.regressor(sd.derive(sd.planar(2))).values
