@@ -202,3 +202,65 @@ def test_bad_arguments_are_errors():
         sd.regressor(eom).evaluate([0.0, 1.0], [0.0], [0.0])
     with pytest.raises(sd.SerialdynError, match="params: missing"):
         sd.regressor(sd.derive(sd.planar(2))).values
+
+
+# Identification from sampled data
+
+def excited(rng, n, count):
+    """Samples of a rich motion: θ, θ̇, θ̈ at random (nonzero θ̇, for the Coulomb columns)."""
+    return tuple(rng.uniform(-s, s, (count, n)) for s in (np.pi, 2.0, 3.0))
+
+
+@pytest.fixture(scope="module")
+def random_arm():
+    eom = sd.derive(random_chain(4, np.random.default_rng(21), friction=True, armature=True))
+    return eom, sd.regressor(eom, friction=True, armature=True).base
+
+
+def test_noise_free_data_give_beta(random_arm):
+    eom, base = random_arm
+    theta, dtheta, ddtheta = excited(np.random.default_rng(1), eom.n, 200)
+    estimate = sd.identify(base, theta, dtheta, ddtheta, eom.inverse_dynamics(theta, dtheta, ddtheta))
+    assert estimate.names == base.names
+    assert np.abs(estimate.values - base.values).max() <= 1e-8 * np.abs(base.values).max()
+    assert estimate.condition > 1 and np.isfinite(estimate.condition)
+
+
+@pytest.mark.parametrize("noise", [None, "joints", "known"])
+def test_noisy_data_give_beta_within_the_reported_deviations(random_arm, noise):
+    eom, base = random_arm
+    rng = np.random.default_rng(2)
+    theta, dtheta, ddtheta = excited(rng, eom.n, 2000)
+    sigma = np.array([0.05, 0.2, 0.1, 0.02])
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta) + rng.normal(size=theta.shape) * sigma
+    estimate = sd.identify(base, theta, dtheta, ddtheta, tau, noise=sigma if noise == "known" else noise)
+    z = (estimate.values - base.values) / estimate.std
+    assert np.abs(z).max() < 4.5
+    assert 0.6 < np.sqrt(np.mean(z ** 2)) < 1.4     # the deviations are the errors' size, not bounds
+    if noise is not None:
+        assert np.abs(estimate.noise / sigma - 1).max() < 0.1
+
+
+def test_weighting_by_joint_noise_beats_ordinary_least_squares(random_arm):
+    eom, base = random_arm
+    rng = np.random.default_rng(3)
+    theta, dtheta, ddtheta = excited(rng, eom.n, 1000)
+    sigma = np.array([0.01, 1.0, 0.01, 0.01])
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta) + rng.normal(size=theta.shape) * sigma
+    plain, weighted = (sd.identify(base, theta, dtheta, ddtheta, tau, noise=x) for x in (None, "joints"))
+    assert np.median(weighted.std / plain.std) < 0.5
+
+
+def test_identify_refuses_what_it_cannot_use(random_arm):
+    eom, base = random_arm
+    theta, dtheta, ddtheta = excited(np.random.default_rng(4), eom.n, 30)
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta)
+    with pytest.raises(sd.SerialdynError, match="tau: 29 samples where theta has 30"):
+        sd.identify(base, theta, dtheta, ddtheta, tau[:29])
+    with pytest.raises(sd.SerialdynError, match="noise: .* expected None, \"joints\" or 4 positive"):
+        sd.identify(base, theta, dtheta, ddtheta, tau, noise=[1.0, 0.0, 1.0, 1.0])
+    with pytest.raises(sd.SerialdynError, match="3 samples of 4 joints"):
+        sd.identify(base, theta[:3], dtheta[:3], ddtheta[:3], tau[:3])
+    still = np.zeros_like(theta)
+    with pytest.raises(sd.SerialdynError, match="do not excite every base parameter"):
+        sd.identify(base, still, still, still, eom.inverse_dynamics(still, still, still))

@@ -13,6 +13,7 @@ from .descriptions.urdf import from_urdf
 from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
 from .identification.base import BaseParameters
+from .identification.estimation import Estimate, identify
 from .identification.model import Regressor, regressor
 
 __version__ = "0.1.0"
@@ -31,6 +32,7 @@ def __getattr__(name):
     return value
 
 __all__ = [
-    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning",
-    "Regressor", "SerialdynError", "check", "derive", "dh", "from_urdf", "generate_c", "load", "planar", "regressor",
+    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "PhysicalConsistencyWarning",
+    "Regressor", "SerialdynError", "check", "derive", "dh", "from_urdf", "generate_c", "identify", "load", "planar",
+    "regressor",
 ]
