@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SerialdynError, describe
 from ..evaluation.numeric import as_params
-from . import regressor as linear
+from ..mechanics import regressor as linear
 from .base import base_parameters
 from .stacking import Stacked, stacked
 

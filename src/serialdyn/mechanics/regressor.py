@@ -23,9 +23,9 @@ frame i (``carried_twist``). Each entry of Y is one such pairing: n(n+1)/2 block
 import casadi as ca
 
 from ..geometry.rotations import skew
-from ..mechanics.crba import body_composite, motion_subspace
-from ..mechanics.kinematics import joint_rotations
-from ..mechanics.newton_euler import motions
+from .crba import body_composite, motion_subspace
+from .kinematics import joint_rotations
+from .newton_euler import motions
 
 # The ten standard parameters of a body, in Pinocchio's order, in textbook (Khalil's) names.
 BODY_NAMES = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")
