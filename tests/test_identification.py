@@ -264,3 +264,35 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
     still = np.zeros_like(theta)
     with pytest.raises(sd.SerialdynError, match="do not excite every base parameter"):
         sd.identify(base, still, still, still, eom.inverse_dynamics(still, still, still))
+
+
+# The regressor in C: NAME_regressor (strict compilation of it is in test_codegen's build)
+
+@pytest.fixture(scope="module")
+def compiled_planar(tmp_path_factory):
+    eom = sd.derive(sd.planar(3, viscous=["b1", "b2", "b3"]))       # symbols in Y and in π
+    return eom, eom.compile(cache=tmp_path_factory.mktemp("serialdyn-cache"))
+
+
+def test_compiled_regressor_is_y_with_friction_and_armature(compiled_planar):
+    eom, fast = compiled_planar
+    reg = sd.regressor(eom, friction=True, armature=True)
+    rng = np.random.default_rng(9)
+    params = dict(zip(eom.param_names, rng.uniform(0.2, 2.0, len(eom.param_names))))
+    theta, dtheta, ddtheta = states(rng, 3, 5)
+    ours = fast.regressor(theta, dtheta, ddtheta, params=params)
+    assert ours.shape == (15, 39)
+    assert relative(ours, reg.evaluate(theta, dtheta, ddtheta, params=params)) < 1e-13
+    assert relative(fast.regressor(theta[2], dtheta[2], ddtheta[2], params=params), ours[6:9]) == 0
+    assert relative(ours @ reg.parameter_values(params),
+                    eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
+    with pytest.raises(sd.SerialdynError, match="params: missing"):
+        fast.regressor(theta, dtheta, ddtheta)
+
+
+def test_the_header_names_the_regressor_s_columns(tmp_path):
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.5]))
+    header = open(sd.generate_c(eom, tmp_path, "arm")[0]).read()
+    assert "#define arm_NREG 26" in header
+    assert "#define arm_REG_M1 0" in header and "#define arm_REG_ZZ2 19" in header and "#define arm_REG_IA2 25" in header
+    assert "int arm_regressor(const double *theta, const double *dtheta, const double *ddtheta," in header

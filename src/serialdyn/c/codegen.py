@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from ..mechanics import christoffel, crba, newton_euler
+from ..mechanics import christoffel, crba, newton_euler, regressor
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import TERMS
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
@@ -53,6 +53,16 @@ FUNCTIONS = {
     "friction": ("friction", "friction", "b dtheta + f sign(dtheta)"),
     "kinetic_energy": ("T", "T", "T, one value"),
     "potential_energy": ("V", "V", "V, one value"),
+}
+
+# Exported functions that are not terms of the registry: suffix -> (inputs, output, what the
+# output holds, its expression). The regressor has every column sd.regressor can give
+# (friction and armature too, so that Y pi = tau of NAME_inverse_dynamics for any chain).
+# Straight-line, 10 n (n + 1) / 2 blocks: emitted by default below LOOPS_FROM joints only.
+REGRESSORS = {
+    "regressor": (("theta", "dtheta", "ddtheta"), "Y",
+                  "Y with tau = Y pi, NDOF*NREG, column-major; pi in the order of the REG_ indices",
+                  lambda eom: regressor.regressor_matrix(eom.chain, eom.theta, eom.dtheta, eom.ddtheta, True, True)),
 }
 
 # Terms that only the generated code needs: their inputs and what they are.
@@ -102,8 +112,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     """Write ``directory``/NAME.h and NAME.c; return their paths (header first).
 
     formulation: "recursive" or "lagrange" (see the module docstring). functions: a subset of
-    ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...), all by default; those a function
-    calls come along. batch: also emit NAME_<function>_batch(int count, ...), looping over
+    ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...) and ``REGRESSORS``, all by default
+    (the regressor below LOOPS_FROM joints); those a function calls come along. batch: also emit NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
     shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
     """
@@ -112,11 +122,13 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     c_name(name)
     if formulation not in FORMULATIONS:
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
-    chosen = list(FUNCTIONS) if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
-    unknown = [f for f in chosen or [] if f not in FUNCTIONS]
+    known = list(FUNCTIONS) + list(REGRESSORS)
+    default = known if eom.n < LOOPS_FROM else list(FUNCTIONS)
+    chosen = default if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
+    unknown = [f for f in chosen or [] if f not in known]
     if not chosen or unknown:
         raise SerialdynError(f"functions: {describe(functions)} names {unknown or 'nothing'}; "
-                             f"expected a list of some of {list(FUNCTIONS)}")
+                             f"expected a list of some of {known}")
     unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops))
     for suffix in chosen:
         unit.export(suffix)
@@ -180,6 +192,9 @@ class Unit:
         cname = f"{self.name}_{suffix}"
         if cname in self.functions:
             return self.functions[cname]
+        if suffix in REGRESSORS:
+            inputs, output, note, build = REGRESSORS[suffix]
+            return self.add(self.straight(cname, inputs + ("params",), output, build(self.eom), note))
         term, output, note = FUNCTIONS[suffix]
         inputs = TERMS[term] + ("params",)
         if suffix == "forward_dynamics":
@@ -415,6 +430,8 @@ def header_text(unit, stamp):
     macros = [f"#define {name}_NDOF {eom.n}", f"#define {name}_NPARAM {len(eom.param_names)}"]
     macros += [f"#define {name}_PARAM_{p} {k}" for k, p in enumerate(eom.param_names)]
     macros += [f"#define {f.cname}_WORK {f.work}" for f in exported if not f.cname.endswith("_batch")]
+    if f"{name}_regressor" in unit.functions:
+        macros += regressor_macros(name, eom.n)
     declarations = [f"/* {_ascii(f.note)} */\n{f.prototype()};\n" for f in exported]
     return (stamp + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
             "/* Degrees of freedom, parameters, each parameter's index in params, and the doubles of\n"
@@ -425,6 +442,12 @@ def header_text(unit, stamp):
             " * unless said otherwise. */\n\n"
             + "\n".join(declarations)
             + "\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
+
+
+def regressor_macros(name, n):
+    """NAME_NREG, the regressor's columns, and NAME_REG_<parameter>, each one's index (M1, MX1, ...)."""
+    names = regressor.parameter_names(n, friction=True, armature=True)
+    return [f"#define {name}_NREG {len(names)}"] + [f"#define {name}_REG_{p} {k}" for k, p in enumerate(names)]
 
 
 def _ascii(text):

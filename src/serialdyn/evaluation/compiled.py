@@ -16,10 +16,12 @@ import tempfile
 from functools import partial
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
-from ..c.codegen import FUNCTIONS, generate_c
+from ..c.codegen import FUNCTIONS, REGRESSORS, generate_c
 from ..errors import SerialdynError, describe
+from ..mechanics.regressor import parameter_names
 from ..mechanics.terms import MATRICES, SCALARS, TERMS
 from .cache import cache_directory, cached_library, compiler_command, flag_list, warn_once
 from .caller import load_caller
@@ -54,6 +56,12 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
     for suffix, function in functions.items():
         function.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(TERMS[FUNCTIONS[suffix][0]]) + 2)
         function.restype = ctypes.c_int
+    for suffix, (inputs, _, _, _) in REGRESSORS.items():
+        if not hasattr(library, f"{NAME}_{suffix}_batch"):   # not emitted for long chains
+            continue
+        functions[suffix] = getattr(library, f"{NAME}_{suffix}_batch")
+        functions[suffix].argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(inputs) + 2)
+        functions[suffix].restype = ctypes.c_int
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller)
 
@@ -133,6 +141,29 @@ class Compiled:
     def potential_energy(self, theta, params=None, out=None):
         """V = -Σ m_i gᵀ c_i."""
         return self._call("potential_energy", params, out, theta)
+
+    def regressor(self, theta, dtheta, ddtheta, params=None):
+        """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
+        for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
+        arrays, count = self._states("tau", (theta, dtheta, ddtheta))
+        if self.param_names:
+            params = as_params(params, self.param_names)
+        elif params is not None and len(np.atleast_1d(params)):
+            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+        else:
+            params = None
+        build, states = REGRESSORS["regressor"][3], max(count, 1)
+        if "regressor" not in self._functions:
+            eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
+            f = ca.Function("regressor", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom)])
+            Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
+        else:
+            out = np.empty((states, len(parameter_names(self.n, True, True)), self.n))   # n x p column-major each
+            self._functions["regressor"](states, *(a.ctypes.data for a in arrays),
+                                         None if params is None else params.ctypes.data, out.ctypes.data)
+            Y = out.transpose(0, 2, 1)
+        return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
         """A term by its name in numeric.TERMS ("tau", "I", "C", ...), as eom.evaluate."""
