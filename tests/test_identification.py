@@ -6,6 +6,7 @@ column by column, y_T π = T and y_V π = V, the count of base parameters agains
 Pinocchio's regressor, and the planar 3R's grouped parameters worked out by hand.
 """
 
+import runpy
 from pathlib import Path
 
 import casadi as ca
@@ -296,3 +297,42 @@ def test_the_header_names_the_regressor_s_columns(tmp_path):
     assert "#define arm_NREG 26" in header
     assert "#define arm_REG_M1 0" in header and "#define arm_REG_ZZ2 19" in header and "#define arm_REG_IA2 25" in header
     assert "int arm_regressor(const double *theta, const double *dtheta, const double *ddtheta," in header
+
+
+# Excitation trajectories and the worked example
+
+def test_fourier_trajectory_is_periodic_and_its_derivatives_are_analytic():
+    rng = np.random.default_rng(0)
+    trajectory = sd.FourierTrajectory(rng.normal(size=(2, 3)), rng.normal(size=(2, 3)), np.array([0.1, -0.2]), 4.0)
+    theta, dtheta, ddtheta = trajectory.sample([0.7])
+    h = 1e-6
+    ahead, behind = trajectory.sample([0.7 + h]), trajectory.sample([0.7 - h])
+    assert np.abs((ahead[0] - behind[0]) / (2 * h) - dtheta).max() < 1e-8
+    assert np.abs((ahead[1] - behind[1]) / (2 * h) - ddtheta).max() < 1e-8
+    assert np.abs(trajectory.sample([4.7])[0] - theta).max() < 1e-12
+
+
+def test_excitation_improves_the_condition_number_within_the_limits():
+    eom = sd.derive(sd.planar(lengths=[0.5, 0.4, 0.3], masses=[2.0, 1.5, 1.0], inertias=[0.1, 0.05, 0.02]))
+    base = sd.regressor(eom).base
+    trajectory, before, after = sd.excitation(base, -2.5, 2.5, 3.0, harmonics=4, samples=60)
+    assert after < 0.5 * before
+    theta, dtheta, ddtheta = trajectory.sample(np.arange(60) * 10.0 / 60)
+    assert theta.min() >= -2.5 - 1e-6 and theta.max() <= 2.5 + 1e-6 and np.abs(dtheta).max() <= 3.0 + 1e-6
+    assert np.linalg.cond(base.evaluate(theta, dtheta, ddtheta)) == pytest.approx(after, rel=1e-6)
+    with pytest.raises(sd.SerialdynError, match="upper: .* is not above lower"):
+        sd.excitation(base, 1.0, 0.0, 1.0)
+    with pytest.raises(sd.SerialdynError, match="velocity: .* expected positive numbers"):
+        sd.excitation(base, -1.0, 1.0, [1.0, 0.0, 1.0])
+    with pytest.raises(sd.SerialdynError, match="harmonics: 0 is not a count"):
+        sd.excitation(base, -1.0, 1.0, 1.0, harmonics=0)
+
+
+def test_the_worked_example_identifies_the_panda(tmp_path):
+    """examples/identify_panda.py: simulated, noisy data; β̂ within its deviations, and the
+    validation run's torques predicted to the noise level."""
+    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "identify_panda.py"))
+    result = example["main"](["--out", str(tmp_path)])
+    assert np.abs(result["scaled"]).max() < 5
+    assert np.all(np.abs(result["rms"] / example["NOISE"] - 1) < 0.15)
+    assert (tmp_path / "identification.png").stat().st_size > 10_000

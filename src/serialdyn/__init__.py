@@ -14,6 +14,7 @@ from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
 from .identification.base import BaseParameters
 from .identification.estimation import Estimate, identify
+from .identification.excitation import FourierTrajectory, excitation
 from .identification.model import Regressor, regressor
 
 __version__ = "0.1.0"
@@ -32,7 +33,9 @@ def __getattr__(name):
     return value
 
 __all__ = [
-    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "PhysicalConsistencyWarning",
-    "Regressor", "SerialdynError", "check", "derive", "dh", "from_urdf", "generate_c", "identify", "load", "planar",
+    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "FourierTrajectory",
+    "PhysicalConsistencyWarning",
+    "Regressor", "SerialdynError", "check", "derive", "dh", "excitation", "from_urdf", "generate_c",
+    "identify", "load", "planar",
     "regressor",
 ]
