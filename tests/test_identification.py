@@ -336,3 +336,27 @@ def test_the_worked_example_identifies_the_panda(tmp_path):
     assert np.abs(result["scaled"]).max() < 5
     assert np.all(np.abs(result["rms"] / example["NOISE"] - 1) < 0.15)
     assert (tmp_path / "identification.png").stat().st_size > 10_000
+
+
+def test_physical_parameters_are_rigid_bodies_that_reproduce_the_estimate(random_arm):
+    """From noisy data and a prior 30 % off (some of its bodies impossible): every body's
+    pseudo-inertia ends positive semidefinite, K π within the estimate's uncertainty of β̂
+    (Mahalanobis distance below √b), and the true β within its deviations."""
+    from serialdyn.identification.physical import pseudo_inertia
+
+    eom, base = random_arm
+    rng = np.random.default_rng(2)
+    theta, dtheta, ddtheta = excited(rng, eom.n, 2000)
+    sigma = np.array([0.05, 0.2, 0.1, 0.02])
+    tau = eom.inverse_dynamics(theta, dtheta, ddtheta) + rng.normal(size=theta.shape) * sigma
+    estimate = sd.identify(base, theta, dtheta, ddtheta, tau, noise=sigma)
+    prior = base.regressor.values * rng.uniform(0.7, 1.3, base.regressor.p)
+    assert min(np.linalg.eigvalsh(pseudo_inertia(prior[10 * i:10 * i + 10])).min() for i in range(eom.n)) < -0.01
+    physical = sd.physical_parameters(estimate, base, prior=prior)
+    for i in range(eom.n):
+        P = pseudo_inertia(physical.values[10 * i:10 * i + 10])
+        assert np.linalg.eigvalsh(P).min() >= -1e-12 * np.abs(P).max()
+    assert physical.distance < np.sqrt(base.b)
+    assert np.abs((physical.beta - base.values) / estimate.std).max() < 4.5
+    with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
+        sd.physical_parameters(estimate, base, prior=[1.0])

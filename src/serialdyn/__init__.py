@@ -16,6 +16,7 @@ from .identification.base import BaseParameters
 from .identification.estimation import Estimate, identify
 from .identification.excitation import FourierTrajectory, excitation
 from .identification.model import Regressor, regressor
+from .identification.physical import PhysicalParameters, physical_parameters
 
 __version__ = "0.1.0"
 
@@ -34,8 +35,7 @@ def __getattr__(name):
 
 __all__ = [
     "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "FourierTrajectory",
-    "PhysicalConsistencyWarning",
+    "PhysicalConsistencyWarning", "PhysicalParameters",
     "Regressor", "SerialdynError", "check", "derive", "dh", "excitation", "from_urdf", "generate_c",
-    "identify", "load", "planar",
-    "regressor",
+    "identify", "load", "physical_parameters", "planar", "regressor",
 ]
