@@ -15,6 +15,7 @@ import pinocchio as pin
 import pytest
 from pin_oracle import EXAMPLE_ROBOTS, Oracle
 from random_chains import random_chain
+from test_urdf_robots import CASES as URDF_ROBOTS
 
 import serialdyn as sd
 
@@ -93,14 +94,17 @@ def test_base_regressor_times_beta_is_tau(regressed):
 
 
 def pinocchio_regressor(oracle, theta, dtheta, ddtheta):
-    return pin.computeJointTorqueRegressor(oracle.model, oracle.data, oracle.q(theta), dtheta, ddtheta).copy()
+    Y = pin.computeJointTorqueRegressor(oracle.model, oracle.data, oracle.q(theta), dtheta, ddtheta)
+    return np.array(Y).reshape(oracle.model.nv, -1)    # one joint: the wheel gives a 1-D array
 
 
 def pinocchio_parameters(model):
     return np.concatenate([model.inertias[k].toDynamicParameters() for k in range(1, model.njoints)])
 
 
-PIN_ARMS = ARMS + [(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", "panda_link7")]
+# Every arm of tests/test_urdf_robots.py, and the odd arm at each kind of tip.
+PIN_ARMS = ([(EXAMPLE_ROBOTS / path, tip) for path, tip, _ in URDF_ROBOTS]
+            + [(ODD_ARM, tip) for tip in ("l4", "tool", "l3c", "l1b", "finger", "fingertip")])
 
 
 @pytest.mark.parametrize("path, tip", PIN_ARMS, ids=[f"{p.name}:{t}" for p, t in PIN_ARMS])
@@ -127,7 +131,7 @@ def test_y_is_pinocchio_s_regressor_on_random_chains():
         assert relative(reg.evaluate(theta, dtheta, ddtheta), pinocchio_regressor(oracle, theta, dtheta, ddtheta)) < 1e-12
 
 
-@pytest.mark.parametrize("path, tip", ARMS, ids=[p.name for p, _ in ARMS])
+@pytest.mark.parametrize("path, tip", PIN_ARMS, ids=[f"{p.name}:{t}" for p, t in PIN_ARMS])
 def test_base_count_is_the_rank_of_pinocchio_s_stacked_regressor(path, tip):
     eom = sd.derive(sd.from_urdf(path, tip=tip))
     oracle = Oracle.from_urdf(path, tip or eom.chain.link_names[-1], friction=False)
@@ -269,10 +273,14 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
 
 # The regressor in C: NAME_regressor (strict compilation of it is in test_codegen's build)
 
+GEOMETRY = {"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81}
+
+
 @pytest.fixture(scope="module")
 def compiled_planar(tmp_path_factory):
     eom = sd.derive(sd.planar(3, viscous=["b1", "b2", "b3"]))       # symbols in Y and in π
-    return eom, eom.compile(cache=tmp_path_factory.mktemp("serialdyn-cache"))
+    base = sd.regressor(eom, friction=True).base_at(GEOMETRY)
+    return eom, eom.compile(cache=tmp_path_factory.mktemp("serialdyn-cache"), base=base)
 
 
 def test_compiled_regressor_is_y_with_friction_and_armature(compiled_planar):
@@ -291,12 +299,34 @@ def test_compiled_regressor_is_y_with_friction_and_armature(compiled_planar):
         fast.regressor(theta, dtheta, ddtheta)
 
 
+def test_compiled_base_regressor_is_y_b(compiled_planar):
+    eom, fast = compiled_planar
+    base = fast.base
+    rng = np.random.default_rng(10)
+    params = dict(zip(eom.param_names, rng.uniform(0.2, 2.0, len(eom.param_names))), **GEOMETRY)
+    theta, dtheta, ddtheta = states(rng, 3, 4)
+    ours = fast.base_regressor(theta, dtheta, ddtheta, params=params)
+    assert ours.shape == (12, base.b) and base.b == 15            # 9 inertial, FV and FC of each joint
+    assert relative(ours, base.evaluate(theta, dtheta, ddtheta)) < 1e-13
+    assert relative(ours @ base.parameter_values(params),
+                    eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
+
+
 def test_the_header_names_the_regressor_s_columns(tmp_path):
     eom = sd.derive(sd.planar(lengths=[1.0, 0.5]))
     header = open(sd.generate_c(eom, tmp_path, "arm")[0]).read()
     assert "#define arm_NREG 26" in header
     assert "#define arm_REG_M1 0" in header and "#define arm_REG_ZZ2 19" in header and "#define arm_REG_IA2 25" in header
     assert "int arm_regressor(const double *theta, const double *dtheta, const double *ddtheta," in header
+    assert "base_regressor" not in header
+    base = sd.regressor(eom).base
+    header = open(sd.generate_c(eom, tmp_path, "arm", base=base)[0]).read()
+    assert "#define arm_NBASE 6" in header
+    assert "#define arm_BASE_ZZ1R 2   /* ZZ1R = ZZ1 + M2 */" in header
+    with pytest.raises(sd.SerialdynError, match="base: .* is not base parameters of these equations"):
+        sd.generate_c(sd.derive(sd.planar(lengths=[1.0, 0.5])), tmp_path, "arm", base=base)
+    with pytest.raises(sd.SerialdynError, match="'base_regressor' asked for without base="):
+        sd.generate_c(eom, tmp_path, "arm", functions=["base_regressor"])
 
 
 # Excitation trajectories and the worked example

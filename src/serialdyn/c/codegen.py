@@ -56,13 +56,19 @@ FUNCTIONS = {
 }
 
 # Exported functions that are not terms of the registry: suffix -> (inputs, output, what the
-# output holds, its expression). The regressor has every column sd.regressor can give
-# (friction and armature too, so that Y pi = tau of NAME_inverse_dynamics for any chain).
-# Straight-line, 10 n (n + 1) / 2 blocks: emitted by default below LOOPS_FROM joints only.
+# output holds, its expression from the equations of motion and the base parameters). The
+# regressor has every column sd.regressor can give (friction and armature too, so that
+# Y pi = tau of NAME_inverse_dynamics for any chain); straight-line, 10 n (n + 1) / 2 blocks,
+# it is emitted by default below LOOPS_FROM joints only. The base regressor's columns are
+# those of the base parameters given (generate_c's ``base``).
 REGRESSORS = {
     "regressor": (("theta", "dtheta", "ddtheta"), "Y",
                   "Y with tau = Y pi, NDOF*NREG, column-major; pi in the order of the REG_ indices",
-                  lambda eom: regressor.regressor_matrix(eom.chain, eom.theta, eom.dtheta, eom.ddtheta, True, True)),
+                  lambda eom, base: regressor.regressor_matrix(eom.chain, eom.theta, eom.dtheta, eom.ddtheta,
+                                                               True, True)),
+    "base_regressor": (("theta", "dtheta", "ddtheta"), "Y",
+                       "Y_B with tau = Y_B beta, NDOF*NBASE, column-major; beta in the order of the BASE_ indices",
+                       lambda eom, base: base.Y),
 }
 
 # Terms that only the generated code needs: their inputs and what they are.
@@ -108,12 +114,14 @@ def c_name(name, field="name"):
     return name
 
 
-def generate_c(eom, directory, name, formulation="recursive", functions=None, batch=False, loops=None):
+def generate_c(eom, directory, name, formulation="recursive", functions=None, batch=False, loops=None, base=None):
     """Write ``directory``/NAME.h and NAME.c; return their paths (header first).
 
     formulation: "recursive" or "lagrange" (see the module docstring). functions: a subset of
     ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...) and ``REGRESSORS``, all by default
-    (the regressor below LOOPS_FROM joints); those a function calls come along. batch: also emit NAME_<function>_batch(int count, ...), looping over
+    (the regressor below LOOPS_FROM joints, the base regressor when ``base`` is given:
+    sd.regressor(eom).base); those a function calls come along. batch: also emit
+    NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
     shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
     """
@@ -122,14 +130,17 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     c_name(name)
     if formulation not in FORMULATIONS:
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
+    checked_base(eom, base)
     known = list(FUNCTIONS) + list(REGRESSORS)
-    default = known if eom.n < LOOPS_FROM else list(FUNCTIONS)
+    default = list(FUNCTIONS) + (["regressor"] if eom.n < LOOPS_FROM else []) + (["base_regressor"] if base else [])
     chosen = default if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
     unknown = [f for f in chosen or [] if f not in known]
     if not chosen or unknown:
         raise SerialdynError(f"functions: {describe(functions)} names {unknown or 'nothing'}; "
                              f"expected a list of some of {known}")
-    unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops))
+    if "base_regressor" in chosen and base is None:
+        raise SerialdynError("functions: 'base_regressor' asked for without base=; expected base=sd.regressor(eom).base")
+    unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops), base)
     for suffix in chosen:
         unit.export(suffix)
     if batch:
@@ -171,8 +182,8 @@ class CFunction:
 class Unit:
     """The functions of one NAME.c, in emission order (callees first), each emitted once."""
 
-    def __init__(self, eom, name, formulation, loops):
-        self.eom, self.name, self.formulation, self.loops = eom, name, formulation, loops
+    def __init__(self, eom, name, formulation, loops, base=None):
+        self.eom, self.name, self.formulation, self.loops, self.base = eom, name, formulation, loops, base
         self.v = ca.SX.sym("v", eom.n)
         self.symbols = {"theta": eom.theta, "dtheta": eom.dtheta, "ddtheta": eom.ddtheta,
                         "tau": eom.tau_in, "params": eom.params, "v": self.v}
@@ -194,7 +205,7 @@ class Unit:
             return self.functions[cname]
         if suffix in REGRESSORS:
             inputs, output, note, build = REGRESSORS[suffix]
-            return self.add(self.straight(cname, inputs + ("params",), output, build(self.eom), note))
+            return self.add(self.straight(cname, inputs + ("params",), output, build(self.eom, self.base), note))
         term, output, note = FUNCTIONS[suffix]
         inputs = TERMS[term] + ("params",)
         if suffix == "forward_dynamics":
@@ -432,6 +443,8 @@ def header_text(unit, stamp):
     macros += [f"#define {f.cname}_WORK {f.work}" for f in exported if not f.cname.endswith("_batch")]
     if f"{name}_regressor" in unit.functions:
         macros += regressor_macros(name, eom.n)
+    if f"{name}_base_regressor" in unit.functions:
+        macros += base_macros(name, unit.base)
     declarations = [f"/* {_ascii(f.note)} */\n{f.prototype()};\n" for f in exported]
     return (stamp + f"#ifndef {guard}\n#define {guard}\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
             "/* Degrees of freedom, parameters, each parameter's index in params, and the doubles of\n"
@@ -448,6 +461,21 @@ def regressor_macros(name, n):
     """NAME_NREG, the regressor's columns, and NAME_REG_<parameter>, each one's index (M1, MX1, ...)."""
     names = regressor.parameter_names(n, friction=True, armature=True)
     return [f"#define {name}_NREG {len(names)}"] + [f"#define {name}_REG_{p} {k}" for k, p in enumerate(names)]
+
+
+def base_macros(name, base):
+    """NAME_NBASE and NAME_BASE_<name>, each base parameter's index, with its combination of
+    standard parameters in a comment (names and numbers only)."""
+    return [f"#define {name}_NBASE {base.b}"] + [
+        f"#define {name}_BASE_{b} {k}   /* {_ascii(text)} */" for k, (b, text) in enumerate(zip(base.names, base.combinations))]
+
+
+def checked_base(eom, base):
+    """``base`` if it is None or base parameters of ``eom``'s regressor, else an error."""
+    if base is not None and getattr(getattr(base, "regressor", None), "eom", None) is not eom:
+        raise SerialdynError(f"base: {describe(base)} is not base parameters of these equations of motion; "
+                             "expected sd.regressor(eom).base")
+    return base
 
 
 def _ascii(text):

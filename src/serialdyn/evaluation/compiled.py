@@ -32,7 +32,7 @@ DEFAULT_FLAGS = ("-O2",)
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
 
 
-def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
+def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive", base=None):
     """The numeric methods of ``eom`` backed by compiled C (see ``Compiled``).
 
     cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or
@@ -45,10 +45,10 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
     if command is None:
         warn_once("serialdyn: no C compiler found (cc, gcc, clang or $CC); eom.compile() evaluates "
                    "with CasADi instead, tens of microseconds a call", stacklevel=4)
-        return Compiled(eom, None, {}, "casadi")
+        return Compiled(eom, None, {}, "casadi", base=base)
     directory = cache_directory(cache)
     with tempfile.TemporaryDirectory() as scratch:
-        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True)
+        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, base=base)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
     library = _load(path)
@@ -63,7 +63,7 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
         functions[suffix].argtypes = [ctypes.c_int] + [ctypes.c_void_p] * (len(inputs) + 2)
         functions[suffix].restype = ctypes.c_int
     caller = load_caller(directory, command)
-    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller)
+    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, base)
 
 
 def _load(path):
@@ -85,8 +85,8 @@ class Compiled:
     array in ``eom.param_names`` order (fastest) or a dict name -> value.
     """
 
-    def __init__(self, eom, path, functions, backend, caller=None):
-        self.eom, self.n, self.param_names = eom, eom.n, eom.param_names
+    def __init__(self, eom, path, functions, backend, caller=None, base=None):
+        self.eom, self.n, self.param_names, self.base = eom, eom.n, eom.param_names, base
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
         self._functions = functions
         self._sizes = {s: _size(FUNCTIONS[s][0], self.n) for s in FUNCTIONS}
@@ -146,22 +146,32 @@ class Compiled:
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
         or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
         for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
-        arrays, count = self._states("tau", (theta, dtheta, ddtheta))
+        return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
+
+    def base_regressor(self, theta, dtheta, ddtheta, params=None):
+        """Y_B of the base parameters given to eom.compile(base=...): (n, b) or (N·n, b)."""
+        if self.base is None:
+            raise SerialdynError("base: not given to eom.compile(); expected eom.compile(base=sd.regressor(eom).base)")
+        return self._stacked("base_regressor", self.base.b, params, theta, dtheta, ddtheta)
+
+    def _stacked(self, suffix, columns, params, *inputs):
+        """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
+        arrays, count = self._states("tau", inputs)     # τ's inputs: θ, θ̇, θ̈
         if self.param_names:
             params = as_params(params, self.param_names)
         elif params is not None and len(np.atleast_1d(params)):
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         else:
             params = None
-        build, states = REGRESSORS["regressor"][3], max(count, 1)
-        if "regressor" not in self._functions:
+        build, states = REGRESSORS[suffix][3], max(count, 1)
+        if suffix not in self._functions:
             eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
-            f = ca.Function("regressor", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom)])
+            f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
             Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
         else:
-            out = np.empty((states, len(parameter_names(self.n, True, True)), self.n))   # n x p column-major each
-            self._functions["regressor"](states, *(a.ctypes.data for a in arrays),
-                                         None if params is None else params.ctypes.data, out.ctypes.data)
+            out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
+            self._functions[suffix](states, *(a.ctypes.data for a in arrays),
+                                    None if params is None else params.ctypes.data, out.ctypes.data)
             Y = out.transpose(0, 2, 1)
         return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
 
