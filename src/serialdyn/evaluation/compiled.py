@@ -157,12 +157,7 @@ class Compiled:
     def _stacked(self, suffix, columns, params, *inputs):
         """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
         arrays, count = self._states("tau", inputs)     # τ's inputs: θ, θ̇, θ̈
-        if self.param_names:
-            params = as_params(params, self.param_names)
-        elif params is not None and len(np.atleast_1d(params)):
-            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
-        else:
-            params = None
+        params = self._params(params)
         build, states = REGRESSORS[suffix][3], max(count, 1)
         if suffix not in self._functions:
             eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
@@ -192,12 +187,7 @@ class Compiled:
         """The validating path: SerialdynError for bad input, else the C on converted arrays."""
         term = FUNCTIONS[suffix][0]
         arrays, count = self._states(term, inputs)
-        if self.param_names:
-            params = as_params(params, self.param_names)
-        elif params is not None and len(np.atleast_1d(params)):
-            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
-        else:
-            params = None
+        params = self._params(params)
         rows, cols, rank = self._sizes[suffix]
         shape = ((count,) if count else ()) + (rows, cols)[:rank]
         target = np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params])
@@ -206,6 +196,14 @@ class Compiled:
             raise SerialdynError(f"{suffix}: I(theta) is not positive definite at {at}; expected a chain "
                                  "(and params) with positive masses and inertias")
         return float(target) if out is None and not shape else target
+
+    def _params(self, params):
+        """The parameter column as float64, None for a chain without symbols, or an error."""
+        if self.param_names:
+            return as_params(params, self.param_names)
+        if params is not None and len(np.atleast_1d(params)):
+            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+        return None
 
     def _states(self, term, inputs):
         """(C-order float64 arrays, all (N, n) or all (n,), and N or 0), from as_states."""

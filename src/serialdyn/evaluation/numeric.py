@@ -19,18 +19,7 @@ class Evaluator:
         """A term's value at one state (1-D arrays) or N states (arrays of shape (N, n))."""
         eom = self.eom
         given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}
-        args, count = [], None
-        for key in TERMS[checked(name)]:
-            states, batch = as_states(given[key], eom.n, key)
-            if batch is not None:
-                if count not in (None, batch):
-                    raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
-                count = batch
-            args.append(states.T)
-        if eom.chain.params:
-            args.append(as_params(params, eom.param_names))
-        elif params is not None and len(np.atleast_1d(params)):
-            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+        args, count = arguments(eom, [(key, given[key]) for key in TERMS[checked(name)]], params)
         f = eom.function(name) if count is None else self._map(name, count)
         return shape_output(f.call(args)[0], kind(name), eom.n, count)
 
@@ -38,6 +27,24 @@ class Evaluator:
         if (name, count) not in self._mapped:
             self._mapped[name, count] = self.eom.function(name).map(count)
         return self._mapped[name, count]
+
+
+def arguments(eom, states, params):
+    """(CasADi's arguments: each of ``states``, (field, value) pairs, as n x N or n, then
+    params when the chain has symbols; N, or None for one state), checked."""
+    args, count = [], None
+    for key, value in states:
+        array, batch = as_states(value, eom.n, key)
+        if batch is not None:
+            if count not in (None, batch):
+                raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
+            count = batch
+        args.append(array.T)
+    if eom.param_names:
+        args.append(as_params(params, eom.param_names))
+    elif params is not None and len(np.atleast_1d(params)):
+        raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+    return args, count
 
 
 def as_states(value, n, field):

@@ -72,6 +72,7 @@ class BaseParameters:
 
     @cached_property
     def beta(self):
+        """β = K π as SX of the chain's symbols."""
         return ca.mtimes(ca.DM(self.K), self.regressor.pi)
 
     @property
@@ -87,6 +88,7 @@ class BaseParameters:
 
     @cached_property
     def combinations(self):
+        """Each β_k written out as its standard parameters ("ZZ1R = ZZ1 + 0.25 M2 + ...")."""
         return tuple(combination(name, row, self.regressor.names) for name, row in zip(self.names, self.K))
 
     def function(self):
@@ -101,7 +103,7 @@ class BaseParameters:
         if not cache:
             cache.append(Stacked(self.function()))
         return stacked_states(_WithoutParams(self.regressor.eom), cache[0], (theta, dtheta, ddtheta), None,
-                        self.regressor.n)
+                              self.regressor.n)
 
     def __str__(self):
         return "\n".join(self.combinations)

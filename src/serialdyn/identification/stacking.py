@@ -3,8 +3,7 @@ least squares wants them."""
 
 import numpy as np
 
-from ..errors import SerialdynError, describe
-from ..evaluation.numeric import as_params, as_states
+from ..evaluation.numeric import arguments
 
 
 class Stacked:
@@ -24,18 +23,7 @@ class Stacked:
 def stacked(eom, evaluator, states, params, rows):
     """Evaluate at one or N states; a matrix of ``rows`` rows per state is stacked
     vertically, a row vector (rows None) becomes (p,) or (N, p)."""
-    args, count = [], None
-    for field, value in zip(("theta", "dtheta", "ddtheta"), states):
-        array, batch = as_states(value, eom.n, field)
-        if batch is not None:
-            if count not in (None, batch):
-                raise SerialdynError(f"{field}: {batch} states where the other inputs have {count}; expected {count}")
-            count = batch
-        args.append(array.T)
-    if eom.param_names:
-        args.append(as_params(params, eom.param_names))
-    elif params is not None and len(np.atleast_1d(params)):
-        raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+    args, count = arguments(eom, zip(("theta", "dtheta", "ddtheta"), states), params)
     value = evaluator(args, count)
     width = value.shape[1] // (count or 1)
     if rows is None:
