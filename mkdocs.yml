@@ -33,7 +33,8 @@ nav:
   - checking.md
   - notation.md
   - kinematics.md
-  # Derivatives and identification go here, after kinematics.
+  - derivatives.md
+  - identification.md
   - c-code.md
   - compiled.md
   - performance.md

@@ -13,6 +13,11 @@ from .descriptions.planar import planar
 from .descriptions.urdf import from_urdf
 from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
+from .identification.base import BaseParameters
+from .identification.estimation import Estimate, identify
+from .identification.excitation import FourierTrajectory, excitation
+from .identification.model import Regressor, regressor
+from .identification.physical import PhysicalParameters, physical_parameters
 
 __version__ = "0.1.0"
 
@@ -34,6 +39,8 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
-    "Body", "Chain", "CheckReport", "EquationsOfMotion", "PhysicalConsistencyWarning", "SerialdynError",
-    "as_sympy", "check", "derive", "dh", "from_mjcf", "from_urdf", "generate_c", "load", "planar",
+    "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "FourierTrajectory",
+    "PhysicalConsistencyWarning", "PhysicalParameters", "Regressor", "SerialdynError",
+    "as_sympy", "check", "derive", "dh", "excitation", "from_mjcf", "from_urdf", "generate_c",
+    "identify", "load", "physical_parameters", "planar", "regressor",
 ]

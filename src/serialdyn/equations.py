@@ -97,7 +97,7 @@ class EquationsOfMotion(EulerLagrange):
         return latex(self, name)
 
     def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
-                frames=()):
+                frames=(), base=None):
         """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
         and cached; see docs/compiled.md.
 
@@ -111,11 +111,12 @@ class EquationsOfMotion(EulerLagrange):
         formulation: "recursive" (default) or "lagrange", as for sd.generate_c.
         frames: frames (of eom.frames) whose frame_pose, frame_jacobian and
         frame_jacobian_dot_dtheta are compiled too.
+        base: base parameters (sd.regressor(eom).base) whose base_regressor is compiled too.
         """
         from .evaluation.compiled import compile_eom
 
         return compile_eom(self, cache=cache, native=native, flags=flags, compiler=compiler,
-                           formulation=formulation, frames=frames)
+                           formulation=formulation, frames=frames, base=base)
 
     def _repr_latex_(self):
         from .notation.printing import repr_latex

@@ -16,10 +16,12 @@ import tempfile
 from functools import partial
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
-from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, frame_identifiers, generate_c
+from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, REGRESSORS, frame_identifiers, generate_c
 from ..errors import SerialdynError, describe
+from ..mechanics.regressor import parameter_names
 from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
 from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
 from .caller import load_caller
@@ -32,7 +34,7 @@ SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 
 
 def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
-                frames=()):
+                frames=(), base=None):
     """The numeric methods of ``eom`` backed by compiled C (see ``Compiled``).
 
     cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or
@@ -47,24 +49,26 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
     if command is None:
         warn_once("serialdyn: no C compiler found (cc, gcc, clang or $CC); eom.compile() evaluates "
                    "with CasADi instead, tens of microseconds a call", stacklevel=4)
-        return Compiled(eom, None, {}, "casadi", frames=frames)
+        return Compiled(eom, None, {}, "casadi", frames=frames, base=base)
     directory = cache_directory(cache)
     with tempfile.TemporaryDirectory() as scratch:
-        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, frames=list(frames))
+        paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, frames=list(frames), base=base)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
     path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
-    return _bound(eom, path, directory, command, frames)
+    return _bound(eom, path, directory, command, frames, base)
 
 
-def _bound(eom, path, directory, command, frames):
+def _bound(eom, path, directory, command, frames, base=None):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
     functions = {s: _batch(library, f"{NAME}_{s}{'_stacked' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
                  for s in SUFFIXES}
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
+    functions.update({s: _batch(library, f"{NAME}_{s}_batch", len(inputs)) for s, (inputs, _, _, _) in REGRESSORS.items()
+                      if hasattr(library, f"{NAME}_{s}_batch")})   # the regressor is not emitted for long chains
     caller = load_caller(directory, command)
-    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames)
+    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base)
 
 
 def _batch(library, name, inputs):
@@ -94,8 +98,8 @@ class Compiled:
     array in ``eom.param_names`` order (fastest) or a dict name -> value.
     """
 
-    def __init__(self, eom, path, functions, backend, caller=None, frames=None):
-        self.eom, self.n, self.param_names = eom, eom.n, eom.param_names
+    def __init__(self, eom, path, functions, backend, caller=None, frames=None, base=None):
+        self.eom, self.n, self.param_names, self.base = eom, eom.n, eom.param_names, base
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
         self.frames = tuple(frames or ())
         self._functions = functions
@@ -212,6 +216,34 @@ class Compiled:
             raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
         return None
 
+    def regressor(self, theta, dtheta, ddtheta, params=None):
+        """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
+        for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
+        return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
+
+    def base_regressor(self, theta, dtheta, ddtheta, params=None):
+        """Y_B of the base parameters given to eom.compile(base=...): (n, b) or (N·n, b)."""
+        if self.base is None:
+            raise SerialdynError("base: not given to eom.compile(); expected eom.compile(base=sd.regressor(eom).base)")
+        return self._stacked("base_regressor", self.base.b, params, theta, dtheta, ddtheta)
+
+    def _stacked(self, suffix, columns, params, *inputs):
+        """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
+        arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
+        params = self._params(params)
+        build, states = REGRESSORS[suffix][3], max(count, 1)
+        if suffix not in self._functions:
+            eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
+            f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
+            Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
+        else:
+            out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
+            self._functions[suffix](states, *(a.ctypes.data for a in arrays),
+                                    None if params is None else params.ctypes.data, out.ctypes.data)
+            Y = out.transpose(0, 2, 1)
+        return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
+
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
         """A term by its name in numeric.TERMS ("tau", "I", "C", ...), as eom.evaluate."""
         if name not in SUFFIX:
@@ -270,20 +302,20 @@ class Compiled:
 
     def __reduce__(self):
         """Pickled as its equations and the path of its library, which the other side loads."""
-        return Compiled._unpickled, (self.eom, self.path, self.backend, self.frames)
+        return Compiled._unpickled, (self.eom, self.path, self.backend, self.frames, self.base)
 
     @classmethod
-    def _unpickled(cls, eom, path, backend, frames=()):
+    def _unpickled(cls, eom, path, backend, frames=(), base=None):
         """The same library if the cache still holds it intact; else ``eom.compile`` again,
         with the default options, in the same cache directory if it is there (on another
         machine: the default cache)."""
         if backend == "casadi":
-            return cls(eom, None, {}, backend, frames=frame_identifiers(eom, list(frames)))
+            return cls(eom, None, {}, backend, frames=frame_identifiers(eom, list(frames)), base=base)
         cache = path.parent.parent
         command = compiler_command()
         if command is not None and valid_entry(path.parent, path.parent.name):
-            return _bound(eom, path, cache, command, frame_identifiers(eom, list(frames)))
-        return compile_eom(eom, cache=cache if cache.is_dir() else None, frames=list(frames))
+            return _bound(eom, path, cache, command, frame_identifiers(eom, list(frames)), base)
+        return compile_eom(eom, cache=cache if cache.is_dir() else None, frames=list(frames), base=base)
 
 
 def _not_accepted(*args):

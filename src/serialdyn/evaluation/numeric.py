@@ -30,21 +30,8 @@ class Evaluator:
         """``function`` (inputs named theta, dtheta, ddtheta, tau, params) at one state or N
         states: its outputs, each shaped as ``kinds`` says ("scalar", "vector" or "matrix"),
         with a leading N for N states."""
-        eom = self.eom
-        args, count = [], None
-        for key in function.name_in():
-            if key == "params":
-                continue
-            states, batch = as_states(given.get(key), eom.n, key)
-            if batch is not None:
-                if count not in (None, batch):
-                    raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
-                count = batch
-            args.append(states.T)
-        if eom.chain.params:
-            args.append(as_params(params, eom.param_names))
-        elif params is not None and len(np.atleast_1d(params)):
-            raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+        args, count = arguments(self.eom, [(key, given.get(key)) for key in function.name_in() if key != "params"],
+                                params)
         f = function if count is None else self._map(function, count)
         return tuple(shape_output(value, shape, function.size_out(k), count)
                      for k, (value, shape) in enumerate(zip(f.call(args), kinds)))
@@ -63,6 +50,24 @@ def not_positive_definite(theta, count):
     return SerialdynError(f"forward_dynamics: I(theta) is not positive definite at {at}; expected a chain "
                           "(and params) in which every joint moves some mass or rotational inertia "
                           "(a massless tip body moves none)")
+
+
+def arguments(eom, states, params):
+    """(CasADi's arguments: each of ``states``, (field, value) pairs, as n x N or n, then
+    params when the chain has symbols; N, or None for one state), checked."""
+    args, count = [], None
+    for key, value in states:
+        array, batch = as_states(value, eom.n, key)
+        if batch is not None:
+            if count not in (None, batch):
+                raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
+            count = batch
+        args.append(array.T)
+    if eom.param_names:
+        args.append(as_params(params, eom.param_names))
+    elif params is not None and len(np.atleast_1d(params)):
+        raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
+    return args, count
 
 
 def as_states(value, n, field):
