@@ -104,8 +104,8 @@ def parsers():
 
 
 def _description_arguments(parser):
-    parser.add_argument("description", metavar="DESCRIPTION", help="a .toml / .json chain file or a .urdf")
-    parser.add_argument("--tip", help="URDF: the link the chain ends at")
+    parser.add_argument("description", metavar="DESCRIPTION", help="a .toml / .json chain file, a .urdf or an MJCF .xml")
+    parser.add_argument("--tip", help="URDF, MJCF: the link (body) the chain ends at")
     parser.add_argument("--snap", type=float, metavar="TOL",
                         help="URDF: round angles within TOL of a right angle (changes the model slightly)")
     parser.add_argument("--strict", action="store_true",

@@ -3,6 +3,7 @@ attached by composition (the mechanics import none of them)."""
 
 import numpy as np
 
+from .descriptions.symbols import MAGNITUDE
 from .errors import SerialdynError, describe
 from .evaluation import task_space
 from .evaluation.cache import DEFAULT_FLAGS
@@ -138,8 +139,9 @@ def _wrenches(wrenches):
 
 
 def _damping(damping):
-    if isinstance(damping, bool) or not isinstance(damping, (int, float)) or not 0 <= damping < float("inf"):
-        raise SerialdynError(f"damping: {describe(damping)}; expected a finite number >= 0")
+    """λ of the damped Λ: a number from 0 to MAGNITUDE, so that λ² stays finite."""
+    if isinstance(damping, bool) or not isinstance(damping, (int, float)) or not 0 <= damping <= MAGNITUDE:
+        raise SerialdynError(f"damping: {describe(damping)}; expected a number from 0 to {MAGNITUDE:g}")
     return float(damping)
 
 

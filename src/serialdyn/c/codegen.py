@@ -221,6 +221,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     if batch:   # of one output each: the derivatives through their _stacked form
         for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
             unit.add(batch_function(name, eom.n, function))
+    distinct_identifiers(unit)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     stamp = provenance(unit)
@@ -266,6 +267,8 @@ class Unit:
         self.functions = {}
 
     def add(self, function):
+        if function.cname in self.functions:
+            raise clash(function.cname)
         self.functions[function.cname] = function
         return function
 
@@ -301,9 +304,6 @@ class Unit:
         """NAME_<kind>_<identifier>: a frame's pose, Jacobian or J̇ θ̇ (world-aligned)."""
         inputs, output, note = FRAME_FUNCTIONS[kind]
         cname = f"{self.name}_{kind}_{identifier}"
-        if cname in self.functions:
-            raise SerialdynError(f"frames: {frame!r} gives the C name {cname}, which another frame's function has; "
-                                 "expected frames whose names differ in C (see docs/c-code.md)")
         expression = self.eom.pose(frame) if kind == "pose" else getattr(self.eom, kind)(frame, "world")
         return self.add(self.straight(cname, inputs + ("params",), output,
                                       expression, f"frame {identifier}: {note}"))
@@ -635,15 +635,35 @@ def joint_identifiers(chain):
 
 
 def identifiers(names):
-    """Names as tails of C identifiers: ASCII letters, digits and _ only (any other character
-    becomes _), cut to 40 characters so that identifiers built on them differ within the 63 a
-    C99 compiler must tell apart, and made unique among themselves (_k, k the 1-based position)."""
+    """Names as tails of C identifiers: ASCII letters, digits and single _ only (any run of
+    other characters and underscores becomes one _, since __ is reserved in C++), cut to 40
+    characters so that identifiers built on them differ within the 63 a C99 compiler must tell
+    apart, and made unique among themselves (_k, k the 1-based position)."""
     out = []
     for k, name in enumerate(names):
-        text = re.sub(r"[^0-9A-Za-z_]", "_", name)[:40]
+        text = re.sub(r"[^0-9A-Za-z]+", "_", name)[:40]
         others = (f"{text[:32]}_{k + 1}" + (f"_{m}" if m else "") for m in itertools.count())
         out.append(next(x for x in itertools.chain([text], others) if x not in out))
     return out
+
+
+def clash(identifier):
+    """The error of two things of the generated C named alike: only frames' names can do it."""
+    return SerialdynError(f"frames: two of the frames asked for give the C identifier {identifier}; expected "
+                          "frames whose names differ in C, also after the suffixes _batch, _WORK, _partK (see "
+                          "docs/c-code.md)")
+
+
+def distinct_identifiers(unit):
+    """Every function, static part and _WORK macro of the unit named differently."""
+    seen = set()
+    for function in unit.functions.values():
+        names = [function.cname] + re.findall(r"static void (\w+)\(", function.parts)
+        names += [f"{function.cname}_WORK"] if function.exported else []
+        for identifier in names:
+            if identifier in seen:
+                raise clash(identifier)
+            seen.add(identifier)
 
 
 def frame_identifiers(eom, frames):

@@ -100,15 +100,19 @@ class Chain:
     def frame(self, name):
         """The Frame called ``name``, or an error listing the frames there are."""
         for frame in self.frames:
-            if frame.name == name:
+            if isinstance(name, str) and frame.name == name:
                 return frame
         raise SerialdynError(f"frame: {describe(name)} is not a frame of {self.name!r}; expected one of {list(self.frame_names)}")
 
     def with_frame(self, name, on, transform=None):
-        """This chain with a frame ``name`` (a tool centre point, a sensor) fixed to frame
-        ``on`` by the 4x4 ``transform`` (identity by default); a frame of that name is replaced."""
+        """This chain with a new frame ``name`` (a tool centre point, a sensor) fixed to frame
+        ``on`` by the 4x4 ``transform`` (identity by default); of the frames there are, only
+        "tool" may be replaced (a link's frame, the base and the description's frames stay)."""
         if not isinstance(name, str) or not name:
             raise SerialdynError(f"name: {describe(name)} is not a frame name; expected a non-empty string")
+        if name in self.frame_names and name != "tool":
+            raise SerialdynError(f"name: {name!r} is a frame of {self.name!r} already; expected a new name "
+                                 "(only 'tool' may be replaced)")
         parent = self.frame(on)
         symbols = Symbols(self.param_names, self.params)
         rotation, translation = rigid_transform(transform, symbols, "transform")
@@ -189,8 +193,9 @@ def combined(first, second):
 def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="", frames=(), base="base"):
     """Check a description's pieces against each other and freeze them into a Chain.
 
-    Its frames: ``base`` (the world frame), each link's frame, then ``frames`` (lumped links,
-    tool points), and "tool" at the last link's frame unless ``frames`` places it.
+    Its frames: ``base`` (the world frame; "world" when a link or frame has that name), each
+    link's frame, then ``frames`` (lumped links, tool points), and "tool" at the last link's
+    frame unless a link or one of ``frames`` has that name.
     """
     if not isinstance(name, str):
         raise SerialdynError(f"name: {describe(name)} is not a name; expected a string")
@@ -206,10 +211,12 @@ def make_chain(name, joints, bodies, gravity, symbols, link_names=None, source="
             raise SerialdynError(f"joints[{k}].name: {joint.name!r} is used twice; expected unique joint names")
     link_names = tuple(link_names or (f"link{k + 1}" for k in range(len(joints))))
     eye, zero = ca.SX.eye(3), ca.SX.zeros(3)
-    standard = [Frame(base, 0, eye, zero)] + [Frame(link, k + 1, eye, zero) for k, link in enumerate(link_names)]
     given = {f.name for f in frames}
-    everything = [f for f in standard if f.name not in given] + list(frames)
-    if "tool" not in given | {f.name for f in standard}:
+    described = given | set(link_names)
+    world = Frame(base if base not in described else "world", 0, eye, zero)
+    links = [Frame(link, k + 1, eye, zero) for k, link in enumerate(link_names) if link not in given]
+    everything = [world] + links + list(frames)
+    if "tool" not in described:
         everything.append(Frame("tool", len(joints), eye, zero))
     return Chain(
         name=name,

@@ -35,6 +35,7 @@ from .chain import Body
 from .dh import dh_chain
 from .planar import planar
 from .symbols import MAGNITUDE
+from .xmlfile import regular_file
 
 try:
     import tomllib
@@ -64,19 +65,21 @@ def load(path, tip=None, snap=None, strict=False):
         from .mjcf import from_mjcf
 
         if snap is not None:
-            raise SerialdynError(f"snap: {snap!r} given for {path.name}; expected it only with a .urdf")
+            raise SerialdynError(f"snap: {snap!r} given for {path.name}; expected it only with a .urdf (MJCF has no snap)")
         return from_mjcf(path, tip=tip, strict=strict)
     if suffix not in (".toml", ".json"):
         raise SerialdynError(f"path: {str(path)!r} has suffix {suffix!r}; expected .toml, .json, .urdf or .xml (MJCF)")
     for option, value in (("tip", tip), ("snap", snap)):
         if value is not None:
-            raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf")
+            raise SerialdynError(f"{option}: {value!r} given for {path.name}; expected it only with a .urdf"
+                                 + (" or an MJCF .xml" if option == "tip" else ""))
     data = _parsed(_text(path), path.name, suffix)
     return from_dict(data, source=str(path), default_name=path.stem, strict=strict)
 
 
 def _text(path):
     """The file's text: UTF-8, at most MAX_FILE_BYTES."""
+    regular_file(path, "a chain file")
     try:
         with path.open("rb") as file:
             raw = file.read(MAX_FILE_BYTES + 1)

@@ -27,8 +27,17 @@ def file_path(path, kind):
     return Path(path)
 
 
+def regular_file(path, kind):
+    """``path`` if it is not something other than a regular file: a FIFO or a device would
+    block or never end a read."""
+    if path.exists() and not path.is_file():
+        raise SerialdynError(f"path: {str(path)!r} is not a regular file; expected {kind}")
+    return path
+
+
 def read_xml(path, kind):
     """The root element of the XML file ``path``, which should be ``kind`` (for messages)."""
+    regular_file(path, kind)
     builder = ET.TreeBuilder()
     parser = expat.ParserCreate()
     depth = [0]
@@ -52,7 +61,7 @@ def read_xml(path, kind):
         with open(path, "rb") as file:
             parser.ParseFile(file)
     except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable {kind}") from None
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected {kind} that can be read") from None
     except SerialdynError:
         raise
     except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding

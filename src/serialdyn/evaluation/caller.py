@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..descriptions.symbols import MAGNITUDE
 from .cache import CompileError, cached_library, warn_once
 
 FLAGS = ("-O2",)
@@ -57,11 +58,14 @@ CALLER_SOURCE = r"""
 #include <math.h>
 #include <numpy/arrayobject.h>
 
+#define MAGNITUDE SD_MAGNITUDE
+
 typedef int (*one)(int, const double *, const double *, double *);
 typedef int (*two)(int, const double *, const double *, const double *, double *);
 typedef int (*three)(int, const double *, const double *, const double *, const double *, double *);
 
-/* A finite float64 C-order array of ndim dimensions, of shape (count, n) or (n,). */
+/* A float64 C-order array of ndim dimensions, of shape (count, n) or (n,), each value within
+ * +-MAGNITUDE (NaN and infinities are not). */
 static const double *states(PyObject *object, int ndim, npy_intp count, npy_intp n)
 {
     PyArrayObject *a = (PyArrayObject *)object;
@@ -72,7 +76,7 @@ static const double *states(PyObject *object, int ndim, npy_intp count, npy_intp
         return NULL;
     x = (const double *)PyArray_DATA(a);
     for (k = 0; k < size; ++k)
-        if (!isfinite(x[k])) return NULL;
+        if (!(fabs(x[k]) <= MAGNITUDE)) return NULL;
     return x;
 }
 
@@ -171,4 +175,4 @@ PyMODINIT_FUNC PyInit__serialdyn_caller(void)
     import_array();
     return PyModule_Create(&module);
 }
-"""
+""".replace("SD_MAGNITUDE", repr(MAGNITUDE))

@@ -89,6 +89,9 @@ def as_states(value, n, field):
         raise SerialdynError(f"{field}: shape {array.shape}; expected ({n},) or (N, {n})")
     if not np.isfinite(array).all():
         raise SerialdynError(f"{field}: {describe(value)} holds NaN or infinity; expected finite values")
+    if array.size and np.abs(array).max() > MAGNITUDE:
+        raise SerialdynError(f"{field}: {describe(value)} holds a value beyond ±{MAGNITUDE:g}; expected values of "
+                             f"magnitude at most {MAGNITUDE:g}, as a description's numbers")
     return array, batch
 
 

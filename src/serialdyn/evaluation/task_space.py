@@ -21,8 +21,13 @@ def task_rows(rows, field="rows"):
 
 
 def inverse_inertia_times(inertia, matrix):
-    """I⁻¹ M by Cholesky, for stacks of states: I is (..., n, n), M (..., n, k)."""
-    factor = np.linalg.cholesky(inertia)
+    """I⁻¹ M by Cholesky, for stacks of states: I is (..., n, n), M (..., n, k); an error
+    where I is not positive definite (a massless tip body)."""
+    try:
+        factor = np.linalg.cholesky(inertia)
+    except np.linalg.LinAlgError:
+        raise SerialdynError("theta: I(theta) is not positive definite here, so J I⁻¹ Jᵀ is undefined; expected "
+                             "a chain (and params) in which every joint moves some mass or rotational inertia") from None
     return np.linalg.solve(np.swapaxes(factor, -1, -2), np.linalg.solve(factor, matrix))
 
 
@@ -30,13 +35,14 @@ def operational_space_inertia(jacobian, inertia, damping=0.0):
     """Λ = (J I⁻¹ Jᵀ + λ² 1)⁻¹, with λ = ``damping``; an error where λ = 0 and J has lost rank."""
     inverse = jacobian @ inverse_inertia_times(inertia, np.swapaxes(jacobian, -1, -2))
     if damping:
-        return np.linalg.inv(inverse + damping ** 2 * np.eye(inverse.shape[-1]))
+        inverse = inverse + damping ** 2 * np.eye(inverse.shape[-1])
     condition = np.linalg.cond(inverse)
     if np.any(~(condition < RANK_CONDITION)):
         worst = float(np.max(condition))
         raise SerialdynError(
-            f"jacobian: J I⁻¹ Jᵀ has condition number {worst:.3g} here (J has lost rank: a singular pose, or more "
-            "task rows than joints); expected rows= naming fewer task directions, or damping= > 0"
+            f"jacobian: J I⁻¹ Jᵀ{' + λ²1' if damping else ''} has condition number {worst:.3g} here (J has lost "
+            "rank: a singular pose, or more task rows than joints); expected rows= naming fewer task directions, "
+            "or a damping= that lifts it"
         )
     return np.linalg.inv(inverse)
 

@@ -85,6 +85,6 @@ def jacobian_dot_dtheta(links, frame, reference, theta, dtheta):
 
 
 def checked_reference(reference):
-    if reference not in REFERENCES:
+    if not isinstance(reference, str) or reference not in REFERENCES:
         raise SerialdynError(f"reference: {describe(reference)} is unknown; expected one of {REFERENCES}")
     return reference

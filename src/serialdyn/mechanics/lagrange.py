@@ -218,7 +218,9 @@ class EulerLagrange:
         """casadi.Function of a frame's "pose" (theta), "jacobian" (theta) or
         "jacobian_dot_dtheta" (theta, dtheta), with params when the chain has symbols."""
         cache = self.__dict__.setdefault("_frame_functions", {})
-        key = (kind, frame, reference)
+        terms.frame_inputs(kind, 0)
+        self.chain.frame(frame)
+        key = (kind, frame, frames.checked_reference(reference))
         if key not in cache:
             expression = self.pose(frame) if kind == "pose" else self._frame_term(kind, frame, reference)
             names = terms.frame_inputs(kind, len(self.param_names))
@@ -228,9 +230,9 @@ class EulerLagrange:
 
     def _frame_term(self, kind, frame, reference):
         cache = self.__dict__.setdefault("_frame_terms", {})
-        key = (kind, frame, reference)
+        chosen = self.chain.frame(frame)
+        key = (kind, frame, frames.checked_reference(reference))
         if key not in cache:
-            chosen = self.chain.frame(frame)
             cache[key] = (frames.jacobian(self.links, chosen, reference, self.dtheta) if kind == "jacobian" else
                           frames.jacobian_dot_dtheta(self.links, chosen, reference, self.theta, self.dtheta))
         return cache[key]

@@ -70,7 +70,7 @@ def outputs(name):
 
 def frame_inputs(term, n_params):
     """The inputs of a frame term's casadi.Function."""
-    if term not in FRAME_TERMS:
+    if not isinstance(term, str) or term not in FRAME_TERMS:
         raise SerialdynError(f"kind: {describe(term)} is not a frame term; expected one of {sorted(FRAME_TERMS)}")
     return FRAME_TERMS[term] + (("params",) if n_params else ())
 
