@@ -1,9 +1,11 @@
 """Value-changing compiler flags do not change the generated C's numbers.
 
 -ffast-math, -Ofast and -fassociative-math once folded the range reduction of sd_sincos
-away (a planar 2R arm's gravity came out [1, -0.5] for [0.96, -0.47]). Each flag, under GCC
-and clang when installed, builds the generated C of a small arm together with a harness of
-sd_sin and sd_cos, checked against libm angle by angle and against CasADi term by term.
+away (a planar 2R arm's gravity came out [1, -0.5] for [0.96, -0.47]); x87 arithmetic
+(-mfpmath=387, -mno-sse2, 32-bit x86) left it with excess precision, so that it did not
+round (a 2R arm's tau came out 7.5e-3 for -7.98). Each flag, under GCC and clang when
+installed, builds the generated C of a small arm together with a harness of sd_sin and
+sd_cos, checked against libm angle by angle and against CasADi term by term.
 """
 
 import ctypes
@@ -24,6 +26,12 @@ from serialdyn.mechanics.terms import TERMS
 FLAGS = ["-O2 -ffast-math", "-Ofast", "-O2 -fassociative-math -fno-signed-zeros -fno-trapping-math",
          "-O2 -funsafe-math-optimizations -ffp-contract=fast"]
 COMPILERS = ["gcc", "clang"]
+# GCC's x87 code, where doubles carry excess precision (FLT_EVAL_METHOD 2). -std=c99 implies
+# -fexcess-precision=standard, which rounds at every assignment and hid the fault: these ask
+# for GCC's default outside strict ISO modes (what eom.compile gets), which rounds only when
+# a value leaves a register.
+X87_FLAGS = ["-O2 -mfpmath=387 -fexcess-precision=fast", "-O2 -mfpmath=387 -fexcess-precision=fast -ffast-math"]
+BUILDS = [(compiler, flags) for flags in FLAGS for compiler in COMPILERS] + [("gcc", f) for f in X87_FLAGS]
 
 
 @pytest.fixture(scope="module")
@@ -37,13 +45,23 @@ def sources(tmp_path_factory):
 
 
 def build(sources, compiler, flags):
-    if shutil.which(compiler) is None:
-        pytest.skip(f"{compiler} is not installed")
+    skip_unless_accepted(compiler, flags.split(), sources[0])
     directory, eom = sources
     # A name of its own: dlopen returns the library already loaded from a path.
     output = directory / f"{compiler}{flags.replace(' ', '').replace('=', '')}.so"
     return ctypes.CDLL(str(compiled(directory, [compiler], ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror",
                                                               *flags.split(), "-fPIC"], ["arm.c", "trig.c"], output))), eom
+
+
+def skip_unless_accepted(compiler, flags, directory):
+    """Skips where the compiler is absent or rejects a flag (-mfpmath=387 off x86)."""
+    if shutil.which(compiler) is None:
+        pytest.skip(f"{compiler} is not installed")
+    (directory / "empty.c").write_text("typedef int empty;\n")
+    result = subprocess.run([compiler, *flags, "-c", "empty.c", "-o", "empty.o"], cwd=directory, capture_output=True,
+                            text=True)
+    if result.returncode != 0:
+        pytest.skip(f"{compiler} rejects {' '.join(flags)}: {result.stderr.strip()[:200]}")
 
 
 def compiled(directory, compiler, flags, sources, output):
@@ -59,8 +77,7 @@ def pointer(a):
     return a.ctypes.data_as(ctypes.c_void_p)
 
 
-@pytest.mark.parametrize("compiler", COMPILERS)
-@pytest.mark.parametrize("flags", FLAGS)
+@pytest.mark.parametrize(("compiler", "flags"), BUILDS)
 def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
     library, eom = build(sources, compiler, flags)
     x = angles()
@@ -108,3 +125,16 @@ def test_compiling_with_fast_math_leaves_this_process_s_subnormals_alone(tmp_pat
     np.testing.assert_allclose(fast.gravity([0.3, -0.2]), eom.evaluate("gravity", theta=[0.3, -0.2]), rtol=1e-12)
     tiny = 5e-324
     assert tiny * 1.0 > 0.0 and np.float64(tiny) * np.float64(1.0) > 0.0
+
+
+def test_x87_inverse_dynamics_through_eom_compile(tmp_path):
+    """eom.compile(flags=["-O2", "-mfpmath=387"]) builds in GCC's default mode, where the
+    2R arm's tau at theta = (2, 3) came out [7.5e-03, -8.1e-05] for [-7.98, 2.23]."""
+    skip_unless_accepted("gcc", ["-mfpmath=387"], tmp_path)
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[1.0, 2.0], inertias=[0.1, 0.2], gravity=9.81))
+    x87 = eom.compile(cache=tmp_path, compiler="gcc", flags=["-O2", "-mfpmath=387"])
+    rng = np.random.default_rng(1)
+    for theta, dtheta, ddtheta in [([2.0, 3.0], [0.0, 0.0], [0.0, 0.0]), *rng.uniform(-4, 4, (20, 3, 2))]:
+        expected = eom.evaluate("tau", theta=theta, dtheta=dtheta, ddtheta=ddtheta)
+        got = x87.inverse_dynamics(theta, dtheta, ddtheta)
+        assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max()), (theta, got, expected)

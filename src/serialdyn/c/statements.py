@@ -204,15 +204,27 @@ def wrap(opening, args, closing):
 # where it is on, it costs about 5 % of the Panda's I (measured with GCC -O2: it keeps GCC
 # from pairing two joints' reductions in one vector). Inlined, GCC shares the reduction
 # between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1 near the
-# zeros of sin at large angles (tests/test_c_trig.py).
+# zeros of sin at large angles (tests/test_c_trig.py). On x87 (-mfpmath=387, -mno-sse2,
+# 32-bit x86) the sum carries excess precision, is no integer, and GCC's default
+# -fexcess-precision=fast kept it in a register for k while the quadrant came from the
+# rounded bits (a 2R arm's tau came out 7.5e-3 for -7.98). Wherever FLT_EVAL_METHOD != 0,
+# SD_OPAQUE is a volatile double, which rounds to double and no optimizer sees through, and
+# libm's sin and cos are called through pointers: GCC's -funsafe-math-optimizations made
+# them the fsin and fcos instructions, 1e-14 off at 3e7 and returning 1e300 for sin(1e300).
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
+#include <float.h>
 typedef union { double d; uint64_t u; } sd_bits;
 
 /* A value the optimizer cannot see through (no instruction in a register), so that
  * value-changing optimizations keep the reduction: they would fold (y + shifter) - shifter
  * into y and merge its steps. GCC says when it may reassociate (-ffast-math, -Ofast,
- * -fassociative-math); clang does not (-funsafe-math-optimizations), so there it is always on. */
-#if defined(__GNUC__) && (defined(__clang__) || defined(__ASSOCIATIVE_MATH__))
+ * -fassociative-math); clang does not (-funsafe-math-optimizations), so there it is always on.
+ * Where doubles may carry excess precision (x87: FLT_EVAL_METHOD 2, or -1), the value goes
+ * through memory as a double, so that adding shifter rounds to an integer and k is the
+ * quadrant's k under any flags. */
+#if FLT_EVAL_METHOD != 0
+#define SD_OPAQUE(v) do { volatile double sd_rounded = (v); (v) = sd_rounded; } while (0)
+#elif defined(__GNUC__) && (defined(__clang__) || defined(__ASSOCIATIVE_MATH__))
 #if defined(__x86_64__)
 #define SD_OPAQUE(v) __asm__("" : "+x"(v))
 #elif defined(__aarch64__)
@@ -226,6 +238,17 @@ typedef union { double d; uint64_t u; } sd_bits;
 #define SD_OPAQUE(v) (void)0
 #endif
 
+/* libm for |x| >= 1e6. An x87 compiler may make sin and cos its fsin and fcos instructions
+ * (GCC under -funsafe-math-optimizations), which lose bits there and return x beyond 2^63;
+ * through a pointer it cannot see, they stay libm's. */
+#if FLT_EVAL_METHOD != 0
+static double (*const volatile sd_libm_sin)(double) = sin;
+static double (*const volatile sd_libm_cos)(double) = cos;
+#define SD_LIBM(f) (*sd_libm_##f)
+#else
+#define SD_LIBM(f) f
+#endif
+
 /* Inlined into each caller, so that GCC computes the reduction of an angle once. */
 #if defined(__GNUC__)
 __attribute__((always_inline))
@@ -237,8 +260,8 @@ static inline void sd_sincos(double x, double *s, double *c)
     double k, r, z, ps, pc, hz, w;
     uint64_t odd;
     if (!(fabs(x) < 1e6)) {
-        *s = sin(x);
-        *c = cos(x);
+        *s = SD_LIBM(sin)(x);
+        *c = SD_LIBM(cos)(x);
         return;
     }
     t.d = x * 0.63661977236758134308 + shifter;   /* the low bits of t hold k mod 4 */
