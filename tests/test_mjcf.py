@@ -70,6 +70,24 @@ class MuJoCo:
             else self.model.dof_frictionloss[self.dof]
         return damping * dtheta + coulomb * np.sign(dtheta)
 
+    def frame(self, kind, name, theta):
+        """A body's or site's pose (4, 4) and world-aligned Jacobian at its origin, rows
+        [jacr; jacp] = [ω; v] as serialdyn's, over the chain's joints."""
+        self._at(theta)
+        m, d = self.model, self.data
+        k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY if kind == "body" else mujoco.mjtObj.mjOBJ_SITE, name)
+        assert k >= 0, (kind, name)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        if kind == "body":
+            mujoco.mj_jacBody(m, d, jacp, jacr, k)
+            position, rotation = d.xpos[k], d.xmat[k]
+        else:
+            mujoco.mj_jacSite(m, d, jacp, jacr, k)
+            position, rotation = d.site_xpos[k], d.site_xmat[k]
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rotation.reshape(3, 3), position
+        return pose, np.vstack([jacr, jacp])[:, self.dof]
+
     def inverse_dynamics(self, theta, dtheta, ddtheta):
         self._at(theta, dtheta)
         self.data.qacc[:] = 0.0
@@ -154,6 +172,88 @@ def test_load_reads_mjcf_and_friction_false_drops_damping_and_frictionloss():
     assert numeric(chain.gravity).ravel().tolist() == [0.3, -0.2, -9.7]
     with pytest.raises(sd.SerialdynError, match="snap: 1e-05 given for arm.xml"):
         sd.load(ARM, tip="hand", snap=1e-5)
+
+
+# Frames: MuJoCo's bodies and sites
+
+ANCHORS = """<mujoco model="anchors">
+  <worldbody>
+    <body name="cube" pos="1 0 0"><freejoint/><geom size="0.1"/><site name="on_cube"/></body>
+    <body name="base" pos="0.1 -0.2 0.05" euler="0 0 30"><geom size="0.1"/><site name="world" pos="0 0 0.1"/></body>
+    <body name="b1" pos="0.1 0 0.2" euler="20 -30 40">
+      <joint name="q1" axis="0 1 0" pos="0.3 0 0.1" ref="10"/>
+      <geom type="capsule" size="0.05 0.1"/>
+      <body name="b2" pos="0 0 0.3" axisangle="0.3 1 0 -50">
+        <joint name="q2" type="slide" axis="1 0 1" pos="0.1 0.2 0" ref="0.1"/>
+        <geom type="box" size="0.04 0.05 0.12" pos="0.01 0 0.05"/>
+        <frame pos="0.02 0 0" euler="0 0 30"><site name="grip" pos="0 0.03 0" quat="0.9 0.1 0.2 0.3"/></frame>
+        <body name="b3" pos="0.2 0 0" euler="-15 25 70">
+          <joint name="q3" axis="1 1 1" pos="0.02 0.01 0.05" ref="-35"/>
+          <joint name="q4" axis="0 1 0" pos="-0.03 0.02 0.01" ref="15"/>
+          <geom type="cylinder" fromto="0 0 0 0.2 0.05 0" size="0.03"/>
+          <site name="tool" pos="0.05 0.02 0.1" euler="10 -20 30"/>
+          <body name="finger" pos="0.1 0 0.05" euler="0 40 0">
+            <joint name="f1" type="slide" axis="0 1 0" ref="0.02"/>
+            <joint name="f2" axis="1 0 0" pos="0.01 0.02 0" ref="25"/>
+            <geom size="0.02"/>
+            <site name="b2" type="capsule" fromto="0 0 0 0.05 0.02 0.01" size="0.01"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+TOOL_BODY = """<mujoco><worldbody><body name="a" pos="0 0 0.1"><joint name="q" pos="0.2 0 0" axis="0 1 0"/><geom size="0.1"/>
+    <body name="tool" pos="0.3 0 0.1" euler="0 90 0"><geom size="0.02"/></body></body></worldbody></mujoco>"""
+ARM_FRAMES = ("world", "base", "link1", "link2", "link3", "link4", "hand", "left_finger", "right_finger",
+              "marker", "tool")
+ANCHOR_FRAMES = ("world", "base", "b1", "b2", "b3", "finger", "site:world", "grip", "tool", "site:b2")
+FRAMED = [
+    *((None, tip, ("world", "link3::j3") + ARM_FRAMES[1:]) for tip in ("hand", "link4", "link3")),
+    (None, "link2", ARM_FRAMES),                    # link3 and what it carries locked
+    (ANCHORS, "b3", ("world", "b3::q3") + ANCHOR_FRAMES[1:]),   # hinges off their bodies' origins, with references
+    (ANCHORS, "b2", ANCHOR_FRAMES),                 # b3 and the finger locked, their frames at qpos0
+    (TOOL_BODY, None, ("world", "a", "tool")),      # a body called tool is the tool
+]
+
+
+@pytest.mark.parametrize("text, tip, frames", FRAMED, ids=[f"{t and t[9:20]} {tip}" for t, tip, _ in FRAMED])
+def test_frames_are_mujoco_s_bodies_and_sites(tmp_path, text, tip, frames):
+    """Each body's frame at MuJoCo's xpos and xmat (not at its hinge's anchor), each site's
+    at site_xpos and site_xmat, Jacobians as mj_jacBody and mj_jacSite; "tool" the tip
+    body's unless a body or site has that name; the world body "world", a free object none."""
+    path = ARM if text is None else write(tmp_path, text)
+    chain = sd.from_mjcf(path, tip=tip)
+    assert chain.frame_names == frames
+    eom, oracle = sd.derive(chain), MuJoCo(path, [joint.name for joint in chain.joints])
+    tip = tip or chain.link_names[-1]
+    for theta in np.random.default_rng(1).uniform(-2, 2, (2, chain.n)):
+        for name in frames:
+            if "::" in name:   # an intermediate massless body: the chain frame at its joint
+                continue
+            kind, mujoco_name = mujoco_frame(oracle.model, name, tip)
+            pose, jacobian = oracle.frame(kind, mujoco_name, theta)
+            assert np.max(np.abs(eom.frame_pose(name, theta) - pose)) < 1e-10, name
+            assert np.max(np.abs(eom.frame_jacobian(name, theta, "world") - jacobian)) < 1e-10, name
+
+
+def mujoco_frame(model, name, tip):
+    """The MuJoCo body or site a serialdyn frame names (see docs/mjcf.md, Frames)."""
+    if name.startswith("site:"):
+        return "site", name.removeprefix("site:")
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0:
+        return "body", name
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name) >= 0:
+        return "site", name
+    assert name == "tool", name
+    return "body", tip
+
+
+def test_a_site_defined_twice_is_an_error(tmp_path):
+    path = write(tmp_path, '<mujoco><worldbody><site name="s"/>' + BODY.format('<site name="s"/>') + '</worldbody></mujoco>')
+    with pytest.raises(sd.SerialdynError, match="body 'b' site 's': defined twice; expected unique site names"):
+        sd.from_mjcf(path)
 
 
 # A small arm, written for each setting

@@ -15,9 +15,13 @@ sits at -p in that frame. A slide joint is placed at the body's origin shifted b
 between them. Everything off the path is locked at its reference (q = ref, where the file's
 placements hold) and lumped into the body it rides on, as from_urdf does.
 
+The chain's frames are MuJoCo's: every body and named site whose pose the chain fixes, at
+its xpos and xmat (a hinge's chain frame sits at its anchor, the body's frame at -p in it),
+the world body as "world", and "tool" at the tip body.
+
 A body's inertia is its <inertial>, or, by <compiler inertiafromgeom>, the sum of its
 geoms' solid inertias (sphere, capsule, cylinder, box, ellipsoid) at their density or mass.
-Actuators, tendons, contacts, sensors, sites and visual elements are ignored.
+Actuators, tendons, contacts, sensors and visual elements are ignored.
 """
 
 import math
@@ -29,7 +33,7 @@ import numpy as np
 
 from ..errors import SerialdynError, describe
 from ..geometry.rotations import axis_rotation, constant_matrix, rot_x, rot_y, rot_z
-from .chain import Body, Joint, make_chain, nonnegative, validated_body
+from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
 from .symbols import Symbols
 from .urdf import Inertial, _exact, _numbers, _rotated, lumped
 from .xmlfile import MAX_NESTING, file_path, read_xml
@@ -106,8 +110,20 @@ class MjcfBody:
 
 
 @dataclass(frozen=True)
+class MjcfSite:
+    """A named <site> (a point a model marks, often its tool): the index of its body and its
+    rotation and position in that body's frame."""
+
+    name: str
+    body: int
+    rotation: np.ndarray
+    translation: np.ndarray
+
+
+@dataclass(frozen=True)
 class Model:
-    """An MJCF model's bodies in MuJoCo's order (0 is the world, parents before children)."""
+    """An MJCF model's bodies in MuJoCo's order (0 is the world, parents before children),
+    its named sites by name."""
 
     name: str
     bodies: tuple
@@ -137,13 +153,13 @@ def from_mjcf(path, tip=None, gravity=None, friction=True, strict=False):
     tip = default_tip(model) if tip is None else _known_tip(model, tip)
     on_path = path_to(model, tip)
     _check_path_joints(model, on_path)
-    placements, parts, carriers = _frames(model, set(on_path))
+    placements, parts, frames = _frames(model, set(on_path))
     if not placements:
         raise SerialdynError(
             f"tip: the path from the world to {tip!r} has no hinge or slide joint; "
             "expected a tip beyond at least one of them"
         )
-    _check_equalities(model, {joint.name for _, joint, _, _ in placements}, carriers)
+    _check_equalities(model, {joint.name for _, joint, _, _ in placements}, [carrier for carrier, _, _ in frames])
     physics, symbols = model.physics, Symbols()
     joints, bodies, names = [], [], []
     for i, (body, joint, rotation, translation) in enumerate(placements):
@@ -161,7 +177,8 @@ def from_mjcf(path, tip=None, gravity=None, friction=True, strict=False):
         bodies.append(_body(names[-1], parts.get(i + 1, []), symbols, strict))
     g = symbols.vector(physics.gravity.tolist(), 3, "<option> gravity") if gravity is None \
         else symbols.vector(gravity, 3, "gravity")
-    return make_chain(model.name, joints, bodies, g, symbols, link_names=names, source=str(path))
+    return make_chain(model.name, joints, bodies, g, symbols, link_names=names, source=str(path),
+                      frames=_named_frames(model, frames, tip, names), base="world")
 
 
 # The path and the frozen rest
@@ -229,7 +246,8 @@ def _check_path_joints(model, on_path):
 
 def _frames(model, on_path):
     """Each path joint's placement in the frame of the chain body before it, each chain
-    body's parts, and for every MJCF body the chain body it rides on (0: the base).
+    body's parts, and every MJCF body's (chain body it rides on (0: the base), rotation,
+    origin in that body's frame).
 
     Walks the bodies parents first carrying, for every body, the chain body it rides on
     and its frame in that body's frame: each joint of a path body starts a new chain body
@@ -249,7 +267,7 @@ def _frames(model, on_path):
         if inertial is not None:
             parts.setdefault(carrier, []).append(
                 Inertial(body.name, inertial.mass, R @ inertial.com + p, _rotated(inertial.inertia, R)))
-    return placements, parts, [carrier for carrier, _, _ in frames]
+    return placements, parts, frames
 
 
 def _placement(joint, R, p):
@@ -260,6 +278,33 @@ def _placement(joint, R, p):
         turn = np.array(ca.DM(axis_rotation(ca.SX(joint.axis[:, None]), ca.SX(-joint.ref))))
         return _exact(R @ turn), _exact(p + R @ joint.pos)
     return R, _exact(p - joint.ref * (R @ joint.axis))
+
+
+def _named_frames(model, frames, tip, link_names):
+    """The chain's frames beyond its links': every MJCF body and site whose pose the chain
+    fixes, at MuJoCo's frame of it, and "tool" at the tip body unless a body or site is
+    called "tool". A site named like a body or a link is "site:NAME": bodies keep their names."""
+    held = _held(model, frames)
+    placed = {model.bodies[k].name: frames[k] for k in range(1, len(frames)) if held[k]}
+    for site in model.sites.values():
+        if held[site.body]:
+            carrier, R, p = frames[site.body]
+            taken = site.name in placed or site.name in link_names or site.name == "world"
+            placed[f"site:{site.name}" if taken else site.name] = (
+                carrier, _exact(R @ site.rotation), _exact(p + R @ site.translation))
+    placed.setdefault("tool", frames[model.index(tip)])
+    return [Frame(name, carrier, constant_matrix(R), constant_matrix(p[:, None]))
+            for name, (carrier, R, p) in placed.items()]
+
+
+def _held(model, frames):
+    """Whether the chain fixes each body's pose: it rides on a chain body (locked there), or
+    no joint moves it from the world. A joint that does (a free object's, another arm's) is
+    not the chain's, so where that body is, the chain does not say."""
+    held = [True]
+    for k, body in enumerate(model.bodies[1:], start=1):
+        held.append(frames[k][0] > 0 or (held[body.parent] and not body.joints))
+    return held
 
 
 def _body(name, parts, symbols, strict):
@@ -295,8 +340,8 @@ def _constrained(model, tag, attributes, chain_joints, moved):
     if tag == "joint":
         return {attributes.get("joint1"), attributes.get("joint2")} & chain_joints
     if tag in ("connect", "weld"):
-        ends = [attributes.get(a) for a in ("body1", "body2")] + [model.sites.get(attributes.get(a))
-                                                                  for a in ("site1", "site2")]
+        sites = [model.sites.get(attributes.get(a)) for a in ("site1", "site2")]
+        ends = [attributes.get(a) for a in ("body1", "body2")] + [model.bodies[s.body].name for s in sites if s]
         return set(ends) & moved
     if tag != "tendon":
         return set()
@@ -497,7 +542,7 @@ class _Reader:
             elif child.tag in ("joint", "freejoint"):
                 raise SerialdynError("<worldbody> <joint>: the world cannot move; expected joints inside a <body>")
             elif child.tag == "site" and child.get("name"):
-                self.sites[child.get("name")] = "world"
+                self._site(child, frame, cls, 0, "<worldbody>")
 
     def _body(self, element, parent, frame, cls):
         index = len(self.bodies)
@@ -520,13 +565,24 @@ class _Reader:
             elif tag == "body":
                 children.append((child, inner, inner_cls))
             elif tag == "site" and child.get("name"):
-                self.sites[child.get("name")] = name
+                self._site(child, inner, inner_cls, index, field)
         if len(inertials) > 1:
             raise SerialdynError(f"{field}: {len(inertials)} <inertial> elements; expected at most one")
         self.bodies.append(MjcfBody(name, parent, rotation, translation, tuple(joints),
                                     lambda: self._inertia(name, inertials, geoms, field)))
         for child, inner, inner_cls in children:
             self._body(child, index, inner, inner_cls)
+
+    def _site(self, element, frame, cls, body, body_field):
+        """A named site's pose in its body's frame, placed as a geom of its type is."""
+        name = element.get("name")
+        field = f"{body_field} site {name!r}"
+        if name in self.sites:
+            raise SerialdynError(f"{field}: defined twice; expected unique site names")
+        attributes = self._attributes(element, cls, field)
+        kind = _choice(attributes.get("type", "sphere"), tuple(SIZES), f"{field} type")
+        pose = self._placed(attributes, kind, _size(attributes, field), field)
+        self.sites[name] = MjcfSite(name, body, *_composed(frame, pose))
 
     def _contents(self, element, frame, cls, field):
         """(child, frame, class) for each child, through <frame> elements: ``frame`` maps the
@@ -613,6 +669,13 @@ class _Reader:
                 parts.append(self._geom(name, attributes, frame, geom_field))
         return lumped(name, parts) if parts else None
 
+    def _placed(self, attributes, kind, size, field):
+        """A geom's or site's (rotation, position) in its frame: between the points of fromto
+        (not for a sphere), else its pos and orientation."""
+        if "fromto" in attributes and kind != "sphere":
+            return self._fromto(attributes, kind, size, field)
+        return self._pose(attributes, field)
+
     @staticmethod
     def _fromto(attributes, kind, size, field):
         """A geom between two points, as MuJoCo places it: centred between them, its z axis
@@ -660,10 +723,7 @@ class _Reader:
         if attributes.get("shellinertia", "false") == "true":
             raise SerialdynError(f"{field} shellinertia: 'true'; expected a solid geom (shell inertias are not computed)")
         size = _size(attributes, field)
-        if "fromto" in attributes and kind != "sphere":
-            rotation, translation = self._fromto(attributes, kind, size, field)
-        else:
-            rotation, translation = self._pose(attributes, field)
+        rotation, translation = self._placed(attributes, kind, size, field)
         if not np.all(size[:SIZES[kind]] > 0):
             raise SerialdynError(
                 f"{field} size: {size[:SIZES[kind]].tolist()}; expected {SIZES[kind]} positive sizes for a {kind}"
