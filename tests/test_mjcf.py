@@ -250,12 +250,6 @@ def mujoco_frame(model, name, tip):
     return "body", tip
 
 
-def test_a_site_defined_twice_is_an_error(tmp_path):
-    path = write(tmp_path, '<mujoco><worldbody><site name="s"/>' + BODY.format('<site name="s"/>') + '</worldbody></mujoco>')
-    with pytest.raises(sd.SerialdynError, match="body 'b' site 's': defined twice; expected unique site names"):
-        sd.from_mjcf(path)
-
-
 # A small arm, written for each setting
 
 ARM_TEMPLATE = """<mujoco model="small">
@@ -491,6 +485,10 @@ ERRORS = [
     ('<mujoco><worldbody><body name="b"><joint/></body><body name="b"/></worldbody></mujoco>', "body 'b': defined twice"),
     ('<mujoco><worldbody><body name="a"><joint name="q"/><body name="b"><joint name="q"/></body></body></worldbody></mujoco>',
      "joint 'q': defined twice"),
+    ('<mujoco><worldbody><site name="s"/>' + BODY.format('<site name="s"/>') + '</worldbody></mujoco>',
+     "body 'b' site 's': defined twice; expected unique site names"),
+    ('<mujoco><worldbody>' + BODY.format('<site name="s" type="mesh"/>') + '</worldbody></mujoco>',
+     r"body 'b' site 's' type: 'mesh'; expected one of \('sphere', 'capsule'"),
     ('<mujoco><worldbody><body name="b"><joint stiffness="10"/><geom size="0.1"/></body></worldbody></mujoco>',
      "stiffness: 10.0 is a joint spring, which serialdyn does not model"),
     ('<mujoco><worldbody><body name="b"><joint springdamper="0.1 1"/><geom size="0.1"/></body></worldbody></mujoco>',
