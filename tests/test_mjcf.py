@@ -218,7 +218,7 @@ FRAMED = [
 ]
 
 
-@pytest.mark.parametrize("text, tip, frames", FRAMED, ids=[f"{t and t[9:20]} {tip}" for t, tip, _ in FRAMED])
+@pytest.mark.parametrize("text, tip, frames", FRAMED, ids=[f"{ {None: 'arm', ANCHORS: 'anchors'}.get(t, 'tool body')} {tip}" for t, tip, _ in FRAMED])
 def test_frames_are_mujoco_s_bodies_and_sites(tmp_path, text, tip, frames):
     """Each body's frame at MuJoCo's xpos and xmat (not at its hinge's anchor), each site's
     at site_xpos and site_xmat, Jacobians as mj_jacBody and mj_jacSite; "tool" the tip

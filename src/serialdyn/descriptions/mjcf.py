@@ -246,8 +246,8 @@ def _check_path_joints(model, on_path):
 
 def _frames(model, on_path):
     """Each path joint's placement in the frame of the chain body before it, each chain
-    body's parts, and every MJCF body's (chain body it rides on (0: the base), rotation,
-    origin in that body's frame).
+    body's parts, and for every MJCF body the chain body it rides on (0: the base) with the
+    body's rotation and origin in that chain body's frame.
 
     Walks the bodies parents first carrying, for every body, the chain body it rides on
     and its frame in that body's frame: each joint of a path body starts a new chain body
