@@ -21,6 +21,7 @@ from .errors import SerialdynError
 from .mechanics.terms import TERMS
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
+FORMS = ("expanded", "customized")
 # θ̈ = I⁻¹(τ - ...) is a linear solve, not a formula to print.
 SHOWABLE = tuple(term for term in TERMS if term != "forward_dynamics")
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -28,6 +29,7 @@ SUMMARY = "Derive the equations of motion of a serial robot arm; print them or w
 EXAMPLES = """examples:
   serialdyn show examples/planar3r.toml              every entry of I, h, gamma, gravity, friction, tau, T, V
   serialdyn show examples/planar3r.toml "I[1,2]"     one entry (--latex: as LaTeX)
+  serialdyn show examples/puma560_standard.toml tau --form customized   short named assignments
   serialdyn derive robot.urdf --tip hand --out build --name robot      build/robot.h, build/robot.c
 
 Run 'serialdyn COMMAND --help' for a command's options."""
@@ -102,6 +104,9 @@ def parsers():
                       help=f"one term or entry, e.g. tau, I[1,2], h2 (terms: {', '.join(SHOWABLE)})")
     show.add_argument("--latex", action="store_true", help="print LaTeX in textbook notation")
     show.add_argument("--raw", action="store_true", help="print CasADi's expression graphs, unsimplified (fast)")
+    show.add_argument("--form", choices=FORMS, default="expanded",
+                      help="expanded: each entry as one sum; customized: short assignments of named "
+                           "intermediates ending in the entries, with their operation count (fast)")
     return parser, {"derive": derive, "show": show}
 
 
@@ -269,6 +274,10 @@ def _show(args):
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)
     for term in terms:
+        if args.form == "customized" and not args.raw:
+            form = eom.customized(term)
+            print(form.latex if args.latex else form)
+            continue
         if args.latex:
             print(f"{term} = {eom.latex(term)}")
             continue

@@ -87,6 +87,17 @@ class EquationsOfMotion(EulerLagrange):
 
         return latex(self, name)
 
+    def customized(self, name="tau"):
+        """A term or entry ("tau", "I", "gravity", "I[1,2]") in customized form: short
+        assignments of named intermediates ending in the entries (.text, .latex,
+        .operations beside .c_operations of the generated C); see docs/customized.md."""
+        from .c.codegen import operations
+        from .notation.customized import customized
+        from .notation.entries import parse
+
+        term, row, _ = parse(self, name)
+        return customized(self, name, operations(self, term) if row is None else None)
+
     def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive"):
         """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
         and cached; see docs/compiled.md.

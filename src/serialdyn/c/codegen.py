@@ -509,3 +509,12 @@ def comment(text):
     while "*/" in text or "/*" in text:
         text = text.replace("*/", "* /").replace("/*", "/ *")
     return text
+
+
+def operations(eom, term, formulation="recursive"):
+    """Operations per call of the C function that computes ``term`` (None when generate_c
+    has none): what a printout's operation count is set beside."""
+    suffix = next((s for s, (t, _, _) in FUNCTIONS.items() if t == term), None)
+    if suffix is None:
+        return None
+    return Unit(eom, "sd", formulation, eom.n >= LOOPS_FROM).export(suffix).operations

@@ -39,7 +39,13 @@ class Motion:
     accel: ca.SX
 
 
-def motions(chain, theta, dtheta, ddtheta, base_accel):
+def unnamed(kind, i, value):
+    """The identity: the recursions' ``named`` hook, which a printer replaces by one that
+    names each link's vectors (ω_i, v̇_i, forces and moments) as they are formed."""
+    return value
+
+
+def motions(chain, theta, dtheta, ddtheta, base_accel, named=unnamed):
     """The forward pass, base to tip (a_i the joint axis, in frame i):
 
         ω_i = R_iᵀ ω_{i-1} + a_i θ̇_i                                      (revolute)
@@ -47,7 +53,8 @@ def motions(chain, theta, dtheta, ddtheta, base_accel):
         v̇_i = R_iᵀ (v̇_{i-1} + ω̇_{i-1} × p_i + ω_{i-1} × (ω_{i-1} × p_i))
               + 2 ω_i × a_i θ̇_i + a_i θ̈_i                                 (prismatic)
 
-    with v̇_0 = ``base_accel`` and ω_0 = ω̇_0 = 0.
+    with v̇_0 = ``base_accel`` and ω_0 = ω̇_0 = 0; ``named(kind, i, vector)`` sees each of
+    ω_i, v̇_i, ω̇_i ("omega", "accel", "domega") as it is formed.
     """
     omega, domega, accel = ca.SX.zeros(3), ca.SX.zeros(3), base_accel
     out = []
@@ -56,9 +63,9 @@ def motions(chain, theta, dtheta, ddtheta, base_accel):
         spin, slide = joint_rate(joint, dtheta[i])
         dspin, dslide = joint_rate(joint, ddtheta[i])
         carried = accel + ca.cross(domega, translation) + ca.cross(omega, ca.cross(omega, translation))
-        omega_i = rotation.T @ omega + spin
-        accel = rotation.T @ carried + 2 * ca.cross(omega_i, slide) + dslide
-        domega = rotation.T @ domega + ca.cross(omega_i, spin) + dspin
+        omega_i = named("omega", i, rotation.T @ omega + spin)
+        accel = named("accel", i, rotation.T @ carried + 2 * ca.cross(omega_i, slide) + dslide)
+        domega = named("domega", i, rotation.T @ domega + ca.cross(omega_i, spin) + dspin)
         omega = omega_i
         out.append(Motion(rotation, translation, omega, domega, accel))
     return tuple(out)
@@ -80,11 +87,13 @@ def body_wrench(body, motion):
             force + ca.cross(omega, ca.cross(omega, composite.moment)))
 
 
-def joint_wrenches(chain, moving):
+def joint_wrenches(chain, moving, named=unnamed):
     """The backward pass, tip to base: the wrench joint i transmits to body i, in frame i,
 
         f_i = f_i^body + R_{i+1} f_{i+1}
         n_i = n_i^body + R_{i+1} n_{i+1} + p_{i+1} × R_{i+1} f_{i+1}
+
+    (``named`` sees n_i^body, f_i^body, n_i, f_i as "body_moment", "body_force", "moment", "force").
     """
     moment, force = ca.SX.zeros(3), ca.SX.zeros(3)
     out = [None] * chain.n
@@ -92,14 +101,15 @@ def joint_wrenches(chain, moving):
         if i + 1 < chain.n:
             moment, force = carry(moving[i + 1].rotation, moving[i + 1].translation, moment, force)
         n_body, f_body = body_wrench(chain.bodies[i], moving[i])
-        moment, force = moment + n_body, force + f_body
+        n_body, f_body = named("body_moment", i, n_body), named("body_force", i, f_body)
+        moment, force = named("moment", i, moment + n_body), named("force", i, force + f_body)
         out[i] = (moment, force)
     return out
 
 
-def joint_torques(chain, theta, dtheta, ddtheta, base_accel):
+def joint_torques(chain, theta, dtheta, ddtheta, base_accel, named=unnamed):
     """τ_i = a_iᵀ n_i (revolute) or a_iᵀ f_i (prismatic): the wrench's share along the axis."""
-    wrenches = joint_wrenches(chain, motions(chain, theta, dtheta, ddtheta, base_accel))
+    wrenches = joint_wrenches(chain, motions(chain, theta, dtheta, ddtheta, base_accel, named), named)
     return ca.vertcat(*(ca.dot(joint.axis, moment if joint.kind == "revolute" else force)
                         for joint, (moment, force) in zip(chain.joints, wrenches)))
 
@@ -109,15 +119,15 @@ def armature_torque(chain, ddtheta):
     return ca.vertcat(*(joint.armature * ddtheta[i] for i, joint in enumerate(chain.joints)))
 
 
-def tau(chain, theta, dtheta, ddtheta):
+def tau(chain, theta, dtheta, ddtheta, named=unnamed):
     """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction, in one recursion."""
-    rigid = joint_torques(chain, theta, dtheta, ddtheta, -chain.gravity)
+    rigid = joint_torques(chain, theta, dtheta, ddtheta, -chain.gravity, named)
     return rigid + armature_torque(chain, ddtheta) + friction_torque(chain, dtheta)
 
 
-def coriolis(chain, theta, dtheta):
+def coriolis(chain, theta, dtheta, named=unnamed):
     """h - ½ γ = C θ̇: the torques of motion at θ̈ = 0 without gravity."""
-    return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3))
+    return joint_torques(chain, theta, dtheta, ca.SX.zeros(chain.n), ca.SX.zeros(3), named)
 
 
 def coriolis_matrix(chain, theta, dtheta):

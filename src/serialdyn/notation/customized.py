@@ -1,0 +1,471 @@
+"""The customized form: a term as a sequence of short assignments, the way SYMORO prints a
+robot's model and people check it by hand.
+
+    w2_x = s2 dtheta1
+    dv2_x = c2 dv1_x + s2 dv1_y
+    ...
+    tau1 = n1_z + 2.3 ddtheta1
+
+Where the recursion gives a quantity a physical name, the assignment carries it: τ,
+∂V/∂θ, C θ̇ and the bias come from the Newton–Euler recursion (mechanics/newton_euler.py),
+whose per-link vectors, all in frame i, are printed as
+
+    w{i}_x   ω_i           dw{i}_x  ω̇_i          dv{i}_x  v̇_i (the origin's, -g included)
+    N{i}_x   n_i^body      F{i}_x   f_i^body     n{i}_x, f{i}_x   the joint's moment and force
+
+(x, y, z their components; a component that is 0 or a single symbol is used in place).
+Every other term, and whatever is shared or long inside an assignment, gets a temporary
+t{k}: CasADi's expression graph already shares common subexpressions, so a node read more
+than once, or longer than ``LINE`` characters inline, is one assignment. The last lines
+are the entries. c2, s2 are cos θ2, sin θ2; numbers are the shortest decimal that reads
+back to the same double.
+
+The text reads back with serialdyn's formula reader (``read``, ``evaluate``); ``latex`` is
+an ``align`` block of the same lines.
+"""
+
+from dataclasses import dataclass
+import math
+import re
+
+import casadi as ca
+import numpy as np
+import sympy
+
+from ..errors import SerialdynError, describe
+from ..mechanics import christoffel, crba, newton_euler
+from . import entries
+from .formula import Names, parse
+from .to_sympy import symbol
+
+# Inline text longer than this becomes a temporary of its own, so lines stay readable.
+LINE = 64
+# Beyond this many characters a fully expanded entry is not read by people (see ``guard``).
+READABLE = 2000
+# kind of the recursion's vector -> (text prefix, LaTeX symbol)
+_VECTORS = {
+    "omega": ("w", r"\omega"),
+    "domega": ("dw", r"\dot{\omega}"),
+    "accel": ("dv", r"\dot{v}"),
+    "body_moment": ("N", "N"),
+    "body_force": ("F", "F"),
+    "moment": ("n", "n"),
+    "force": ("f", "f"),
+}
+# term -> its symbol in LaTeX, where it is not the term's name
+_TERM_TEX = {"tau": r"\tau", "gamma": r"\gamma", "gravity": r"\frac{\partial V}{\partial \theta}",
+             "Idot": r"\dot{I}", "Iprime": r"I'", "coriolis": r"(C \dot{\theta})", "bias": "b",
+             "friction": r"\tau^{f}", "forward_dynamics": r"\ddot{\theta}"}
+_JOINT_SYMBOL = re.compile(r"(dd|d)?theta(\d+)$")
+_SUM, _PRODUCT, _POWER, _ATOM = range(4)
+
+
+@dataclass(frozen=True)
+class Line:
+    """name = value, in plain text and in LaTeX."""
+
+    name: str
+    text: str
+    tex_name: str
+    tex: str
+
+
+@dataclass(frozen=True)
+class Customized:
+    """A term in customized form: ``lines`` (intermediates, then the entries), ``operations``
+    of the printed form and, when known, ``c_operations`` of the generated C function."""
+
+    term: str
+    lines: tuple
+    entries: tuple
+    operations: int
+    c_operations: object = None
+
+    @property
+    def text(self):
+        """One assignment a line, in the plain text serialdyn's formula reader reads back."""
+        return "\n".join(f"{line.name} = {line.text}" for line in self.lines)
+
+    @property
+    def latex(self):
+        """The same assignments as a LaTeX align block."""
+        body = " \\\\\n".join(f"{line.tex_name} &= {line.tex}" for line in self.lines)
+        return "\\begin{align}\n" + body + "\n\\end{align}"
+
+    @property
+    def summary(self):
+        """'# 41 lines, 123 operations (generated C: 140)': the size of the form."""
+        c = "" if self.c_operations is None else f" (generated C: {self.c_operations})"
+        return f"# {self.term}: {len(self.lines)} lines, {self.operations} operations{c}"
+
+    def _repr_latex_(self):
+        return self.latex
+
+    def __str__(self):
+        return self.summary + "\n" + self.text
+
+
+def customized(eom, name="tau", c_operations=None):
+    """A term or entry ("tau", "I", "I[1,2]", "h2") of ``eom`` in customized form."""
+    term, row, col = entries.parse(eom, name)
+    recorder = _Recorder(_Reserved(eom))
+    value = ca.densify(ca.SX(_derived(eom, term, recorder)))
+    labels = entries.entry_names(eom, name)
+    chosen = [value[row, col]] if row is not None else [value[i, j] for i in range(value.shape[0])
+                                                       for j in range(value.shape[1])]
+    printer = _Printer(eom, recorder.reserved)
+    for definition in recorder.needed(chosen):
+        printer.define(definition)
+    printer.finish(list(zip(labels, (_entry_tex(eom, term, label) for label in labels))), chosen)
+    return Customized(term, tuple(printer.lines), tuple(labels), printer.operations, c_operations)
+
+
+def _derived(eom, term, recorder):
+    """The term's SX, through the recursion that names its intermediates where there is one."""
+    chain, zeros = eom.chain, ca.SX.zeros(eom.n)
+    if term == "tau":
+        return newton_euler.tau(chain, eom.theta, eom.dtheta, eom.ddtheta, recorder)
+    if term == "gravity":
+        # composite bodies' weights: a third of the operations of the recursion at rest
+        return crba.gravity(chain, eom.theta)
+    if term == "coriolis":
+        return newton_euler.coriolis(chain, eom.theta, eom.dtheta, recorder)
+    if term == "bias":
+        return newton_euler.tau(chain, eom.theta, eom.dtheta, zeros, recorder)
+    if term == "I":
+        # composite bodies: fewer operations than ∂²T/∂θ̇², the same matrix
+        return crba.mass_matrix(chain, eom.theta)
+    if term == "C":
+        return _fewest(eom, christoffel.coriolis_matrix(chain, eom.theta, eom.dtheta),
+                       newton_euler.coriolis_matrix(chain, eom.theta, eom.dtheta))
+    return eom.expression(term)
+
+
+def _fewest(eom, *expressions):
+    """The expression of the fewest CasADi instructions (as the generated C chooses)."""
+    inputs = [eom.theta, eom.dtheta, eom.params]
+    return min(expressions, key=lambda e: ca.Function("size", inputs, [e]).n_instructions())
+
+
+def _entry_tex(eom, term, label):
+    """tau2 -> \\tau_{2}, I[1,2] -> I_{12} (I_{1,2} past nine joints)."""
+    symbol_tex = _TERM_TEX.get(term, term)
+    indices = re.findall(r"\d+", label[len(term):])
+    if not indices:
+        return symbol_tex
+    sep = "," if eom.n > 9 else ""
+    wrapped = rf"\left({symbol_tex}\right)" if symbol_tex.startswith(r"\frac") else symbol_tex
+    return f"{wrapped}_{{{sep.join(indices)}}}"
+
+
+class _Reserved:
+    """Names the printout may not take: the chain's own (parameters, θ, c23...)."""
+
+    def __init__(self, eom):
+        self.names = Names(eom.n, eom.param_names)
+        self.taken = set()
+
+    def fresh(self, name):
+        """``name``, or it with underscores appended until it means nothing else."""
+        while self.names.meaning(name) is not None or name in self.taken:
+            name += "_"
+        self.taken.add(name)
+        return name
+
+
+@dataclass(frozen=True)
+class _Definition:
+    symbol: ca.SX
+    name: str
+    tex: str
+    value: ca.SX
+
+
+class _Recorder:
+    """The recursions' ``named`` hook: each component of a link's vector that is more than a
+    number or a symbol becomes a symbol of its own, its definition recorded in order."""
+
+    def __init__(self, reserved):
+        self.reserved = reserved
+        self.definitions = []
+
+    def __call__(self, kind, i, vector):
+        prefix, tex = _VECTORS[kind]
+        out = []
+        for axis, component in zip("xyz", ca.vertsplit(vector)):
+            if component.is_leaf():
+                out.append(component)
+                continue
+            name = self.reserved.fresh(f"{prefix}{i + 1}_{axis}")
+            sep = "," if i + 1 > 9 else ""
+            named = ca.SX.sym(name)
+            self.definitions.append(_Definition(named, name, f"{tex}_{{{i + 1}{sep}{axis}}}", component))
+            out.append(named)
+        return ca.vertcat(*out)
+
+    def needed(self, values):
+        """The definitions the values read, directly or through other definitions, in order."""
+        wanted = {s.name() for v in values for s in ca.symvar(v)}
+        kept = []
+        for definition in reversed(self.definitions):
+            if definition.name in wanted:
+                kept.append(definition)
+                wanted.update(s.name() for s in ca.symvar(definition.value))
+        return kept[::-1]
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """A value printed as (-)body: its sign apart, so that names and products carry none."""
+
+    negative: bool
+    text: str
+    tex: str
+    level: int
+    operations: int = 0     # in the body, named values counting none
+
+    def signed(self):
+        body = _wrapped(self, _PRODUCT)
+        return _Piece(False, "-" + body.text, "-" + body.tex, _SUM, self.operations + 1) if self.negative else self
+
+    def flipped(self):
+        return _Piece(not self.negative, self.text, self.tex, self.level, self.operations)
+
+
+def _wrapped(piece, level):
+    """The body in parentheses when it binds looser than ``level``."""
+    if piece.level >= level:
+        return piece
+    return _Piece(piece.negative, f"({piece.text})", rf"\left({piece.tex}\right)", _ATOM, piece.operations)
+
+
+def _atom(text, tex, negative=False):
+    return _Piece(negative, text, tex, _ATOM)
+
+
+def number(value):
+    """A double as the shortest decimal that reads back to it (repr), integers without a point."""
+    if not math.isfinite(value):
+        raise SerialdynError(f"expression: the constant {value!r} is not finite; expected finite numbers")
+    return str(int(value)) if value == int(value) and abs(value) < 1e15 else repr(float(value))
+
+
+def _number_tex(text):
+    if "e" not in text:
+        return text
+    mantissa, exponent = text.split("e")
+    return rf"{mantissa} \cdot 10^{{{int(exponent)}}}"
+
+
+def _sum(a, b):
+    """a + b with the signs taken out: -A + -B = -(A + B), A + -B = A - B."""
+    operations = a.operations + b.operations + 1
+    if a.negative == b.negative:
+        return _Piece(a.negative, f"{a.text} + {b.text}", f"{a.tex} + {b.tex}", _SUM, operations)
+    positive, negative = (a, b) if b.negative else (b, a)
+    right = _wrapped(negative, _PRODUCT)
+    return _Piece(False, f"{positive.text} - {right.text}", f"{positive.tex} - {right.tex}", _SUM, operations)
+
+
+def _product(a, b):
+    """a b, numbers first (the reader multiplies juxtaposed factors); a a as a^2."""
+    if a.text == b.text:
+        return _square(a)
+    if b.text[0].isdigit() and not a.text[0].isdigit():
+        a, b = b, a
+    left, right = _wrapped(a, _PRODUCT), _wrapped(b, _PRODUCT)
+    dot = r" \cdot " if right.tex[0].isdigit() else " "
+    return _Piece(a.negative != b.negative, f"{left.text} {right.text}", f"{left.tex}{dot}{right.tex}", _PRODUCT,
+                  a.operations + b.operations + 1)
+
+
+def _quotient(a, b):
+    left, right = _wrapped(a, _PRODUCT), _wrapped(b, _POWER)
+    return _Piece(a.negative != b.negative, f"{left.text}/{right.text}", rf"\frac{{{a.tex}}}{{{b.tex}}}", _PRODUCT,
+                  a.operations + b.operations + 1)
+
+
+def _square(a):
+    base = _wrapped(a, _ATOM)
+    return _Piece(False, f"{base.text}^2", f"{{{base.tex}}}^{{2}}", _POWER, a.operations + 1)
+
+
+def _function(name, tex, a):
+    inner = a.signed()
+    return _Piece(False, f"{name}({inner.text})", rf"{tex}\left({inner.tex}\right)", _ATOM, inner.operations + 1)
+
+
+_TWO = _atom("2", "2")
+_ONE = _atom("1", "1")
+_BINARY = {ca.OP_ADD: _sum, ca.OP_SUB: lambda a, b: _sum(a, b.flipped()), ca.OP_MUL: _product,
+           ca.OP_DIV: _quotient}
+_UNARY = {ca.OP_NEG: lambda a: a.flipped(), ca.OP_SQ: _square, ca.OP_TWICE: lambda a: _product(_TWO, a),
+          ca.OP_INV: lambda a: _quotient(_ONE, a), ca.OP_SIGN: lambda a: _function("sign", r"\operatorname{sign}", a),
+          ca.OP_SQRT: lambda a: _function("sqrt", r"\sqrt", a),
+          ca.OP_SIN: lambda a: _function("sin", r"\sin", a), ca.OP_COS: lambda a: _function("cos", r"\cos", a)}
+
+
+class _Printer:
+    """Assignments for a sequence of SX values, in the order they are given."""
+
+    def __init__(self, eom, reserved):
+        self.reserved = reserved
+        self.params = {name: sympy.latex(symbol(name)) for name in eom.param_names}
+        self.symbols = {}       # CasADi symbol name -> its piece (definitions add theirs)
+        self.lines = []
+        self.operations = 0
+        self.trig = set()       # the joints' sines and cosines, each counted once
+        self.temporaries = 0
+        self.shared = {}        # body text -> its temporary, across the values of all lines
+
+    def define(self, definition):
+        piece = self._pieces([definition.value])[0]
+        self._line(definition.name, definition.tex, piece)
+        self.symbols[definition.name] = _atom(definition.name, definition.tex)
+
+    def finish(self, labels, values):
+        for (name, tex), piece in zip(labels, self._pieces(values)):
+            self._line(name, tex, piece)
+
+    def _line(self, name, tex, piece):
+        """name = piece, the sign kept in the line."""
+        signed = piece.signed()
+        self.operations += signed.operations
+        self.lines.append(Line(name, signed.text, tex, signed.tex))
+
+    def _temporary(self, piece):
+        """A line t{k} = body (one per body: the recursion's steps are printed apart, so the
+        same product may come up in two of them); the sign stays with the reader."""
+        if piece.text not in self.shared:
+            self.temporaries += 1
+            name = self.reserved.fresh(f"t{self.temporaries}")
+            tex = f"t_{{{self.temporaries}}}"
+            self.lines.append(Line(name, piece.text, tex, piece.tex))
+            self.operations += piece.operations
+            self.shared[piece.text] = _atom(name, tex)
+        return _atom(self.shared[piece.text].text, self.shared[piece.text].tex, piece.negative)
+
+    def _pieces(self, values):
+        """Walk the values' instructions: a node read twice, or long and read inside another
+        value, becomes a temporary (so that no line holds more than about 2 ``LINE``)."""
+        variables = ca.symvar(ca.vertcat(*values))
+        f = ca.Function("customized", [ca.vertcat(*variables)], [ca.vertcat(*values)])
+        reads, outputs, slot, source = {}, {}, {}, []
+        for k in range(f.n_instructions()):
+            op, args = f.instruction_id(k), f.instruction_input(k)
+            source.append([slot[a] for a in args] if op not in (ca.OP_INPUT, ca.OP_CONST) else [])
+            for origin in source[-1]:
+                reads[origin] = reads.get(origin, 0) + 1
+                outputs[origin] = outputs.get(origin, 0) + (op == ca.OP_OUTPUT)
+            if op != ca.OP_OUTPUT:
+                slot[f.instruction_output(k)[0]] = k
+        pieces, out = {}, [None] * len(values)
+        for k in range(f.n_instructions()):
+            op = f.instruction_id(k)
+            if op == ca.OP_OUTPUT:
+                out[f.instruction_output(k)[1]] = pieces[source[k][0]]
+                continue
+            piece = self._piece(f, k, op, [pieces[s] for s in source[k]], variables)
+            computed = op not in (ca.OP_INPUT, ca.OP_CONST, ca.OP_NEG) and piece.level != _ATOM
+            # an entry read only as such stays whole: its line is its own
+            read, inside = reads.get(k, 0), reads.get(k, 0) - outputs.get(k, 0)
+            if computed and (read > 1 or (inside and len(piece.text) > LINE)):
+                piece = self._temporary(piece)
+            pieces[k] = piece
+        return [p if p is not None else _atom("0", "0") for p in out]
+
+    def _piece(self, f, k, op, operands, variables):
+        if op == ca.OP_INPUT:
+            return self._symbol(variables[f.instruction_input(k)[1]].name())
+        if op == ca.OP_CONST:
+            value = f.instruction_constant(k)
+            text = number(abs(value))
+            return _atom(text, _number_tex(text), value < 0)
+        if op in (ca.OP_SIN, ca.OP_COS) and not operands[0].negative and _JOINT_SYMBOL.fullmatch(operands[0].text):
+            joint = _JOINT_SYMBOL.fullmatch(operands[0].text)
+            if joint[1] is None:
+                letter = "c" if op == ca.OP_COS else "s"
+                if (letter, joint[2]) not in self.trig:
+                    self.trig.add((letter, joint[2]))
+                    self.operations += 1
+                return _atom(f"{letter}{joint[2]}", f"{letter}_{{{joint[2]}}}")
+        if op in _BINARY:
+            return _BINARY[op](*operands)
+        if op in _UNARY:
+            return _UNARY[op](*operands)
+        raise SerialdynError(f"expression: CasADi operation {op} has no customized form; expected arithmetic, "
+                             "squares, sqrt, sign, sin and cos")
+
+    def _symbol(self, name):
+        if name in self.symbols:
+            return self.symbols[name]
+        joint = _JOINT_SYMBOL.fullmatch(name)
+        if joint:
+            accent = {None: r"\theta", "d": r"\dot{\theta}", "dd": r"\ddot{\theta}"}[joint[1]]
+            return _atom(name, f"{accent}_{{{joint[2]}}}")
+        return _atom(name, self.params.get(name, name))
+
+
+# Reading a printout back
+def read(eom, text, field="customized"):
+    """The assignments of a printout, [(name, SymPy value)], each read by serialdyn's formula
+    reader with the names of the printout's own lines added to the chain's."""
+    if not isinstance(text, str):
+        raise SerialdynError(f"{field}: {describe(text)} is not a printout; expected a str of lines name = formula")
+    pairs = []
+    for k, line in enumerate(text.splitlines()):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        name, equals, formula = line.partition("=")
+        if not equals or not name.strip():
+            raise SerialdynError(f"{field}, line {k + 1}: {line!r} is not an assignment; expected name = formula")
+        # the name blanked out, so that an error's column is the line's
+        pairs.append((k, name.strip(), " " * (len(name) + 1) + formula))
+    defined = [name for _, name, _ in pairs if name.isidentifier()]
+    names = Names(eom.n, list(eom.param_names) + defined)
+    return [(name, parse(formula, names, f"{field}, line {k + 1}")) for k, name, formula in pairs]
+
+
+def evaluate(eom, text, theta, dtheta=None, ddtheta=None, params=None):
+    """{name: value} of every line of a printout at N states (arrays (N, n)), in order, each line
+    reading the values of those above it: the printout as a program, run by NumPy."""
+    values, count = {}, 1
+    for prefix, states in (("theta", theta), ("dtheta", dtheta), ("ddtheta", ddtheta)):
+        if states is not None:
+            states = np.atleast_2d(np.asarray(states, dtype=float))
+            values.update({symbol(f"{prefix}{i + 1}"): states[:, i] for i in range(eom.n)})
+            count = len(states)
+    for name, value in (params or {}).items():
+        values[symbol(name)] = np.asarray(value, dtype=float)
+    out = {}
+    for name, expression in read(eom, text):
+        values[symbol(name)] = _numeric(expression, values)
+        out[name] = np.broadcast_to(values[symbol(name)], (count,))
+    return out
+
+
+_FUNCTIONS = {sympy.sin: np.sin, sympy.cos: np.cos, sympy.sign: np.sign}
+
+
+def _numeric(expression, values):
+    """A SymPy expression's value from NumPy arrays of its symbols' values."""
+    if expression.is_Symbol:
+        if expression not in values:
+            raise SerialdynError(f"customized: {expression} is read before it is given a value; "
+                                 "expected every name defined on an earlier line")
+        return values[expression]
+    if expression.is_Number:
+        return float(expression)
+    if expression is sympy.pi:
+        return math.pi
+    args = [_numeric(a, values) for a in expression.args]
+    if expression.is_Add:
+        return sum(args)
+    if expression.is_Mul:
+        return math.prod(args) if all(np.ndim(a) == 0 for a in args) else np.prod(np.broadcast_arrays(*args), axis=0)
+    if expression.is_Pow:
+        return np.power(*args)
+    if expression.func in _FUNCTIONS:
+        return _FUNCTIONS[expression.func](*args)
+    raise SerialdynError(f"customized: {expression.func.__name__} is not evaluated here; expected arithmetic, "
+                         "powers, sin, cos, sign")

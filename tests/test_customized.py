@@ -1,0 +1,162 @@
+"""The customized form: every printout, read back by serialdyn's own formula reader and run
+line by line, gives the derived term (the Euler–Lagrange one, derived independently of the
+recursions the printout follows) at random states to 1e-12."""
+
+import re
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import serialdyn as sd
+from serialdyn.notation import customized as cu
+from pin_oracle import EXAMPLE_ROBOTS
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
+TERMS = ("tau", "I", "h", "gamma", "gravity", "C")
+
+
+def _puma():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sd.PhysicalConsistencyWarning)
+        return sd.load(EXAMPLES / "puma560_standard.toml")
+
+
+CHAINS = {
+    "planar3r": lambda: sd.planar(3),
+    "puma560": _puma,
+    "panda": lambda: sd.load(EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", tip="panda_hand"),
+}
+
+
+@pytest.fixture(scope="module", params=list(CHAINS))
+def eom(request):
+    return sd.derive(CHAINS[request.param]())
+
+
+def states(eom, count=4, seed=7):
+    rng = np.random.default_rng(seed)
+    theta, dtheta, ddtheta = (rng.uniform(-2, 2, (count, eom.n)) for _ in range(3))
+    params = {name: rng.uniform(0.5, 2.0) for name in eom.param_names}
+    return theta, dtheta, ddtheta, params
+
+
+def derived(eom, term, theta, dtheta, ddtheta, params):
+    values = np.array([params[k] for k in eom.param_names]) if params else None
+    return eom.evaluate(term, theta=theta, dtheta=dtheta, ddtheta=ddtheta, params=values)
+
+
+def printed(eom, form, theta, dtheta, ddtheta, params):
+    values = cu.evaluate(eom, form.text, theta, dtheta, ddtheta, params)
+    return np.stack([values[name] for name in form.entries], axis=-1)
+
+
+@pytest.mark.parametrize("term", TERMS)
+def test_every_printout_reads_back_to_the_derived_term(eom, term):
+    theta, dtheta, ddtheta, params = states(eom)
+    form = eom.customized(term)
+    expected = derived(eom, term, theta, dtheta, ddtheta, params)
+    got = printed(eom, form, theta, dtheta, ddtheta, params).reshape(expected.shape)
+    scale = max(1.0, np.abs(expected).max())
+    assert np.abs(got - expected).max() <= 1e-12 * scale
+
+
+def test_one_entry_prints_only_what_it_reads(eom):
+    theta, dtheta, ddtheta, params = states(eom, seed=8)
+    whole, one = eom.customized("tau"), eom.customized(f"tau{eom.n}")
+    assert one.entries == (f"tau{eom.n}",) and len(one.lines) < len(whole.lines)
+    assert one.c_operations is None and whole.c_operations > 0
+    expected = derived(eom, "tau", theta, dtheta, ddtheta, params)[:, -1]
+    assert np.allclose(printed(eom, one, theta, dtheta, ddtheta, params)[:, 0], expected, rtol=1e-12, atol=1e-12)
+
+
+def test_lines_are_short_and_end_in_the_entries(eom):
+    form = eom.customized("tau")
+    assert max(len(line.text) for line in form.lines) <= 2 * cu.LINE + 8
+    assert [line.name for line in form.lines[-eom.n:]] == [f"tau{i + 1}" for i in range(eom.n)]
+    # the recursion's names: ω and the joint moments of the links
+    names = {line.name for line in form.lines}
+    assert {"w2_z", "n2_z"} & names or {"w2_x", "n1_z"} <= names
+
+
+def test_the_recursion_names_follow_the_seed_3r():
+    form = sd.derive(sd.planar(3)).customized("tau")
+    lines = dict(line.split(" = ", 1) for line in form.text.splitlines())
+    assert lines["w3_z"] == "w2_z + dtheta3"            # ω_3 = ω_2 + θ̇_3 on a planar chain
+    assert lines["dw2_z"] == "ddtheta1 + ddtheta2"
+    assert lines["tau3"] == "N3_z"                      # the last joint carries its body only
+
+
+def test_latex_is_an_align_block_of_the_same_lines():
+    form = sd.derive(sd.planar(3)).customized("tau")
+    latex = form.latex
+    assert latex.startswith("\\begin{align}\n") and latex.endswith("\n\\end{align}")
+    rows = latex.split("\n")[1:-1]
+    assert len(rows) == len(form.lines) and all(" &= " in row for row in rows)
+    assert r"\omega_{3z} &= \omega_{2z} + \dot{\theta}_{3}" in latex and r"\tau_{1} &= n_{1z}" in latex
+    assert form._repr_latex_() == latex
+    assert latex.count(r"\left(") == latex.count(r"\right)")
+
+
+def test_operations_of_the_printed_form_beside_the_c():
+    eom = sd.derive(_puma())
+    friction = eom.customized("friction")
+    assert friction.operations == eom.n == friction.c_operations     # b_i θ̇_i
+    for term in ("I", "h", "gamma", "gravity"):
+        form = eom.customized(term)
+        # the printout is the C's expression graph, shared nodes once: never much longer
+        assert 0 < form.operations <= form.c_operations + 2, term
+    assert "operations (generated C: " in str(eom.customized("tau")).splitlines()[0]
+
+
+@pytest.mark.parametrize("value", [0.1, 1 / 3, 0.0028799999999999997, 6.02214076e23, 1e-300, 5e-324, 2.0, 9.81,
+                                   -1.5e-8, 123456789012345.0])
+def test_numbers_are_the_shortest_decimal_of_the_same_double(value):
+    text = cu.number(abs(value))
+    assert float(text) == abs(value) and len(text) <= len(repr(abs(value)))
+    form_value = cu.read(sd.derive(sd.planar(1)), f"x = {text}")[0][1]
+    assert float(form_value) == abs(value)
+
+
+def test_numbers_that_are_integers_print_without_a_point():
+    assert cu.number(2.0) == "2" and cu.number(0.0) == "0"
+
+
+def test_a_printout_reads_names_only_after_they_are_defined():
+    eom = sd.derive(sd.planar(2))
+    with pytest.raises(sd.SerialdynError, match="read before it is given a value"):
+        cu.evaluate(eom, "y = x + 1\nx = theta1", np.zeros((1, 2)))
+    with pytest.raises(sd.SerialdynError, match="line 2.*not an assignment"):
+        cu.read(eom, "x = theta1\nx + 1")
+    with pytest.raises(sd.SerialdynError, match="line 1, column 5"):
+        cu.read(eom, "x = zz + theta1")
+
+
+def test_intermediate_names_never_take_a_name_of_the_chain(tmp_path):
+    link = ('[[links]]\na = "t1"\nalpha = 0\nd = 0\ntheta = 0\nmass = "m1"\ncom = [0, 0, 0]\n'
+            'inertia = [0, 0, "w2_z", 0, 0, 0]\n')
+    (tmp_path / "two.toml").write_text('name = "two"\ntype = "dh"\ngravity = [0, -9.81, 0]\n' + link + link)
+    eom = sd.derive(sd.load(tmp_path / "two.toml"))
+    form = eom.customized("tau")
+    names = [line.name for line in form.lines]
+    assert {"t1", "w2_z"}.isdisjoint(names) and "w2_z_" in names and len(set(names)) == len(names)
+    theta, dtheta, ddtheta, params = states(eom)
+    expected = derived(eom, "tau", theta, dtheta, ddtheta, params)
+    assert np.allclose(printed(eom, form, theta, dtheta, ddtheta, params), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_show_form_customized_on_the_command_line():
+    result = subprocess.run([sys.executable, "-m", "serialdyn.cli", "show", str(EXAMPLES / "planar3r.toml"), "tau",
+                             "--form", "customized"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    header, *lines = result.stdout.strip().splitlines()
+    assert re.fullmatch(r"# tau: \d+ lines, \d+ operations \(generated C: \d+\)", header)
+    eom = sd.derive(sd.load(EXAMPLES / "planar3r.toml"))
+    theta, dtheta, ddtheta, params = states(eom)
+    values = cu.evaluate(eom, "\n".join(lines), theta, dtheta, ddtheta, params)
+    expected = derived(eom, "tau", theta, dtheta, ddtheta, params)
+    got = np.stack([values[f"tau{i + 1}"] for i in range(3)], -1)
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
