@@ -223,6 +223,7 @@ class _Piece:
     tex: str
     level: int
     operations: int = 0     # in the body, named values counting none
+    factors: tuple = ()     # a product's factors, to order and to gather into powers
 
     def signed(self):
         body = _wrapped(self, _PRODUCT)
@@ -268,15 +269,29 @@ def _sum(a, b):
 
 
 def _product(a, b):
-    """a b, numbers first (the reader multiplies juxtaposed factors); a a as a^2."""
-    if a.text == b.text:
-        return _square(a)
-    if b.text[0].isdigit() and not a.text[0].isdigit():
-        a, b = b, a
-    left, right = _wrapped(a, _PRODUCT), _wrapped(b, _PRODUCT)
-    dot = r" \cdot " if right.tex[0].isdigit() else " "
-    return _Piece(a.negative != b.negative, f"{left.text} {right.text}", f"{left.tex}{dot}{right.tex}", _PRODUCT,
-                  a.operations + b.operations + 1)
+    """a b as juxtaposed factors (the reader multiplies them), numbers first, a repeated
+    factor as a power: dtheta1 a1 dtheta1 -> a1 dtheta1^2."""
+    factors = _factors(a) + _factors(b)
+    gathered = {}
+    for factor in factors:
+        gathered.setdefault(factor.text, [factor, 0])[1] += 1
+    ordered = sorted(gathered.values(), key=lambda fk: not fk[0].text[0].isdigit())
+    parts = [factor if k == 1 else _power(factor, k) for factor, k in ordered]
+    tex = parts[0].tex + "".join((r" \cdot " if p.tex[0].isdigit() else " ") + p.tex for p in parts[1:])
+    return _Piece(a.negative != b.negative, " ".join(p.text for p in parts), tex, _PRODUCT,
+                  a.operations + b.operations + 1, factors)
+
+
+def _factors(piece):
+    """The factors of a product's body, or the body as one factor."""
+    if piece.factors:
+        return piece.factors
+    return (_wrapped(_Piece(False, piece.text, piece.tex, piece.level, piece.operations), _PRODUCT),)
+
+
+def _power(base, k):
+    base = _wrapped(base, _ATOM)
+    return _Piece(False, f"{base.text}^{k}", f"{{{base.tex}}}^{{{k}}}", _POWER, base.operations + k - 1)
 
 
 def _quotient(a, b):
@@ -286,8 +301,7 @@ def _quotient(a, b):
 
 
 def _square(a):
-    base = _wrapped(a, _ATOM)
-    return _Piece(False, f"{base.text}^2", f"{{{base.tex}}}^{{2}}", _POWER, a.operations + 1)
+    return _power(_Piece(False, a.text, a.tex, a.level, a.operations), 2)
 
 
 def _function(name, tex, a):
