@@ -160,3 +160,58 @@ def test_show_form_customized_on_the_command_line():
     expected = derived(eom, "tau", theta, dtheta, ddtheta, params)
     got = np.stack([values[f"tau{i + 1}"] for i in range(3)], -1)
     assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+# The scale guard
+def test_the_expansion_bound_bounds_the_expansion():
+    import sympy
+
+    from serialdyn.notation.entries import entry, entry_names
+    from serialdyn.notation.to_sympy import to_sympy
+
+    for eom in (sd.derive(sd.planar(3)), sd.derive(_puma())):
+        for name in entry_names(eom, "gravity") + ["I[2,2]", "h3", "tau3"][: 3 if eom.n == 3 else 2]:
+            terms, chars = cu.expansion_bound(entry(eom, name))
+            expanded = sympy.expand(to_sympy(entry(eom, name)))
+            assert len(sympy.Add.make_args(expanded)) <= terms, name
+
+
+def test_readable_entries_print_expanded_without_a_word():
+    from serialdyn.notation.printing import latex
+
+    eom = sd.derive(sd.planar(3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert eom.latex("tau") == latex(eom, "tau")
+        assert eom.latex("I[1,2]") == latex(eom, "I[1,2]")
+
+
+def test_an_entry_past_the_limit_says_so_and_prints_the_customized_form():
+    from serialdyn.notation.printing import plain
+
+    eom = sd.derive(sd.planar(3))
+    form, note = cu.readable(eom, "tau", lambda name: plain(eom, name), limit=400)
+    length = len(plain(eom, "tau1"))
+    assert note == (f"tau1 expands to {length:,} characters, more than the 400 people read: tau in customized form "
+                    "(form 'expanded' prints the expansion anyway)")
+    assert form.text == cu.customized(eom, "tau").text
+
+
+def test_a_large_entry_is_not_expanded_at_all():
+    eom = sd.derive(_puma())
+    expanded = []
+    with pytest.warns(UserWarning, match=r"tau1 would expand to up to [\d,]+ terms, too many"):
+        text = cu.latex(eom, "tau", "auto", expanded.append, None)
+    assert expanded == [] and text.startswith("% tau1 would expand") and "\\begin{align}" in text
+    assert eom.latex("tau1", form="customized") == eom.customized("tau1").latex
+    with pytest.raises(sd.SerialdynError, match="form: 'short' is unknown"):
+        eom.latex("tau", form="short")
+
+
+def test_show_prints_a_large_term_in_customized_form_and_says_why():
+    result = subprocess.run([sys.executable, "-m", "serialdyn.cli", "show", str(EXAMPLES / "puma560_standard.toml"),
+                             "tau"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    note, header, *lines = result.stdout.strip().splitlines()
+    assert note.startswith("# tau1 would expand to up to") and header.startswith("# tau: ")
+    assert lines[-1].startswith("tau6 = ") and max(map(len, lines)) < 200

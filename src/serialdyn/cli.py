@@ -21,7 +21,8 @@ from .errors import SerialdynError
 from .mechanics.terms import TERMS
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
-FORMS = ("expanded", "customized")
+# notation.customized.FORMS, not imported here: it brings SymPy along
+FORMS = ("auto", "expanded", "customized")
 # θ̈ = I⁻¹(τ - ...) is a linear solve, not a formula to print.
 SHOWABLE = tuple(term for term in TERMS if term != "forward_dynamics")
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -104,9 +105,10 @@ def parsers():
                       help=f"one term or entry, e.g. tau, I[1,2], h2 (terms: {', '.join(SHOWABLE)})")
     show.add_argument("--latex", action="store_true", help="print LaTeX in textbook notation")
     show.add_argument("--raw", action="store_true", help="print CasADi's expression graphs, unsimplified (fast)")
-    show.add_argument("--form", choices=FORMS, default="expanded",
+    show.add_argument("--form", choices=FORMS, default="auto",
                       help="expanded: each entry as one sum; customized: short assignments of named "
-                           "intermediates ending in the entries, with their operation count (fast)")
+                           "intermediates ending in the entries, with their operation count (fast); "
+                           "auto (default): expanded where every entry is at most ~2,000 characters, else customized")
     return parser, {"derive": derive, "show": show}
 
 
@@ -268,6 +270,7 @@ _signals = Signals()
 
 def _show(args):
     """Each entry on a line, in the textbook notation that sd.check reads back (c23, dtheta1)."""
+    from .notation.customized import readable
     from .notation.entries import entry, entry_names
     from .notation.printing import plain
 
@@ -279,10 +282,19 @@ def _show(args):
             print(form.latex if args.latex else form)
             continue
         if args.latex:
-            print(f"{term} = {eom.latex(term)}")
+            print(f"{term} = {eom.latex(term, form=args.form)}")
             continue
-        for name in entry_names(eom, term):
-            text = " ".join(str(entry(eom, name)).split()) if args.raw else plain(eom, name)
+        names = entry_names(eom, term)
+        if args.raw:
+            texts = [" ".join(str(entry(eom, name)).split()) for name in names]
+        elif args.form == "auto":
+            texts, note = readable(eom, term, lambda name: plain(eom, name))
+            if note is not None:
+                print(f"# {note}\n{eom.customized(term)}")
+                continue
+        else:
+            texts = [plain(eom, name) for name in names]
+        for name, text in zip(names, texts):
             print(f"{name} = {text}")
     return 0
 

@@ -81,11 +81,17 @@ class EquationsOfMotion(EulerLagrange):
         jdot = self.frame_jacobian_dot_dtheta(frame, theta, dtheta, reference, params)[..., chosen]
         return task_space.operational_space_bias(lam, jacobian, inertia, bias, jdot)
 
-    def latex(self, name):
-        """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-        from .notation.printing import latex
+    def latex(self, name, form="auto"):
+        """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation.
 
-        return latex(self, name)
+        form: "auto" (default) expands each entry where that is at most ~2,000 characters,
+        else prints the customized form (see ``customized``) with a warning giving the
+        expansion's size; "expanded" always expands; "customized" never does.
+        """
+        from .notation import customized
+        from .notation.printing import latex, matrix_tex
+
+        return customized.latex(self, name, form, lambda entry: latex(self, entry), matrix_tex)
 
     def customized(self, name="tau"):
         """A term or entry ("tau", "I", "gravity", "I[1,2]") in customized form: short

@@ -27,6 +27,7 @@ an ``align`` block of the same lines.
 from dataclasses import dataclass
 import math
 import re
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -483,3 +484,97 @@ def _numeric(expression, values):
         return _FUNCTIONS[expression.func](*args)
     raise SerialdynError(f"customized: {expression.func.__name__} is not evaluated here; expected arithmetic, "
                          "powers, sin, cos, sign")
+
+
+# The scale guard: the expanded form where people can read it, else the customized form
+# Past this many terms (an upper bound) expanding alone takes seconds: it is not tried.
+EXPAND_TERMS = 1000
+_CAP = 10**15
+
+
+def expansion_bound(value):
+    """(terms, characters): upper bounds of the fully expanded form of an SX, from its graph
+    (each sum adds its operands' terms, each product multiplies them; cancellations, which
+    only shorten the expansion, are not foreseen)."""
+    value = ca.densify(ca.SX(value))
+    variables = ca.symvar(value)
+    names = [v.name() for v in variables]
+    f = ca.Function("bound", [ca.vertcat(*variables)], [ca.vec(value)])
+    size, total = {}, (0, 0)
+    for k in range(f.n_instructions()):
+        op, args, out = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_OUTPUT:
+            terms, chars = size[args[0]]
+            total = (min(_CAP, total[0] + terms), min(_CAP, total[1] + chars + 3 * terms))
+            continue
+        if op == ca.OP_INPUT:
+            size[out[0]] = (1, len(names[f.instruction_input(k)[1]]) + 1)
+        elif op == ca.OP_CONST:
+            size[out[0]] = (1, len(number(abs(f.instruction_constant(k)))))
+        else:
+            size[out[0]] = _bound(op, [size[a] for a in args])
+    return total
+
+
+def _bound(op, operands):
+    if op in (ca.OP_ADD, ca.OP_SUB):
+        (n1, c1), (n2, c2) = operands
+        return min(_CAP, n1 + n2), min(_CAP, c1 + c2)
+    if op in (ca.OP_MUL, ca.OP_DIV):
+        (n1, c1), (n2, c2) = operands
+        return min(_CAP, n1 * n2), min(_CAP, c1 * n2 + c2 * n1 + n1 * n2)
+    if op == ca.OP_SQ:
+        return _bound(ca.OP_MUL, operands * 2)
+    if op in (ca.OP_SIN, ca.OP_COS):
+        return 1, 3
+    return operands[0]
+
+
+def readable(eom, name, expand, limit=READABLE):
+    """([expand(entry) for each entry of name], None) where every entry's expanded form is at
+    most ``limit`` characters, else (the customized form of ``name``, a note saying so with
+    the size of the expansion).
+
+    The printers' hook: ``expand`` is theirs (LaTeX or plain text of one entry); it runs only
+    on entries small enough to expand fast (``EXPAND_TERMS``) or surely readable.
+    """
+    names = entries.entry_names(eom, name)
+    bounds = {entry: expansion_bound(entries.entry(eom, entry)) for entry in names}
+    texts, size = [], None
+    for entry in names:
+        terms, chars = bounds[entry]
+        if chars > limit and terms > EXPAND_TERMS:
+            size = f"{entry} would expand to up to {terms:,} terms, too many to expand fast or to read"
+            break
+        texts.append(expand(entry))
+        if len(texts[-1]) > limit:
+            size = f"{entry} expands to {len(texts[-1]):,} characters, more than the {limit:,} people read"
+            break
+    if size is None:
+        return texts, None
+    note = f"{size}: {name} in customized form (form 'expanded' prints the expansion anyway)"
+    return customized(eom, name), note
+
+
+FORMS = ("auto", "expanded", "customized")
+
+
+def latex(eom, name, form, expand, assemble):
+    """LaTeX of a term or entry in ``form``: "expanded" (``expand``, the printer's, of a term or
+    entry), "customized", or "auto": expanded where every entry is readable (``assemble``
+    makes the matrix of a term's rows of entries), else customized with a warning saying so."""
+    if form not in FORMS:
+        raise SerialdynError(f"form: {describe(form)} is unknown; expected one of {FORMS}")
+    if form == "customized":
+        return customized(eom, name).latex
+    if form == "expanded":
+        return expand(name)
+    texts, note = readable(eom, name, expand)
+    if note is not None:
+        warnings.warn(note, stacklevel=3)
+        return f"% {note}\n{texts.latex}"
+    term, row, _ = entries.parse(eom, name)
+    rows, cols = eom.expression(term).shape
+    if row is not None or (rows, cols) == (1, 1):
+        return texts[0]
+    return assemble([texts[i * cols:(i + 1) * cols] for i in range(rows)])
