@@ -273,10 +273,11 @@ def _show(args):
     from .notation.customized import readable
     from .notation.entries import entry, entry_names
     from .notation.printing import plain
+    from .progress import steps
 
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)
-    for term in terms:
+    for term in steps(terms, "printing"):
         if args.form == "customized" and not args.raw:
             form = eom.customized(term)
             print(form.latex if args.latex else form)

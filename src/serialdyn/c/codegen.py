@@ -31,6 +31,7 @@ from ..errors import SerialdynError, describe
 from ..mechanics import christoffel, crba, newton_euler
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import TERMS
+from ..progress import steps
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -145,7 +146,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         raise SerialdynError(f"functions: {describe(functions)} names {unknown or 'nothing'}; "
                              f"expected a list of some of {list(FUNCTIONS)}")
     unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops))
-    for suffix in chosen:
+    for suffix in steps(chosen, f"C of {name}"):
         unit.export(suffix)
     for frame, identifier in frame_identifiers(eom, frames).items():
         for kind in FRAME_FUNCTIONS:

@@ -20,6 +20,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import SerialdynError, describe
+from ..progress import running
 
 LIBRARY = "library.so"
 LAYOUT = "serialdyn-cache-1"    # changes when what an entry holds changes
@@ -135,7 +136,8 @@ def build(directory, key, command, flags, sources, libraries):
             (work / name).write_text(text)
         # Relative names: the library's bytes then do not depend on the private directory's name.
         arguments = [*command, *flags, "-o", LIBRARY, *(n for n in sources if n.endswith(".c")), *libraries]
-        result = subprocess.run(arguments, capture_output=True, text=True, cwd=work)
+        with running(f"compiling {' '.join(n for n in sources if n.endswith('.c'))}"):
+            result = subprocess.run(arguments, capture_output=True, text=True, cwd=work)
         if result.returncode != 0:
             raise CompileError(f"compiler: {shlex.join(arguments)} failed on the generated code:\n"
                                f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
