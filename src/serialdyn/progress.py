@@ -9,6 +9,7 @@ the environment variable SERIALDYN_PROGRESS is 0 (or false, no, off); always whe
 import os
 import sys
 import threading
+import time
 from contextlib import contextmanager
 
 ENV = "SERIALDYN_PROGRESS"
@@ -68,7 +69,7 @@ def running(description, progress=None, after=AFTER):
         yield
         return
     done = threading.Event()
-    ticker = threading.Thread(target=_tick, args=(description, after, done), daemon=True)
+    ticker = threading.Thread(target=_tick, args=(description, after, done, time.time()), daemon=True)
     ticker.start()
     try:
         yield
@@ -77,9 +78,10 @@ def running(description, progress=None, after=AFTER):
         ticker.join()
 
 
-def _tick(description, after, done):
+def _tick(description, after, done, started):
     if done.wait(after):
         return
     with _tqdm()(desc=description, bar_format="{desc}: {elapsed}", leave=False, file=sys.stderr) as bar:
+        bar.start_t = started   # the elapsed time of the call, not of the bar
         while not done.wait(0.25):
             bar.refresh()
