@@ -97,7 +97,7 @@ def test_latex_is_an_align_block_of_the_same_lines():
     rows = latex.split("\n")[1:-1]
     assert len(rows) == len(form.lines) and all(" &= " in row for row in rows)
     assert r"\omega_{3z} &= \omega_{2z} + \dot{\theta}_{3}" in latex and r"\tau_{1} &= n_{1z}" in latex
-    assert form._repr_latex_() == latex
+    assert form._repr_latex_() == "$$" + latex.replace("{align}", "{aligned}") + "$$"
     assert latex.count(r"\left(") == latex.count(r"\right)")
 
 
@@ -215,3 +215,13 @@ def test_show_prints_a_large_term_in_customized_form_and_says_why():
     note, header, *lines = result.stdout.strip().splitlines()
     assert note.startswith("# tau1 would expand to up to") and header.startswith("# tau: ")
     assert lines[-1].startswith("tau6 = ") and max(map(len, lines)) < 200
+
+
+def test_compare_checks_typed_lines_against_the_printout_s_names():
+    eom = sd.derive(_puma())
+    form = eom.customized("tau")
+    names = {"C3": "c3", "S3": "s3", "QP3": "dtheta3", "WI12": "w2_x", "WI22": "w2_y", "WI13": "w3_x"}
+    typed = {"WI13": "C3*WI12 + S3*WI22", "slipped": "C3*WI12 - S3*WI22"}
+    names["slipped"] = "w3_x"
+    result = cu.compare(eom, form, typed, names)
+    assert result["WI13"] <= 1e-12 and result["slipped"] > 1e-3

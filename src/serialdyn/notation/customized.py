@@ -90,8 +90,10 @@ class Customized:
     @property
     def latex(self):
         """The same assignments as a LaTeX align block."""
-        body = " \\\\\n".join(f"{line.tex_name} &= {line.tex}" for line in self.lines)
-        return "\\begin{align}\n" + body + "\n\\end{align}"
+        return "\\begin{align}\n" + self._rows() + "\n\\end{align}"
+
+    def _rows(self):
+        return " \\\\\n".join(f"{line.tex_name} &= {line.tex}" for line in self.lines)
 
     @property
     def summary(self):
@@ -100,7 +102,8 @@ class Customized:
         return f"# {self.term}: {len(self.lines)} lines, {self.operations} operations{c}"
 
     def _repr_latex_(self):
-        return self.latex
+        """The lines as display math (aligned, which MathJax takes inside $$ in Jupyter and the docs)."""
+        return "$$\\begin{aligned}\n" + self._rows() + "\n\\end{aligned}$$"
 
     def __str__(self):
         return self.summary + "\n" + self.text
@@ -444,6 +447,30 @@ def read(eom, text, field="customized"):
 def evaluate(eom, text, theta, dtheta=None, ddtheta=None, params=None):
     """{name: value} of every line of a printout at N states (arrays (N, n)), in order, each line
     reading the values of those above it: the printout as a program, run by NumPy."""
+    return _run(eom, text, theta, dtheta, ddtheta, params)[0]
+
+
+def compare(eom, form, typed, names, count=8, seed=0):
+    """How lines typed from a book or a program's output ({name: formula}) agree with a
+    printout: each of their names is given in ``names`` as a formula in the printout's names
+    (or a number), each typed line evaluated at ``count`` random states beside the printout's
+    value of its left side. Returns {name: largest |typed - printout|}."""
+    rng = np.random.default_rng(seed)
+    theta, dtheta, ddtheta = (rng.uniform(-np.pi, np.pi, (count, eom.n)) for _ in range(3))
+    params = {name: rng.uniform(0.5, 2.0) for name in eom.param_names}
+    _, values = _run(eom, form.text, theta, dtheta, ddtheta, params)
+    known = Names(eom.n, list(eom.param_names) + [line.name for line in form.lines if line.name.isidentifier()])
+
+    def value(formula, field):
+        for theirs, ours in names.items():
+            formula = re.sub(rf"\b{re.escape(theirs)}\b", f"({ours})", formula)
+        return np.broadcast_to(_numeric(parse(formula, known, field), values), (count,))
+
+    return {name: float(np.max(np.abs(value(formula, name) - value(name, name)))) for name, formula in typed.items()}
+
+
+def _run(eom, text, theta, dtheta, ddtheta, params):
+    """(the lines' values by name, every value by SymPy symbol) of a printout run at N states."""
     values, count = {}, 1
     for prefix, states in (("theta", theta), ("dtheta", dtheta), ("ddtheta", ddtheta)):
         if states is not None:
@@ -456,7 +483,7 @@ def evaluate(eom, text, theta, dtheta=None, ddtheta=None, params=None):
     for name, expression in read(eom, text):
         values[symbol(name)] = _numeric(expression, values)
         out[name] = np.broadcast_to(values[symbol(name)], (count,))
-    return out
+    return out, values
 
 
 _FUNCTIONS = {sympy.sin: np.sin, sympy.cos: np.cos, sympy.sign: np.sign}
