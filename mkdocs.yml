@@ -32,6 +32,7 @@ nav:
   - mjcf.md
   - checking.md
   - notation.md
+  - customized.md
   - kinematics.md
   # Derivatives and identification go here, after kinematics.
   - c-code.md

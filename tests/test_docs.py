@@ -19,8 +19,8 @@ from pathlib import Path, PurePosixPath
 import pytest
 
 ROOT = Path(__file__).parent.parent
-PIPELINE = ["index", "theory", "descriptions", "urdf", "mjcf", "checking", "notation", "c-code",
-            "compiled", "performance", "validation"]
+PIPELINE = ["index", "theory", "descriptions", "urdf", "mjcf", "checking", "notation", "customized",
+            "c-code", "compiled", "performance", "validation"]
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 # Emphasis that Markdown made of a formula's `_` or `*`: prose in <em>/<strong> (code aside)
 # has no subscript or TeX character; a formula split by one keeps some of its other `_`.

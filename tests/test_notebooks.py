@@ -17,7 +17,8 @@ import pytest
 
 ROOT = Path(__file__).parent.parent
 NOTEBOOKS = sorted((ROOT / "examples").glob("*.ipynb"))
-PAGES = {"seed_planar3r.ipynb": ROOT / "docs" / "notation.md", "textbook_2link.ipynb": ROOT / "docs" / "checking.md"}
+PAGES = {"seed_planar3r.ipynb": ROOT / "docs" / "notation.md", "textbook_2link.ipynb": ROOT / "docs" / "checking.md",
+         "puma560_customized.ipynb": ROOT / "docs" / "customized.md"}
 SECONDS = 60
 
 
