@@ -6,15 +6,17 @@ robot's model and people check it by hand.
     ...
     tau1 = n1_z + 2.3 ddtheta1
 
-Where the recursion gives a quantity a physical name, the assignment carries it: τ,
-∂V/∂θ, C θ̇ and the bias come from the Newton–Euler recursion (mechanics/newton_euler.py),
-whose per-link vectors, all in frame i, are printed as
+Where the recursion gives a quantity a physical name, the assignment carries it: τ, C θ̇
+and the bias come from the Newton–Euler recursion (mechanics/newton_euler.py), whose
+per-link vectors, all in frame i, are printed as
 
     w{i}_x   ω_i           dw{i}_x  ω̇_i          dv{i}_x  v̇_i (the origin's, -g included)
     N{i}_x   n_i^body      F{i}_x   f_i^body     n{i}_x, f{i}_x   the joint's moment and force
 
 (x, y, z their components; a component that is 0 or a single symbol is used in place).
-Every other term, and whatever is shared or long inside an assignment, gets a temporary
+I and ∂V/∂θ come from composite bodies (mechanics/crba.py), C from whichever of its two
+recursions is shorter, the rest from their derivation. Every other term, and whatever is
+shared or long inside an assignment, gets a temporary
 t{k}: CasADi's expression graph already shares common subexpressions, so a node read more
 than once, or longer than ``LINE`` characters inline, is one assignment. The last lines
 are the entries. c2, s2 are cos θ2, sin θ2; numbers are the shortest decimal that reads
@@ -35,6 +37,7 @@ import sympy
 
 from ..errors import SerialdynError, describe
 from ..mechanics import christoffel, crba, newton_euler
+from ..mechanics.terms import MATRICES
 from . import entries
 from .formula import Names, parse
 from .to_sympy import symbol
@@ -56,7 +59,7 @@ _VECTORS = {
 # term -> its symbol in LaTeX, where it is not the term's name
 _TERM_TEX = {"tau": r"\tau", "gamma": r"\gamma", "gravity": r"\frac{\partial V}{\partial \theta}",
              "Idot": r"\dot{I}", "Iprime": r"I'", "coriolis": r"(C \dot{\theta})", "bias": "b",
-             "friction": r"\tau^{f}", "forward_dynamics": r"\ddot{\theta}"}
+             "friction": r"\tau^{f}"}
 _JOINT_SYMBOL = re.compile(r"(dd|d)?theta(\d+)$")
 _SUM, _PRODUCT, _POWER, _ATOM = range(4)
 
@@ -154,12 +157,13 @@ def _fewest(eom, *expressions):
 def _entry_tex(eom, term, label):
     """tau2 -> \\tau_{2}, I[1,2] -> I_{12} (I_{1,2} past nine joints)."""
     symbol_tex = _TERM_TEX.get(term, term)
-    indices = re.findall(r"\d+", label[len(term):])
-    if not indices:
+    _, row, col = entries.parse(eom, label)
+    if row is None:
         return symbol_tex
+    indices = [row + 1] + ([col + 1] if term in MATRICES else [])
     sep = "," if eom.n > 9 else ""
     wrapped = rf"\left({symbol_tex}\right)" if symbol_tex.startswith(r"\frac") else symbol_tex
-    return f"{wrapped}_{{{sep.join(indices)}}}"
+    return f"{wrapped}_{{{sep.join(map(str, indices))}}}"
 
 
 class _Reserved:
