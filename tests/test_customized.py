@@ -225,3 +225,13 @@ def test_compare_checks_typed_lines_against_the_printout_s_names():
     names["slipped"] = "w3_x"
     result = cu.compare(eom, form, typed, names)
     assert result["WI13"] <= 1e-12 and result["slipped"] > 1e-3
+
+
+def test_parameters_are_grouped_into_named_constants():
+    lines = dict(line.split(" = ", 1) for line in sd.derive(sd.planar(3)).customized("tau").text.splitlines())
+    # I3 + m3 (a3/2)^2, link 3's inertia about joint 3, once as a constant of its own
+    grouped = next(name for name, text in lines.items() if text.startswith("I3 + m3 "))
+    assert lines["N3_z"].startswith(f"{grouped} dw3_z")
+    states = re.compile(r"\b(d*theta\d|[cs]\d|w\d_|dw\d_|dv\d_)")
+    constants = [name for name, text in lines.items() if name.startswith("t") and not states.search(text)]
+    assert grouped in constants and len(constants) >= 6

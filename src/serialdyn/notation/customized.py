@@ -317,6 +317,11 @@ def _function(name, tex, a):
     return _Piece(False, f"{name}({inner.text})", rf"{tex}\left({inner.tex}\right)", _ATOM, inner.operations + 1)
 
 
+def _constant(value):
+    text = number(abs(value))
+    return _atom(text, _number_tex(text), value < 0)
+
+
 _TWO = _atom("2", "2")
 _ONE = _atom("1", "1")
 _BINARY = {ca.OP_ADD: _sum, ca.OP_SUB: lambda a, b: _sum(a, b.flipped()), ca.OP_MUL: _product,
@@ -369,18 +374,27 @@ class _Printer:
 
     def _pieces(self, values):
         """Walk the values' instructions: a node read twice, or long and read inside another
-        value, becomes a temporary (so that no line holds more than about 2 ``LINE``)."""
+        value, becomes a temporary (so that no line holds more than about 2 ``LINE``); so does
+        a product or sum of parameters alone that a state-dependent node reads (the parameters
+        grouped into a constant, as m3 a2). CasADi has already done the arithmetic on numbers."""
         variables = ca.symvar(ca.vertcat(*values))
         f = ca.Function("customized", [ca.vertcat(*variables)], [ca.vertcat(*values)])
         reads, outputs, slot, source = {}, {}, {}, []
+        fixed, grouped = set(), set()   # nodes of parameters alone; those of them a state-dependent node reads
         for k in range(f.n_instructions()):
             op, args = f.instruction_id(k), f.instruction_input(k)
             source.append([slot[a] for a in args] if op not in (ca.OP_INPUT, ca.OP_CONST) else [])
             for origin in source[-1]:
                 reads[origin] = reads.get(origin, 0) + 1
                 outputs[origin] = outputs.get(origin, 0) + (op == ca.OP_OUTPUT)
-            if op != ca.OP_OUTPUT:
-                slot[f.instruction_output(k)[0]] = k
+            if op == ca.OP_OUTPUT:
+                continue
+            slot[f.instruction_output(k)[0]] = k
+            if (op == ca.OP_INPUT and variables[args[1]].name() in self.params) or op == ca.OP_CONST or (
+                    source[-1] and all(s in fixed for s in source[-1])):
+                fixed.add(k)
+            else:
+                grouped.update(s for s in source[-1] if s in fixed)
         pieces, out = {}, [None] * len(values)
         for k in range(f.n_instructions()):
             op = f.instruction_id(k)
@@ -391,7 +405,7 @@ class _Printer:
             computed = op not in (ca.OP_INPUT, ca.OP_CONST, ca.OP_NEG) and piece.level != _ATOM
             # an entry read only as such stays whole: its line is its own
             read, inside = reads.get(k, 0), reads.get(k, 0) - outputs.get(k, 0)
-            if computed and (read > 1 or (inside and len(piece.text) > LINE)):
+            if computed and (read > 1 or k in grouped or (inside and len(piece.text) > LINE)):
                 piece = self._temporary(piece)
             pieces[k] = piece
         return [p if p is not None else _atom("0", "0") for p in out]
@@ -400,9 +414,7 @@ class _Printer:
         if op == ca.OP_INPUT:
             return self._symbol(variables[f.instruction_input(k)[1]].name())
         if op == ca.OP_CONST:
-            value = f.instruction_constant(k)
-            text = number(abs(value))
-            return _atom(text, _number_tex(text), value < 0)
+            return _constant(f.instruction_constant(k))
         if op in (ca.OP_SIN, ca.OP_COS) and not operands[0].negative and _JOINT_SYMBOL.fullmatch(operands[0].text):
             joint = _JOINT_SYMBOL.fullmatch(operands[0].text)
             if joint[1] is None:
