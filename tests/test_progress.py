@@ -38,8 +38,10 @@ def test_the_argument_wins_over_the_environment(monkeypatch):
 
 
 def test_steps_counts_the_items_on_standard_error(capsys):
-    assert list(progress.steps(range(3), "counting", progress=True)) == [0, 1, 2]
+    assert list(progress.steps(range(3), "counting", progress=True, after=0)) == [0, 1, 2]
     assert "counting" in capsys.readouterr().err
+    assert list(progress.steps(range(3), "quick", progress=True)) == [0, 1, 2]
+    assert capsys.readouterr().err == ""      # done before the bar's delay
 
 
 def test_running_shows_the_elapsed_time_only_past_its_delay(capsys):
@@ -58,7 +60,7 @@ def test_running_passes_the_block_s_exception_through():
 
 
 def _generate(setting):
-    code = ("import tempfile, serialdyn as sd; "
+    code = ("import tempfile, serialdyn as sd, serialdyn.progress; serialdyn.progress.AFTER = 0; "
             "sd.generate_c(sd.derive(sd.planar(2)), tempfile.mkdtemp(), 'arm', functions=['gravity', 'h'])")
     env = {k: v for k, v in os.environ.items() if k != progress.ENV}
     if setting is not None:

@@ -15,7 +15,7 @@ from contextlib import contextmanager
 ENV = "SERIALDYN_PROGRESS"
 _OFF = {"0", "false", "no", "off"}
 _ON = {"1", "true", "yes", "on"}
-# The compiler's bar appears only when it runs longer than this (seconds): short builds stay quiet.
+# A bar appears only once its work has run this long (seconds): short work stays quiet.
 AFTER = 1.0
 
 
@@ -54,22 +54,25 @@ def _tqdm():
     return tqdm
 
 
-def steps(iterable, description, total=None, progress=None):
-    """``iterable``, with a bar counting its items when progress is shown."""
+def steps(iterable, description, total=None, progress=None, after=None):
+    """``iterable``, with a bar counting its items when progress is shown, from ``after``
+    seconds (default ``AFTER``) on."""
     if not enabled(progress):
         return iterable
-    return _tqdm()(iterable, desc=description, total=total, leave=False, file=sys.stderr)
+    return _tqdm()(iterable, desc=description, total=total, leave=False, file=sys.stderr,
+                   delay=AFTER if after is None else after)
 
 
 @contextmanager
-def running(description, progress=None, after=AFTER):
+def running(description, progress=None, after=None):
     """A bar with the elapsed time while the block runs (one long call, such as the
-    compiler), from ``after`` seconds on."""
+    compiler), from ``after`` seconds (default ``AFTER``) on."""
     if not enabled(progress):
         yield
         return
     done = threading.Event()
-    ticker = threading.Thread(target=_tick, args=(description, after, done, time.time()), daemon=True)
+    delay = AFTER if after is None else after
+    ticker = threading.Thread(target=_tick, args=(description, delay, done, time.time()), daemon=True)
     ticker.start()
     try:
         yield

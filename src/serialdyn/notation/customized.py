@@ -36,6 +36,7 @@ import numpy as np
 import sympy
 
 from ..errors import SerialdynError, describe
+from ..progress import steps
 from ..mechanics import christoffel, crba, newton_euler
 from ..mechanics.terms import MATRICES
 from . import entries
@@ -584,7 +585,7 @@ def readable(eom, name, expand, limit=READABLE):
     names = entries.entry_names(eom, name)
     bounds = {entry: expansion_bound(entries.entry(eom, entry)) for entry in names}
     texts, size = [], None
-    for entry in names:
+    for entry in steps(names, f"expanding {name}"):
         terms, chars = bounds[entry]
         if chars > limit and terms > EXPAND_TERMS:
             size = f"{entry} would expand to up to {terms:,} terms, too many to expand fast or to read"
