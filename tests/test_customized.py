@@ -182,8 +182,8 @@ def test_readable_entries_print_expanded_without_a_word():
     eom = sd.derive(sd.planar(3))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert eom.latex("tau") == latex(eom, "tau")
-        assert eom.latex("I[1,2]") == latex(eom, "I[1,2]")
+        for name in ("tau", "I", "C", "T", "gravity", "I[1,2]", "dVdtheta3"):
+            assert eom.latex(name) == latex(eom, name), name
 
 
 def test_an_entry_past_the_limit_says_so_and_prints_the_customized_form():
@@ -235,3 +235,13 @@ def test_parameters_are_grouped_into_named_constants():
     states = re.compile(r"\b(d*theta\d|[cs]\d|w\d_|dw\d_|dv\d_)")
     constants = [name for name, text in lines.items() if name.startswith("t") and not states.search(text)]
     assert grouped in constants and len(constants) >= 6
+
+
+def test_show_latex_of_a_large_term_is_the_note_and_the_align_block():
+    result = subprocess.run([sys.executable, "-m", "serialdyn.cli", "show", str(EXAMPLES / "puma560_standard.toml"),
+                             "gravity", "--latex", "--form", "customized"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("\\begin{align}\n") and r"\left(\frac{\partial V}{\partial \theta}\right)_{6}" in result.stdout
+    auto = subprocess.run([sys.executable, "-m", "serialdyn.cli", "show", str(EXAMPLES / "puma560_standard.toml"),
+                           "tau", "--latex"], capture_output=True, text=True)
+    assert auto.returncode == 0 and auto.stdout.startswith("% tau1 would expand") and "would expand" in auto.stderr

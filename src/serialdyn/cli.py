@@ -283,7 +283,9 @@ def _show(args):
             print(form.latex if args.latex else form)
             continue
         if args.latex:
-            print(f"{term} = {eom.latex(term, form=args.form)}")
+            text = eom.latex(term, form=args.form)
+            # a customized form comes as its note (a % comment) and an align block
+            print(text if text.startswith("%") else f"{term} = {text}")
             continue
         names = entry_names(eom, term)
         if args.raw:
