@@ -73,3 +73,12 @@ def test_generate_c_shows_its_functions_when_asked_and_is_silent_in_a_pipe():
     assert shown.returncode == 0 and "C of arm" in shown.stderr and "/2 " in shown.stderr
     quiet = _generate(None)
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_the_compiler_shows_its_elapsed_time_when_asked(tmp_path):
+    code = ("import serialdyn as sd, serialdyn.progress; serialdyn.progress.AFTER = 0; "
+            f"sd.derive(sd.planar(1)).compile(cache={str(tmp_path)!r})")
+    env = {**os.environ, progress.ENV: "1"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stderr
+    assert "compiling model.c: 00:0" in result.stderr
