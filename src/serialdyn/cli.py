@@ -108,7 +108,8 @@ def parsers():
     show.add_argument("--form", choices=FORMS, default="auto",
                       help="expanded: each entry as one sum; customized: short assignments of named "
                            "intermediates ending in the entries, with their operation count (fast); "
-                           "auto (default): expanded where every entry is at most ~2,000 characters, else customized")
+                           "auto (default): expanded where every entry is at most ~2,000 characters, "
+                           "else customized")
     return parser, {"derive": derive, "show": show}
 
 
