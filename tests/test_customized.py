@@ -245,3 +245,16 @@ def test_show_latex_of_a_large_term_is_the_note_and_the_align_block():
     auto = subprocess.run([sys.executable, "-m", "serialdyn.cli", "show", str(EXAMPLES / "puma560_standard.toml"),
                            "tau", "--latex"], capture_output=True, text=True)
     assert auto.returncode == 0 and auto.stdout.startswith("% tau1 would expand") and "would expand" in auto.stderr
+
+
+@pytest.mark.parametrize("term", ["tau", "I", "C", "friction", "bias"])
+def test_general_axes_prismatic_joints_and_friction_read_back(term):
+    from random_chains import random_chain
+
+    eom = sd.derive(random_chain(4, np.random.default_rng(4), prismatic=0.5, friction=True, armature=True))
+    theta, dtheta, ddtheta, params = states(eom, seed=9)
+    form = eom.customized(term)
+    expected = derived(eom, term, theta, dtheta, ddtheta, params)
+    got = printed(eom, form, theta, dtheta, ddtheta, params).reshape(expected.shape)
+    assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())
+    assert term != "friction" or "sign(dtheta1)" in form.text
