@@ -21,11 +21,14 @@ from .errors import SerialdynError
 from .notation.entries import TERMS as SHOWABLE
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
+# notation.customized.FORMS, not imported here: it brings SymPy along
+FORMS = ("auto", "expanded", "customized")
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 SUMMARY = "Derive the equations of motion of a serial robot arm; print them or write them as C."
 EXAMPLES = """examples:
   serialdyn show examples/planar3r.toml              every entry of I, h, gamma, gravity, friction, tau, T, V
   serialdyn show examples/planar3r.toml "I[1,2]"     one entry (--latex: as LaTeX)
+  serialdyn show examples/puma560_standard.toml tau --form customized   short named assignments
   serialdyn derive robot.urdf --tip hand --out build --name robot      build/robot.h, build/robot.c
 
 Run 'serialdyn COMMAND --help' for a command's options."""
@@ -100,6 +103,11 @@ def parsers():
                       help=f"one term or entry, e.g. tau, I[1,2], h2 (terms: {', '.join(SHOWABLE)})")
     show.add_argument("--latex", action="store_true", help="print LaTeX in textbook notation")
     show.add_argument("--raw", action="store_true", help="print CasADi's expression graphs, unsimplified (fast)")
+    show.add_argument("--form", choices=FORMS, default="auto",
+                      help="expanded: each entry as one sum; customized: short assignments of named "
+                           "intermediates ending in the entries, with their operation count (fast); "
+                           "auto (default): expanded where every entry is at most ~2,000 characters, "
+                           "else customized")
     return parser, {"derive": derive, "show": show}
 
 
@@ -261,17 +269,34 @@ _signals = Signals()
 
 def _show(args):
     """Each entry on a line, in the textbook notation that sd.check reads back (c23, dtheta1)."""
+    from .notation.customized import readable
     from .notation.entries import entry, entry_names
     from .notation.printing import plain
+    from .progress import steps
 
     eom = _equations(args)
     terms = [args.term] if args.term else list(SHOWN)
-    for term in terms:
-        if args.latex:
-            print(f"{term} = {eom.latex(term)}")
+    for term in steps(terms, "printing"):
+        if args.form == "customized" and not args.raw:
+            form = eom.customized(term)
+            print(form.latex if args.latex else form)
             continue
-        for name in entry_names(eom, term):
-            text = " ".join(str(entry(eom, name)).split()) if args.raw else plain(eom, name)
+        if args.latex:
+            text = eom.latex(term, form=args.form)
+            # a customized form comes as its note (a % comment) and an align block
+            print(text if text.startswith("%") else f"{term} = {text}")
+            continue
+        names = entry_names(eom, term)
+        if args.raw:
+            texts = [" ".join(str(entry(eom, name)).split()) for name in names]
+        elif args.form == "auto":
+            texts, note = readable(eom, term, lambda name: plain(eom, name))
+            if note is not None:
+                print(f"# {note}\n{eom.customized(term)}")
+                continue
+        else:
+            texts = [plain(eom, name) for name in names]
+        for name, text in zip(names, texts):
             print(f"{name} = {text}")
     return 0
 

@@ -1,6 +1,7 @@
 """sd.EquationsOfMotion: the mechanics' terms, with numeric evaluation, printing and C
 attached by composition (the mechanics import none of them)."""
 
+import casadi as ca
 import numpy as np
 
 from .descriptions.symbols import MAGNITUDE
@@ -91,11 +92,32 @@ class EquationsOfMotion(EulerLagrange):
         jdot = self.frame_jacobian_dot_dtheta(frame, theta, dtheta, reference, params)[..., chosen]
         return task_space.operational_space_bias(lam, jacobian, inertia, bias, jdot)
 
-    def latex(self, name):
-        """LaTeX of a term or entry ("tau", "I[1,1]", "h2") in textbook notation."""
-        from .notation.printing import latex
+    def latex(self, name, form="auto"):
+        """LaTeX of a term or entry ("tau", "I[1,1]", "h2"), or of any casadi.SX of the
+        chain's symbols, in textbook notation.
 
-        return latex(self, name)
+        form: "auto" (default) expands each entry where that is at most ~2,000 characters,
+        else prints the customized form (see ``customized``) with a warning giving the
+        expansion's size; "expanded" always expands; "customized" never does. An SX is
+        always expanded.
+        """
+        from .notation import customized
+        from .notation.printing import latex, matrix_tex
+
+        if isinstance(name, (ca.SX, ca.DM)):
+            return latex(self, name)
+        return customized.latex(self, name, form, lambda entry: latex(self, entry), matrix_tex)
+
+    def customized(self, name="tau"):
+        """A term or entry ("tau", "I", "gravity", "I[1,2]") in customized form: short
+        assignments of named intermediates ending in the entries (.text, .latex,
+        .operations beside .c_operations of the generated C); see docs/customized.md."""
+        from .c.codegen import operations
+        from .notation.customized import customized
+        from .notation.entries import parse
+
+        term, row, _ = parse(self, name)
+        return customized(self, name, operations(self, term) if row is None else None)
 
     def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
                 frames=(), base=None):

@@ -31,6 +31,7 @@ from ..errors import SerialdynError, describe
 from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs
+from ..progress import steps
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -213,7 +214,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     if "base_regressor" in chosen and base is None:
         raise SerialdynError("functions: 'base_regressor' asked for without base=; expected base=sd.regressor(eom).base")
     unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops), base)
-    for suffix in chosen:
+    for suffix in steps(chosen, f"C of {name}"):
         unit.export(suffix)
     for frame, identifier in frame_identifiers(eom, frames).items():
         for kind in FRAME_FUNCTIONS:
@@ -760,3 +761,12 @@ def checked_base(eom, base):
         raise SerialdynError(f"base: {describe(base)} is not base parameters of these equations of motion; "
                              "expected sd.regressor(eom).base")
     return base
+
+
+def operations(eom, term, formulation="recursive"):
+    """Operations per call of the C function that computes ``term`` (None when generate_c
+    has none): what a printout's operation count is set beside."""
+    suffix = next((s for s, (t, _, _) in FUNCTIONS.items() if t == term), None)
+    if suffix is None:
+        return None
+    return Unit(eom, "sd", formulation, eom.n >= LOOPS_FROM).export(suffix).operations

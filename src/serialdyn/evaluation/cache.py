@@ -20,6 +20,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import SerialdynError, describe
+from ..progress import running
 
 LIBRARY = "library.so"
 LAYOUT = "serialdyn-cache-1"    # changes when what an entry holds changes
@@ -148,11 +149,12 @@ def build(directory, key, command, flags, sources, libraries):
             (work / name).write_text(text)
         # Relative names: the library's bytes then do not depend on the private directory's name.
         arguments = _compile_then_link(command, flags, [n for n in sources if n.endswith(".c")], libraries)
-        for step in arguments:
-            result = subprocess.run(step, capture_output=True, text=True, cwd=work)
-            if result.returncode != 0:
-                raise CompileError(f"compiler: {shlex.join(step)} failed on the generated code:\n"
-                                   f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
+        with running(f"compiling {' '.join(n for n in sources if n.endswith('.c'))}"):
+            for step in arguments:
+                result = subprocess.run(step, capture_output=True, text=True, cwd=work)
+                if result.returncode != 0:
+                    raise CompileError(f"compiler: {shlex.join(step)} failed on the generated code:\n"
+                                       f"{result.stderr[-4000:]}\nexpected a C compiler and flags it accepts")
         if not (work / LIBRARY).is_file():
             raise CompileError(f"compiler: {shlex.join(arguments[-1])} succeeded but wrote no {LIBRARY}; expected "
                                "a C compiler (the compiler= argument or $CC)")
