@@ -102,7 +102,7 @@ def test_the_c_compiles_strictly_and_nothing_hostile_is_left_outside_comments(ho
         assert code.isascii() and all(re.fullmatch(r"[cs]_\w+", x) for x in tokens), (path, tokens)
         assert all(re.fullmatch(r"#(define|ifn?def|if|elif|else|endif|error|include) ?.*", line)
                    for line in code.splitlines() if line.lstrip().startswith("#")), path
-        assert not re.search(r"#include (?!<math\.h>|<stdint\.h>|\"from_\w+\.h\")", code), path
+        assert not re.search(r"#include (?!<math\.h>|<stdint\.h>|<float\.h>|\"from_\w+\.h\")", code), path
     assert not [s for _, s in symbols(tmp_path / "hostile.so") if "EVIL" in s]
 
 

@@ -146,7 +146,7 @@ def _derived(eom, term, recorder):
     if term == "C":
         return _fewest(eom, christoffel.coriolis_matrix(chain, eom.theta, eom.dtheta),
                        newton_euler.coriolis_matrix(chain, eom.theta, eom.dtheta))
-    return eom.expression(term)
+    return entries.value(eom, term)
 
 
 def _fewest(eom, *expressions):
@@ -618,7 +618,7 @@ def latex(eom, name, form, expand, assemble):
         warnings.warn(note, stacklevel=3)
         return f"% {note}\n{texts.latex}"
     term, row, _ = entries.parse(eom, name)
-    rows, cols = eom.expression(term).shape
+    rows, cols = entries.value(eom, term).shape
     if row is not None or (rows, cols) == (1, 1):
         return texts[0]
     return assemble([texts[i * cols:(i + 1) * cols] for i in range(rows)])
