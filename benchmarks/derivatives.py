@@ -3,6 +3,7 @@ eom.compile() in batches against a Python loop over Pinocchio's derivatives.
 
     python benchmarks/derivatives.py [--robots panda ur5 ...] [--states 100000] [--loop 20000]
                                      [--repeats 7] [--flags=-O2] [--flags "-O3 -march=native"]
+                                     [--pinocchio-cpp]
 
 Robots: the five arms of benchmarks/c_vs_pinocchio.py (the Panda with its fingers locked,
 UR5, Kinova JACO2, xArm7, Z1), read with ``friction=False``: Pinocchio's derivatives have
@@ -19,9 +20,11 @@ random states (relative 1e-9).
    against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
    --loop states; the ratio is of the per-state medians.
 
-Pinocchio's C++ derivatives are not timed here (benchmarks/pinocchio_cpp builds only the
-six algorithms of c_vs_pinocchio.py). Every entry is timed in turn within each repeat, with
-the thread's CPU time; the tables give medians.
+With --pinocchio-cpp, Pinocchio 4.1's C++ computeRNEADerivatives and computeABADerivatives
+(benchmarks/pinocchio_cpp, compiled from its headers with the same flags: minutes the first
+time) are timed too, in rounds alternating with ours (1000 of its own random states a batch),
+and the ratios ours / Pinocchio's printed. Every entry is timed in turn within each repeat,
+with the thread's CPU time; the tables give medians.
 """
 
 import argparse
@@ -52,6 +55,18 @@ ARMS = {
     "z1": ("z1_description/urdf/z1.urdf", "gripperMover"),
 }
 FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
+PEERS = {"inverse_dynamics_derivatives": "computeRNEADerivatives",
+         "forward_dynamics_derivatives": "computeABADerivatives"}
+
+
+def pinocchio_cpp():
+    """benchmarks/pinocchio_cpp/run.py as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("pin_run", Path(__file__).parent / "pinocchio_cpp" / "run.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def sizes(eom):
@@ -168,11 +183,13 @@ def main():
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--flags", action="append", default=None)
     parser.add_argument("--cache", default=None, help="eom.compile()'s cache directory")
+    parser.add_argument("--pinocchio-cpp", action="store_true", help="also time Pinocchio's C++ derivatives")
     args = parser.parse_args()
     flag_sets = [f.split() for f in (args.flags or ["-O2", "-O3 -march=native"])]
     print(f"python {platform.python_version()}, casadi {ca.__version__}, pinocchio {pin.__version__}, "
           f"{subprocess.run(['gcc', '--version'], capture_output=True, text=True).stdout.splitlines()[0]}")
     rng = np.random.default_rng(1)
+    pin_run = pinocchio_cpp() if args.pinocchio_cpp else None
     with tempfile.TemporaryDirectory() as tmp:
         for robot in args.robots:
             path, tip = ARMS[robot]
@@ -192,12 +209,21 @@ def main():
                 for function, outputs in zip(FUNCTIONS, (2, 3)):
                     timers[f"{function} {' '.join(flags)}"] = c_timer(dll, robot, function, eom.n, states, outputs)
             samples = {k: [] for k in timers}
+            peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
             for _ in range(args.repeats):
                 for key, run in timers.items():
                     samples[key].append(run())
+                for flags in flag_sets if args.pinocchio_cpp else ():
+                    theirs = pin_run.measure([robot], " ".join(flags), n=1000, reps=5)[robot]
+                    for f in FUNCTIONS:
+                        peer[f"{PEERS[f]} {' '.join(flags)}"].append(theirs[PEERS[f]]["median_ns"])
             print("C, ns per state (median):")
             for key, values in samples.items():
                 print(f"  {key:<50} {median(values):>9.0f}")
+            for key, values in peer.items() if args.pinocchio_cpp else ():
+                function, flags = [f for f in FUNCTIONS if PEERS[f] == key.split()[0]][0], key.split(" ", 1)[1]
+                ratio = median(samples[f"{function} {flags}"]) / median(values)
+                print(f"  Pinocchio C++ {key:<36} {median(values):>9.0f}   ours / Pinocchio {ratio:.2f}")
             print("compile seconds of the two functions:", {k: round(v, 1) for k, v in compile_seconds.items()})
 
             if robot != args.robots[0]:

@@ -367,3 +367,18 @@ def test_the_lqr_example_in_c_computes_numpy_s_gain_and_regulates(arms, tmp_path
         K = np.linalg.solve(0.01 * np.eye(n) + B.T @ P @ B, B.T @ P @ A)
         P = Q + A.T @ P @ (A - B @ K)
     assert np.max(np.abs(gain - K)) <= 1e-9 * np.max(np.abs(K))
+
+
+def test_the_ctypes_and_casadi_paths_agree_with_the_caller(arms, compiled):
+    """Without Python's headers (ctypes) or a compiler (CasADi), the same numbers."""
+    from serialdyn.evaluation.compiled import Compiled
+
+    eom = arms["odd"]
+    rng = np.random.default_rng(8)
+    theta, dtheta, tau = (rng.uniform(-1, 1, (3, eom.n)) for _ in range(3))
+    expected = compiled.forward_dynamics_derivatives(theta, dtheta, tau)
+    for backend, functions in (("ctypes", compiled._functions), ("casadi", {})):
+        other = Compiled(eom, compiled.path, functions, backend)
+        assert_close(other.forward_dynamics_derivatives(theta, dtheta, tau), expected, backend, 1e-12)
+        assert_close(other.inverse_dynamics_derivatives(theta[0], dtheta[0], tau[0]),
+                     compiled.inverse_dynamics_derivatives(theta[0], dtheta[0], tau[0]), backend, 1e-12)
