@@ -23,6 +23,8 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -164,7 +166,8 @@ static States random_states(const Model & model, int n, unsigned long seed)
 // ---------------------------------------------------------------- algorithms
 
 static const char * const ALGORITHMS[] = {
-  "rnea", "crba", "computeGeneralizedGravity", "nonLinearEffects", "aba", "computeCoriolisMatrix"};
+  "rnea", "crba", "computeGeneralizedGravity", "nonLinearEffects", "aba", "computeCoriolisMatrix",
+  "computeRNEADerivatives", "computeABADerivatives"};
 static const int N_ALGORITHMS = sizeof(ALGORITHMS) / sizeof(ALGORITHMS[0]);
 
 // Runs algorithm number `which` (index into ALGORITHMS) once on every state.
@@ -193,6 +196,20 @@ static double run_batch(int which, const Model & m, Data & d, const States & s)
     break;
   case 5:
     for (int i = 0; i < n; ++i) sink += pin::computeCoriolisMatrix(m, d, s.q[i], s.v[i])(0, m.nv - 1);
+    break;
+  case 6: // d tau/d q, d tau/d v (and d tau/d a = M) into data
+    for (int i = 0; i < n; ++i)
+    {
+      pin::computeRNEADerivatives(m, d, s.q[i], s.v[i], s.a[i]);
+      sink += d.dtau_dq(0, m.nv - 1) + d.dtau_dv(0, m.nv - 1);
+    }
+    break;
+  case 7: // d ddq/d q, d ddq/d v, M^-1 into data
+    for (int i = 0; i < n; ++i)
+    {
+      pin::computeABADerivatives(m, d, s.q[i], s.v[i], s.tau[i]);
+      sink += d.ddq_dq(0, m.nv - 1) + d.ddq_dv(0, m.nv - 1) + d.Minv(0, m.nv - 1);
+    }
     break;
   default:
     throw std::runtime_error("bad algorithm index");
