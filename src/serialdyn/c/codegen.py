@@ -402,32 +402,68 @@ class Unit:
         return self.functions[cname]
 
     def forward_derivatives(self, cname, args, note):
-        """∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ) and ∂θ̈/∂τ = I⁻¹, with the one Cholesky factor
-        of I that gives θ̈; nothing written before I is known to be positive definite."""
+        """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
+        by products with it (as Pinocchio's computeABADerivatives); nothing written before I
+        is known to be positive definite."""
         n = self.eom.n
         mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
-        factor, apply, columns = self.cholesky_factor(), self.cholesky_apply(), self.cholesky_apply_columns()
-        body = [f"double inertia[{n * n}], ddtheta[{n}], both[{2 * n * n}];", "int j, k;",
+        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        body = [f"double inertia[{n * n}], ddtheta[{n}], rest[{n}], both[{2 * n * n}];", "int i, j, k;",
                 f"{mass.cname}(theta, params, inertia);",
                 f"if ({factor.cname}(inertia)) return 1;",
-                f"{bias.cname}(theta, dtheta, params, ddtheta);",
-                f"for (k = 0; k < {n}; ++k) ddtheta[k] = tau[k] - ddtheta[k];",
-                f"{apply.cname}(inertia, ddtheta);",
+                f"{inverse.cname}(inertia, ddtheta_wrt_tau);",
+                f"{bias.cname}(theta, dtheta, params, rest);",
+                f"for (k = 0; k < {n}; ++k) rest[k] = tau[k] - rest[k];",
+                f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
+                "    double s = 0.0;",
+                f"    for (k = 0; k < {n}; ++k) s += ddtheta_wrt_tau[k * {n} + i] * rest[k];",
+                "    ddtheta[i] = s;", "}",
                 f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
-                f"for (k = 0; k < {n}; ++k) {{  /* column k of each: -(d tau/dx) e_k, e_k */",
-                f"    for (j = 0; j < {n}; ++j) {{",
-                f"        ddtheta_wrt_theta[k * {n} + j] = -both[k * {n} + j];",
-                f"        ddtheta_wrt_dtheta[k * {n} + j] = -both[{n * n} + k * {n} + j];",
-                f"        ddtheta_wrt_tau[k * {n} + j] = j == k ? 1.0 : 0.0;",
-                "    }", "}",
-                f"{columns.cname}(inertia, ddtheta_wrt_theta, {n});",
-                f"{columns.cname}(inertia, ddtheta_wrt_dtheta, {n});",
-                f"{columns.cname}(inertia, ddtheta_wrt_tau, {n});",
+                f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
+                f"    for (i = 0; i < {n}; ++i) {{",
+                f"        ddtheta_wrt_theta[j * {n} + i] = 0.0;",
+                f"        ddtheta_wrt_dtheta[j * {n} + i] = 0.0;",
+                "    }",
+                f"    for (k = 0; k < {n}; ++k) {{",
+                f"        const double x = both[j * {n} + k], v = both[{n * n} + j * {n} + k];",
+                f"        const double *column = ddtheta_wrt_tau + k * {n};",
+                f"        for (i = 0; i < {n}; ++i) {{",
+                f"            ddtheta_wrt_theta[j * {n} + i] -= column[i] * x;",
+                f"            ddtheta_wrt_dtheta[j * {n} + i] -= column[i] * v;",
+                "        }", "    }", "}",
                 "return 0;"]
-        operations = (mass.operations + factor.operations + bias.operations + n + apply.operations * (1 + 3 * n)
-                      + stacked.operations + 2 * n * n)
-        work = n * n + n + 2 * n * n + max(mass.work, bias.work, stacked.work)
+        operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
+                      + stacked.operations + 4 * n ** 3)
+        work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
+
+    def cholesky_inverse(self):
+        """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle:
+        L⁻¹ into B's lower triangle column by column, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
+        (i ≥ j) in place, row i before the rows below it are read: n³/2 operations."""
+        cname, n = f"{self.name}_cholesky_inverse", self.eom.n
+        if cname not in self.functions:
+            at, inv = column_major("A", n), column_major("B", n)
+            body = ["int i, j, k;",
+                    f"for (j = 0; j < {n}; ++j) {{  /* L^-1, column j: L x = e_j */",
+                    f"    {inv('j', 'j')} = 1.0 / {at('j', 'j')};",
+                    f"    for (i = j + 1; i < {n}; ++i) {{",
+                    "        double s = 0.0;",
+                    f"        for (k = j; k < i; ++k) s -= {at('i', 'k')} * {inv('k', 'j')};",
+                    f"        {inv('i', 'j')} = s / {at('i', 'i')};",
+                    "    }", "}",
+                    f"for (i = 0; i < {n}; ++i)  /* (L^-T L^-1)_ij for j <= i, rows top down */",
+                    "    for (j = 0; j <= i; ++j) {",
+                    "        double s = 0.0;",
+                    f"        for (k = i; k < {n}; ++k) s += {inv('k', 'i')} * {inv('k', 'j')};",
+                    f"        {inv('i', 'j')} = s;",
+                    "    }",
+                    f"for (j = 0; j < {n}; ++j)",
+                    f"    for (i = 0; i < j; ++i) {inv('i', 'j')} = {inv('j', 'i')};",
+                    "return 0;"]
+            self.add(CFunction(cname, ["const double *A", "double *B"], body,
+                               "B <- (L Lt)^-1, L in A's lower triangle", n ** 3 // 2, n * n, exported=False))
+        return self.functions[cname]
 
     def cholesky(self):
         """x <- A⁻¹ x by A = L Lᵀ, L over A's lower triangle: n³/3 + 2n² operations."""
