@@ -16,7 +16,8 @@ random states (relative 1e-9).
 2. C: ns per state of NAME_inverse_dynamics_derivatives and NAME_forward_dynamics_derivatives
    (through their _stacked_batch functions, 1000 states a call, ctypes' cost spread over
    them), compiled with each --flags, and the compile time of the two functions alone.
-3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default),
+3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default, and
+   native=True with -O3),
    against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
    --loop states; the ratio is of the per-state medians.
 
@@ -129,7 +130,7 @@ def c_timer(dll, name, function, n, states, outputs):
     return run
 
 
-def python_timers(fast, oracle, states, loop):
+def python_timers(fast, native, oracle, states, loop):
     theta, dtheta, ddtheta, tau = states
     model, data = oracle.model, oracle.data
     qs = [oracle.q(t) for t in theta[:loop]]
@@ -152,8 +153,12 @@ def python_timers(fast, oracle, states, loop):
     N = len(theta)
     return {
         "inverse: serialdyn batch": per_state(lambda: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
+        "inverse: serialdyn batch, -O3 -march=native": per_state(
+            lambda: native.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
         "inverse: loop over pin.computeRNEADerivatives": per_state(rnea_loop, loop),
         "forward: serialdyn batch": per_state(lambda: fast.forward_dynamics_derivatives(theta, dtheta, tau), N),
+        "forward: serialdyn batch, -O3 -march=native": per_state(
+            lambda: native.forward_dynamics_derivatives(theta, dtheta, tau), N),
         "forward: loop over pin.computeABADerivatives": per_state(aba_loop, loop),
     }
 
@@ -229,8 +234,9 @@ def main():
             if robot != args.robots[0]:
                 continue
             fast = eom.compile(cache=args.cache)
+            native = eom.compile(cache=args.cache, native=True, flags=("-O3",))
             big = [rng.uniform(-2, 2, (args.states, eom.n)) for _ in range(4)]
-            timers = python_timers(fast, oracle, big, args.loop)
+            timers = python_timers(fast, native, oracle, big, args.loop)
             samples = {k: [] for k in timers}
             for _ in range(max(3, args.repeats // 2)):
                 for key, run in timers.items():
@@ -240,8 +246,10 @@ def main():
             for key, value in medians.items():
                 print(f"  {key:<50} {value:>9.3f}")
             for what in ("inverse", "forward"):
-                mine, theirs = (v for k, v in medians.items() if k.startswith(what))
-                print(f"  {what}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
+                theirs = medians[f"{what}: loop over pin.{PEERS[what + '_dynamics_derivatives']}"]
+                for flags in ("", ", -O3 -march=native"):
+                    mine = medians[f"{what}: serialdyn batch{flags}"]
+                    print(f"  {what}{flags or ', -O2'}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
 
 
 if __name__ == "__main__":
