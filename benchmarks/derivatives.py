@@ -3,6 +3,7 @@ eom.compile() in batches against a Python loop over Pinocchio's derivatives.
 
     python benchmarks/derivatives.py [--robots panda ur5 ...] [--states 100000] [--loop 20000]
                                      [--repeats 7] [--flags=-O2] [--flags "-O3 -march=native"]
+                                     [--pinocchio-cpp]
 
 Robots: the five arms of benchmarks/c_vs_pinocchio.py (the Panda with its fingers locked,
 UR5, Kinova JACO2, xArm7, Z1), read with ``friction=False``: Pinocchio's derivatives have
@@ -15,13 +16,16 @@ random states (relative 1e-9).
 2. C: ns per state of NAME_inverse_dynamics_derivatives and NAME_forward_dynamics_derivatives
    (through their _stacked_batch functions, 1000 states a call, ctypes' cost spread over
    them), compiled with each --flags, and the compile time of the two functions alone.
-3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default),
+3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default, and
+   native=True with -O3),
    against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
    --loop states; the ratio is of the per-state medians.
 
-Pinocchio's C++ derivatives are not timed here (benchmarks/pinocchio_cpp builds only the
-six algorithms of c_vs_pinocchio.py). Every entry is timed in turn within each repeat, with
-the thread's CPU time; the tables give medians.
+With --pinocchio-cpp, Pinocchio 4.1's C++ computeRNEADerivatives and computeABADerivatives
+(benchmarks/pinocchio_cpp, compiled from its headers with the same flags: minutes the first
+time) are timed too, in rounds alternating with ours (1000 of its own random states a batch),
+and the ratios ours / Pinocchio's printed. Every entry is timed in turn within each repeat,
+with the thread's CPU time; the tables give medians.
 """
 
 import argparse
@@ -52,6 +56,18 @@ ARMS = {
     "z1": ("z1_description/urdf/z1.urdf", "gripperMover"),
 }
 FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
+PEERS = {"inverse_dynamics_derivatives": "computeRNEADerivatives",
+         "forward_dynamics_derivatives": "computeABADerivatives"}
+
+
+def pinocchio_cpp():
+    """benchmarks/pinocchio_cpp/run.py as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("pin_run", Path(__file__).parent / "pinocchio_cpp" / "run.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def sizes(eom):
@@ -114,7 +130,7 @@ def c_timer(dll, name, function, n, states, outputs):
     return run
 
 
-def python_timers(fast, oracle, states, loop):
+def python_timers(fast, native, oracle, states, loop):
     theta, dtheta, ddtheta, tau = states
     model, data = oracle.model, oracle.data
     qs = [oracle.q(t) for t in theta[:loop]]
@@ -137,8 +153,12 @@ def python_timers(fast, oracle, states, loop):
     N = len(theta)
     return {
         "inverse: serialdyn batch": per_state(lambda: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
+        "inverse: serialdyn batch, -O3 -march=native": per_state(
+            lambda: native.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
         "inverse: loop over pin.computeRNEADerivatives": per_state(rnea_loop, loop),
         "forward: serialdyn batch": per_state(lambda: fast.forward_dynamics_derivatives(theta, dtheta, tau), N),
+        "forward: serialdyn batch, -O3 -march=native": per_state(
+            lambda: native.forward_dynamics_derivatives(theta, dtheta, tau), N),
         "forward: loop over pin.computeABADerivatives": per_state(aba_loop, loop),
     }
 
@@ -168,11 +188,13 @@ def main():
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--flags", action="append", default=None)
     parser.add_argument("--cache", default=None, help="eom.compile()'s cache directory")
+    parser.add_argument("--pinocchio-cpp", action="store_true", help="also time Pinocchio's C++ derivatives")
     args = parser.parse_args()
     flag_sets = [f.split() for f in (args.flags or ["-O2", "-O3 -march=native"])]
     print(f"python {platform.python_version()}, casadi {ca.__version__}, pinocchio {pin.__version__}, "
           f"{subprocess.run(['gcc', '--version'], capture_output=True, text=True).stdout.splitlines()[0]}")
     rng = np.random.default_rng(1)
+    pin_run = pinocchio_cpp() if args.pinocchio_cpp else None
     with tempfile.TemporaryDirectory() as tmp:
         for robot in args.robots:
             path, tip = ARMS[robot]
@@ -192,19 +214,29 @@ def main():
                 for function, outputs in zip(FUNCTIONS, (2, 3)):
                     timers[f"{function} {' '.join(flags)}"] = c_timer(dll, robot, function, eom.n, states, outputs)
             samples = {k: [] for k in timers}
+            peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
             for _ in range(args.repeats):
                 for key, run in timers.items():
                     samples[key].append(run())
+                for flags in flag_sets if args.pinocchio_cpp else ():
+                    theirs = pin_run.measure([robot], " ".join(flags), n=1000, reps=5)[robot]
+                    for f in FUNCTIONS:
+                        peer[f"{PEERS[f]} {' '.join(flags)}"].append(theirs[PEERS[f]]["median_ns"])
             print("C, ns per state (median):")
             for key, values in samples.items():
                 print(f"  {key:<50} {median(values):>9.0f}")
+            for key, values in peer.items() if args.pinocchio_cpp else ():
+                function, flags = [f for f in FUNCTIONS if PEERS[f] == key.split()[0]][0], key.split(" ", 1)[1]
+                ratio = median(samples[f"{function} {flags}"]) / median(values)
+                print(f"  Pinocchio C++ {key:<36} {median(values):>9.0f}   ours / Pinocchio {ratio:.2f}")
             print("compile seconds of the two functions:", {k: round(v, 1) for k, v in compile_seconds.items()})
 
             if robot != args.robots[0]:
                 continue
             fast = eom.compile(cache=args.cache)
+            native = eom.compile(cache=args.cache, native=True, flags=("-O3",))
             big = [rng.uniform(-2, 2, (args.states, eom.n)) for _ in range(4)]
-            timers = python_timers(fast, oracle, big, args.loop)
+            timers = python_timers(fast, native, oracle, big, args.loop)
             samples = {k: [] for k in timers}
             for _ in range(max(3, args.repeats // 2)):
                 for key, run in timers.items():
@@ -214,8 +246,10 @@ def main():
             for key, value in medians.items():
                 print(f"  {key:<50} {value:>9.3f}")
             for what in ("inverse", "forward"):
-                mine, theirs = (v for k, v in medians.items() if k.startswith(what))
-                print(f"  {what}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
+                theirs = medians[f"{what}: loop over pin.{PEERS[what + '_dynamics_derivatives']}"]
+                for flags in ("", ", -O3 -march=native"):
+                    mine = medians[f"{what}: serialdyn batch{flags}"]
+                    print(f"  {what}{flags or ', -O2'}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
 
 
 if __name__ == "__main__":
