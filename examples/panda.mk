@@ -1,6 +1,7 @@
-# The build both Panda examples share: $(BUILD)/panda.h and $(BUILD)/panda.c derived from the
-# Panda's URDF (example-robot-data) with serialdyn, then controller.c linked against them.
-# A Makefile sets FRAMES (serialdyn derive options for frames, may be empty) and includes this.
+# The build the Panda examples share: $(BUILD)/panda.h and $(BUILD)/panda.c derived from the
+# Panda's URDF (example-robot-data) with serialdyn, then $(PROGRAM).c linked against them.
+# A Makefile sets PROGRAM and FRAMES (serialdyn derive options for frames, may be empty) and
+# includes this.
 
 PYTHON ?= python3
 SERIALDYN ?= serialdyn
@@ -10,11 +11,11 @@ CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic -Werror
 
 .PHONY: run clean
 
-run: $(BUILD)/controller
-	$(BUILD)/controller
+run: $(BUILD)/$(PROGRAM)
+	$(BUILD)/$(PROGRAM)
 
-$(BUILD)/controller: controller.c ../panda_plant.h $(BUILD)/panda.c
-	$(CC) $(CFLAGS) -I$(BUILD) -I.. -o $@ controller.c $(BUILD)/panda.c -lm
+$(BUILD)/$(PROGRAM): $(PROGRAM).c $(wildcard ../*.h) $(BUILD)/panda.c
+	$(CC) $(CFLAGS) -I$(BUILD) -I.. -o $@ $(PROGRAM).c $(BUILD)/panda.c -lm
 
 $(BUILD)/panda.c:
 	$(SERIALDYN) derive "$(URDF)" --tip panda_hand $(FRAMES) --out $(BUILD) --name panda

@@ -351,7 +351,7 @@ def test_the_lqr_example_in_c_computes_numpy_s_gain_and_regulates(arms, tmp_path
     eom = arms["panda"]
     _, source = sd.generate_c(eom, tmp_path, "panda", functions=["gravity", "forward_dynamics", FORWARD])
     example = Path(__file__).parent.parent / "examples" / "panda_lqr" / "lqr.c"
-    program = compile_c([example, source], tmp_path / "lqr", [f"-I{tmp_path}", "-O1"])
+    program = compile_c([example, source], tmp_path / "lqr", [f"-I{tmp_path}", f"-I{example.parent.parent}", "-O1"])
     result = subprocess.run([str(program)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     gain = np.array(result.stdout.split(), dtype=float).reshape(7, 14)

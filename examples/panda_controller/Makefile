@@ -1,3 +1,4 @@
 # Computed-torque control of the Franka Panda at 1 kHz on serialdyn's C: `make run`.
-FRAMES =
+PROGRAM = controller
+FRAMES = 
 include ../panda.mk

@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <time.h>
 
+#include "dense.h"
 #include "panda.h"
 
 #define N panda_NDOF
@@ -45,90 +46,51 @@ static void reference(double t, double *x, double *dx, double *ddx)
     x[2] = centre[2] + r * cos(w * t); dx[2] = -r * w * sin(w * t);   ddx[2] = -r * w * w * cos(w * t);
 }
 
-/* In place: the lower Cholesky factor of the k x k column-major a; 1 if a is not PD. */
-static int cholesky(double *a, int k)
-{
-    int i, j, m;
-    for (j = 0; j < k; ++j) {
-        double d = a[j * k + j];
-        for (m = 0; m < j; ++m) d -= a[m * k + j] * a[m * k + j];
-        if (!(d > 0.0)) return 1;
-        a[j * k + j] = sqrt(d);
-        for (i = j + 1; i < k; ++i) {
-            double s = a[j * k + i];
-            for (m = 0; m < j; ++m) s -= a[m * k + i] * a[m * k + j];
-            a[j * k + i] = s / a[j * k + j];
-        }
-    }
-    return 0;
-}
-
-/* In place: x <- (L L^T)^-1 x for one column x, L from cholesky(). */
-static void solve(const double *l, int k, double *x)
-{
-    int i, m;
-    for (i = 0; i < k; ++i) {
-        for (m = 0; m < i; ++m) x[i] -= l[m * k + i] * x[m];
-        x[i] /= l[i * k + i];
-    }
-    for (i = k - 1; i >= 0; --i) {
-        for (m = i + 1; m < k; ++m) x[i] -= l[i * k + m] * x[m];
-        x[i] /= l[i * k + i];
-    }
-}
-
 /* The operational-space torque at state (q, dq) for the reference at time t; also |x_d - x|. */
 static int control(double t, const double *q, const double *dq, double *tau, double *error)
 {
     const double kp = WN * WN, kd = 2.0 * WN, kp0 = 10.0, kd0 = 2.0 * sqrt(10.0);
     double pose[16], jac[6 * N], bias6[6], inertia[N * N], b[N];
-    double jt[3][N], xd[3], dxd[3], ddxd[3], a[3], lam[9], f[3], y[N], tau0[N];
+    double x[N * 4], xd[3], dxd[3], ddxd[3], lam[9], rhs[6], tau0[N];
     int i, j, r, c;
 
     panda_pose_panda_hand(q, NULL, pose);
     panda_jacobian_panda_hand(q, NULL, jac);
     panda_jacobian_dot_dtheta_panda_hand(q, dq, NULL, bias6);
-    panda_mass_matrix(q, NULL, inertia);
+    panda_mass_matrix(q, NULL, inertia);     /* symmetric: row-major as it is */
     panda_bias(q, dq, NULL, b);
-    if (cholesky(inertia, N) != 0) return 1;
 
     reference(t, xd, dxd, ddxd);
     *error = 0.0;
     for (r = 0; r < 3; ++r) {
-        double x = pose[12 + r], v = 0.0;           /* the translation: column 3 of T */
+        double position = pose[12 + r], v = 0.0;    /* the translation: column 3 of T */
         for (j = 0; j < N; ++j) v += jac[j * 6 + 3 + r] * dq[j];
-        a[r] = ddxd[r] + kp * (xd[r] - x) + kd * (dxd[r] - v) - bias6[3 + r];
-        *error = fmax(*error, fabs(xd[r] - x));
+        rhs[r * 2] = ddxd[r] + kp * (xd[r] - position) + kd * (dxd[r] - v) - bias6[3 + r];
+        *error = fmax(*error, fabs(xd[r] - position));
     }
-    /* jt[r] = I^-1 J_r^T, then Lambda^-1 = J I^-1 J^T (3 x 3), factored. */
+    /* x = I^-1 [J^T, tau0] (N x 4), J the translational rows */
+    for (j = 0; j < N; ++j) {
+        tau0[j] = -kp0 * (q[j] - posture[j]) - kd0 * dq[j];
+        for (r = 0; r < 3; ++r) x[j * 4 + r] = jac[j * 6 + 3 + r];
+        x[j * 4 + 3] = tau0[j];
+    }
+    if (solve(inertia, x, N, 4) != 0) return 1;
+    /* Lambda^-1 = J I^-1 J^T; then [Lambda a, Lambda J I^-1 tau0] */
     for (r = 0; r < 3; ++r) {
-        for (j = 0; j < N; ++j) jt[r][j] = jac[j * 6 + 3 + r];
-        solve(inertia, N, jt[r]);
-    }
-    for (r = 0; r < 3; ++r)
+        double s = 0.0;
         for (c = 0; c < 3; ++c) {
-            double s = 0.0;
-            for (j = 0; j < N; ++j) s += jac[j * 6 + 3 + r] * jt[c][j];
-            lam[c * 3 + r] = s;
+            double l = 0.0;
+            for (j = 0; j < N; ++j) l += jac[j * 6 + 3 + r] * x[j * 4 + c];
+            lam[r * 3 + c] = l;
         }
-    if (cholesky(lam, 3) != 0) return 1;
-    for (r = 0; r < 3; ++r) f[r] = a[r];
-    solve(lam, 3, f);                                /* f = Lambda a */
-    /* N^T tau0 = tau0 - J^T Lambda J I^-1 tau0 */
-    for (j = 0; j < N; ++j) tau0[j] = y[j] = -kp0 * (q[j] - posture[j]) - kd0 * dq[j];
-    solve(inertia, N, y);
-    {
-        double g[3];
-        for (r = 0; r < 3; ++r) {
-            g[r] = 0.0;
-            for (j = 0; j < N; ++j) g[r] += jac[j * 6 + 3 + r] * y[j];
-        }
-        solve(lam, 3, g);
-        for (r = 0; r < 3; ++r) f[r] -= g[r];
+        for (j = 0; j < N; ++j) s += jac[j * 6 + 3 + r] * x[j * 4 + 3];
+        rhs[r * 2 + 1] = s;
     }
+    if (solve(lam, rhs, 3, 2) != 0) return 1;
+    /* tau = b + N^T tau0 + J^T Lambda a,  N^T tau0 = tau0 - J^T Lambda J I^-1 tau0 */
     for (i = 0; i < N; ++i) {
         double s = b[i] + tau0[i];
-        for (r = 0; r < 3; ++r) s += jac[i * 6 + 3 + r] * f[r];
+        for (r = 0; r < 3; ++r) s += jac[i * 6 + 3 + r] * (rhs[r * 2] - rhs[r * 2 + 1]);
         tau[i] = s;
     }
     return 0;
