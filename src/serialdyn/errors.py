@@ -18,7 +18,10 @@ class PhysicalConsistencyWarning(UserWarning):
 
 
 def describe(value, limit=60):
-    """A short repr of a user's value for an error message."""
+    """A short repr of a user's value for an error message (a numpy scalar as the number it
+    holds, not np.float64(...))."""
+    if type(value).__module__ == "numpy" and getattr(value, "shape", None) == ():
+        value = value.item()
     try:
         text = repr(value)
     except ValueError:  # an integer beyond Python's limit for converting integers to text

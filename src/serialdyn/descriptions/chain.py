@@ -288,6 +288,8 @@ def validated_body(body, symbols, field, strict=False):
     inertia symmetric and positive semidefinite. Principal moments that break the triangle
     inequality warn (``PhysicalConsistencyWarning``), or raise when ``strict``.
     """
+    if not isinstance(strict, bool):
+        raise SerialdynError(f"strict: {describe(strict)} is not a flag; expected True or False")
     if not isinstance(body, Body):
         if isinstance(body, dict):
             unknown = set(body) - {"mass", "com", "inertia"}
