@@ -46,15 +46,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 import serialdyn as sd  # noqa: E402
 from serialdyn.c import codegen  # noqa: E402
 from serialdyn.mechanics import derivatives, newton_euler  # noqa: E402
+from instruction_counts import ARMS  # noqa: E402  (the five benchmark arms, beside this script)
 from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
 
-ARMS = {
-    "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", "wrist_3_link"),
-    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_link_6"),
-    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link7"),
-    "z1": ("z1_description/urdf/z1.urdf", "gripperMover"),
-}
 FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
 PEERS = {"inverse_dynamics_derivatives": "computeRNEADerivatives",
          "forward_dynamics_derivatives": "computeABADerivatives"}
