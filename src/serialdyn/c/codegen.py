@@ -678,7 +678,7 @@ def identifiers(names):
     apart, and made unique among themselves (_k, k the 1-based position)."""
     out = []
     for k, name in enumerate(names):
-        text = re.sub(r"[^0-9A-Za-z]+", "_", name)[:40]
+        text = re.sub(r"[^0-9A-Za-z]+", "_", name).strip("_")[:40] or "f"
         others = (f"{text[:32]}_{k + 1}" + (f"_{m}" if m else "") for m in itertools.count())
         out.append(next(x for x in itertools.chain([text], others) if x not in out))
     return out
