@@ -14,7 +14,7 @@ def test_every_python_block_runs_as_written(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)         # the Panda block writes out/panda.h, out/panda.c
     monkeypatch.setenv("SERIALDYN_CACHE", str(tmp_path / "cache"))
     blocks = python_blocks(README.read_text())
-    assert len(blocks) == 2, "README.md: expected the planar and the Panda blocks"
+    assert len(blocks) == 3, "README.md: expected the planar, the Panda and the task-space blocks"
     for k, block in enumerate(blocks):
         exec(compile(block, f"README.md, python block {k + 1}", "exec"), {"__name__": "__readme__"})
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["panda.c", "panda.h"]
