@@ -30,7 +30,7 @@ import casadi as ca
 from ..errors import SerialdynError, describe
 from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor
 from ..mechanics.lagrange import EulerLagrange
-from ..mechanics.terms import GROUPS, TERMS, inputs
+from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
@@ -146,14 +146,6 @@ def viscous(eom):
     """b, the diagonal of ∂friction/∂θ̇ (Coulomb friction's derivative is 0, see
     mechanics.derivatives)."""
     return ca.diag(ca.jacobian(eom.friction, eom.dtheta))
-
-
-def smallest(eom, *expressions):
-    """The expression of the fewest CasADi instructions. For C the two algorithms trade places:
-    composite bodies win on coordinate-axis joints (real arms: 35-45 % fewer), the Jacobian
-    of h - ½γ on short chains with general axes (a random 4-joint chain: 861 against 1251)."""
-    inputs = [eom.theta, eom.dtheta, eom.params]
-    return min(expressions, key=lambda e: ca.Function("size", inputs, [e]).n_instructions())
 
 
 _IDENTIFIER = re.compile(r"[A-Za-z](_?[A-Za-z0-9])*")

@@ -38,7 +38,7 @@ import sympy
 from ..errors import SerialdynError, describe
 from ..progress import steps
 from ..mechanics import christoffel, crba, newton_euler
-from ..mechanics.terms import MATRICES
+from ..mechanics.terms import MATRICES, smallest
 from . import entries
 from .formula import Names, parse
 from .to_sympy import symbol
@@ -144,15 +144,9 @@ def _derived(eom, term, recorder):
         # composite bodies: fewer operations than ∂²T/∂θ̇², the same matrix
         return crba.mass_matrix(chain, eom.theta)
     if term == "C":
-        return _fewest(eom, christoffel.coriolis_matrix(chain, eom.theta, eom.dtheta),
+        return smallest(eom, christoffel.coriolis_matrix(chain, eom.theta, eom.dtheta),
                        newton_euler.coriolis_matrix(chain, eom.theta, eom.dtheta))
     return entries.value(eom, term)
-
-
-def _fewest(eom, *expressions):
-    """The expression of the fewest CasADi instructions (as the generated C chooses)."""
-    inputs = [eom.theta, eom.dtheta, eom.params]
-    return min(expressions, key=lambda e: ca.Function("size", inputs, [e]).n_instructions())
 
 
 def _entry_tex(eom, term, label):
