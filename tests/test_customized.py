@@ -258,3 +258,56 @@ def test_general_axes_prismatic_joints_and_friction_read_back(term):
     got = printed(eom, form, theta, dtheta, ddtheta, params).reshape(expected.shape)
     assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())
     assert term != "friction" or "sign(dtheta1)" in form.text
+
+
+def test_check_reads_a_printout_s_names_and_its_lines_exactly():
+    eom = sd.derive(sd.planar(3))
+    form = eom.customized("tau")
+    lines = dict(line.split(" = ", 1) for line in form.text.splitlines())
+    assert lines["tau3"] == "N3_z" and lines["dv3_x"] == "c3 (dv2_x - w2_z^2 a2) + s3 (dv2_y + dw2_z a2)"
+    report = sd.check(eom, {
+        "tau3": lines["N3_z"],                       # an entry in the printout's names: against the derivation
+        "tau2": "n2_z + 1e-13 m3",                   # within any numeric screen, exactly wrong
+        "dv3_x": "c3 (dv2_x - w2_z^2 a2) + s3 (dv2_y + dw2_z a2)",
+        "dv3_y": "c3 (dv2_y + dw2_z a2) + s3 (dv2_x - w2_z^2 a2)",   # the sign of s3 slipped
+        "w3_z": "dtheta1 + dtheta2 + dtheta3",       # an intermediate in the chain's symbols
+    }, customized=form)
+    assert report.ok == ["tau3", "dv3_x", "w3_z"] and report.wrong == ["tau2", "dv3_y"]
+    assert report["tau2"].difference == r"1 \cdot 10^{-13} m_{3}"
+    assert sd.check(eom, {"tau2": "n2_z + 1e-13 m3"}, rtol=1e-9, customized=form).ok == ["tau2"]
+
+
+def test_check_reads_symoro_s_lines_through_their_names_on_the_puma_560():
+    eom = sd.derive(_puma())
+    form = eom.customized("tau")
+    joint3 = eom.chain.joints[2]
+    symoro_names = {"C3": "c3", "S3": "s3", "QP3": "dtheta3", "QDP3": "ddtheta3", "WI23": "w3_y", "WP12": "dw2_x",
+                    "WP22": "dw2_y", "WP13": "dw3_x", "N33": "n3_z", "GAM3": "tau3", "FS3": 0,
+                    "FV3": float(joint3.viscous), "IA3": float(joint3.armature), "slipped": "dw3_x"}
+    typed = {"WP13": "C3*WP12 + QP3*WI23 + S3*WP22", "slipped": "C3*WP12 - QP3*WI23 + S3*WP22",
+             "tau3": "FS3*sign(QP3) + FV3*QP3 + IA3*QDP3 + N33"}
+    report = sd.check(eom, typed, customized=form, names=symoro_names)
+    assert report.ok == ["WP13", "tau3"] and report.wrong == ["slipped"]
+    assert report["slipped"].difference == r"-2 c_{23} \dot{\theta}_{1} \dot{\theta}_{3}"
+    # the same lines, numerically: compare reads them the same way
+    gaps = cu.compare(eom, form, typed, symoro_names)
+    assert gaps["WP13"] <= 1e-12 and gaps["tau3"] <= 1e-9 and gaps["slipped"] > 1e-3
+
+
+def test_check_names_the_field_of_an_unknown_intermediate():
+    eom = sd.derive(sd.planar(3))
+    form = eom.customized("tau")
+    with pytest.raises(sd.SerialdynError, match=r"formulas\['tau3'\].*'w9_x' is not a name.*printout's lines"):
+        sd.check(eom, {"tau3": "t2 dw3_z + w9_x"}, customized=form)
+    with pytest.raises(sd.SerialdynError, match=r"formulas\['tau3'\].*'t2' is not a name"):
+        sd.check(eom, {"tau3": "t2 dw3_z + w3_z"})                 # no printout: its names mean nothing
+    with pytest.raises(sd.SerialdynError, match=r"formulas: key 'w9_x' is not a term or entry.*line of the printout"):
+        sd.check(eom, {"w9_x": "0"}, customized=form)
+    with pytest.raises(sd.SerialdynError, match=r"customized: .* is not a printout"):
+        sd.check(eom, {"tau3": "0"}, customized=form.text)
+    with pytest.raises(sd.SerialdynError, match=r"names: .* is not a dict"):
+        sd.check(eom, {"tau3": "0"}, customized=form, names=["QP3"])
+    with pytest.raises(sd.SerialdynError, match=r"names\['QP3'\]: .* is not a formula"):
+        sd.check(eom, {"tau3": "0"}, names={"QP3": None})
+    with pytest.raises(sd.SerialdynError, match=r"customized, line 1"):
+        sd.check(eom, {"tau3": "0"}, customized=sd.derive(_puma()).customized("tau"))  # another chain's printout

@@ -24,7 +24,8 @@ import sympy
 from ..errors import SerialdynError, describe
 from ..mechanics.lagrange import EulerLagrange
 from . import entries
-from .formula import Names, bounded, from_sympy, meaning, parse
+from .customized import Typed
+from .formula import bounded, from_sympy, meaning
 from .printing import Notation, form_tex
 from .to_sympy import TrigPolynomials, bound, fraction, number, symbol, to_sympy
 
@@ -122,7 +123,7 @@ class CheckReport:
         return "\n".join(rows)
 
 
-def check(eom, formulas, rtol=None):
+def check(eom, formulas, rtol=None, customized=None, names=None):
     """Compare formulas that people write with the derivation, entry by entry.
 
     eom: sd.EquationsOfMotion (from sd.derive).
@@ -139,6 +140,13 @@ def check(eom, formulas, rtol=None):
     every coefficient of formula - derived, in the normal form modulo s_i² + c_i² - 1, at
     most rtol times the largest coefficient of either side (so terms smaller than that may
     be missing too).
+    customized: a printout, eom.customized(term), whose line names (w3_x, dw3_x, t12, tau3) the
+    formulas may read: each is replaced by its line, down to the chain's symbols, before the
+    verdict; a key may also be one of its lines (an intermediate: the typed formula is checked
+    against the printout's line). Entries are checked against the derivation, never the printout.
+    names: another program's names in the formulas (SYMORO's {"QP3": "dtheta3", "WP13": "dw3_x"}),
+    each a formula in the chain's and the printout's names, replaced in the formulas' text; a
+    key may be one of them (checked against its formula), as in customized.compare.
 
     Returns a CheckReport: ``report.ok`` and ``report.wrong`` (names in the order given),
     ``report[name]`` an EntryCheck (ok, formula and derived as SymPy, formula_tex,
@@ -152,12 +160,12 @@ def check(eom, formulas, rtol=None):
         raise SerialdynError(f"formulas: {describe(formulas)} is not a dict; expected a dict from an "
                              "entry's name (I11, h2, tau1, T...) to a formula")
     tolerance = _tolerance(rtol)
-    names = Names(eom.n, eom.param_names)
+    reader = Typed(eom, customized, names)
     notation = Notation(eom)
     points = _points(eom)
-    return CheckReport(_verdict(eom, name, _read(formula, names, f"formulas[{name!r}]"), names, notation, points,
+    return CheckReport(_verdict(eom, name, _read(formula, reader, f"formulas[{name!r}]"), target, notation, points,
                                 tolerance)
-                       for name, formula in ((_entry_name(eom, n), f) for n, f in formulas.items()))
+                       for name, formula, target in ((n, f, _target(eom, reader, n)) for n, f in formulas.items()))
 
 
 def _tolerance(rtol):
@@ -168,22 +176,35 @@ def _tolerance(rtol):
     return float(rtol)
 
 
-def _entry_name(eom, name):
+def _target(eom, reader, name):
+    """What a key's formula is checked against: its entry of the derivation (SX), else the
+    printout's line or the alias it names, in the chain's symbols (SymPy)."""
+    if isinstance(name, str) and name in reader.aliases:
+        return reader.expand(reader.read(name, f"names[{name!r}]"), f"names[{name!r}]")
     try:
         entries.parse(eom, name)
     except SerialdynError as error:
-        raise SerialdynError(f"formulas: key {str(error).removeprefix('name: ')}") from None
+        if isinstance(name, str) and reader.defines(name):
+            return reader.expand(reader.read(name, f"customized: line {name}"), f"customized: line {name}")
+        lines = " or a line of the printout (customized=)" if reader.lines else ""
+        raise SerialdynError(f"formulas: key {str(error).removeprefix('name: ')}{lines}") from None
     value = entries.entry(eom, name)
     if value.shape != (1, 1):
         raise SerialdynError(f"formulas: key {name!r} names the whole {value.shape[0]}x{value.shape[1]} "
                              f"term; expected one of its entries, such as {name}1 or {name}[1,1]")
-    return name
+    return value
 
 
-def _read(formula, names, field):
-    """A formula as SymPy in the chain's symbols."""
+def _read(formula, reader, field):
+    """A formula as SymPy in the chain's symbols (a printout's names replaced by their lines)."""
+    return reader.expand(_typed(formula, reader, field), field)
+
+
+def _typed(formula, reader, field):
+    """A formula as SymPy in the chain's and the printout's names."""
+    names = reader.names
     if isinstance(formula, str):
-        return parse(formula, names, field)
+        return reader.read(formula, field)
     if isinstance(formula, (ca.SX, ca.DM)):
         if formula.shape != (1, 1):
             raise SerialdynError(f"{field}: a casadi.SX of shape {formula.shape}; expected a scalar")
@@ -218,10 +239,19 @@ def _points(eom):
     return np.round(values, 2)
 
 
-def _verdict(eom, name, formula, names, notation, points, tolerance):
-    groups, symbols, labels = _variables(eom)
-    target = entries.entry(eom, name)
-    derived = to_sympy(target)
+def _derived(eom, target, points):
+    """(SymPy, values at the points) of what a formula is checked against: an entry's SX, or
+    the SymPy value of a printout's line."""
+    groups, symbols, _ = _variables(eom)
+    if isinstance(target, sympy.Expr):
+        return target, _evaluate(target, symbols, points)
+    f = ca.Function("derived", groups, [target])
+    return to_sympy(target), np.array([float(f(*_split(row, eom))) for row in points])
+
+
+def _verdict(eom, name, formula, target, notation, points, tolerance):
+    _, symbols, labels = _variables(eom)
+    derived, derived_values = _derived(eom, target, points)
     forms = TrigPolynomials([formula, derived])
     (fn, fd), (dn, dd) = forms(formula), forms(derived)
     if not fd:
@@ -230,8 +260,6 @@ def _verdict(eom, name, formula, names, notation, points, tolerance):
     num, den = forms.reduce(fn * dd - dn * fd), forms.reduce(fd * dd)
     ok = _is_zero(num, forms, [fn * dd, dn * fd], tolerance, max(bound(formula), bound(derived)))
 
-    f = ca.Function("derived", groups, [target])
-    derived_values = np.array([float(f(*_split(row, eom))) for row in points])
     formula_values = _evaluate(formula, symbols, points)
     with np.errstate(all="ignore"):
         gaps = np.abs(formula_values - derived_values) / (1 + np.abs(formula_values) + np.abs(derived_values))

@@ -26,7 +26,9 @@ The text reads back with serialdyn's formula reader (``read``, ``evaluate``); ``
 an ``align`` block of the same lines.
 """
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 import math
 import re
 import warnings
@@ -40,7 +42,7 @@ from ..progress import steps
 from ..mechanics import christoffel, crba, newton_euler
 from ..mechanics.terms import MATRICES
 from . import entries
-from .formula import Names, parse
+from .formula import Names, bounded, parse
 from .to_sympy import symbol
 
 # Inline text longer than this becomes a temporary of its own, so lines stay readable.
@@ -471,19 +473,100 @@ def compare(eom, form, typed, names, count=8, seed=0):
     """How lines typed from a book or a program's output ({name: formula}) agree with a
     printout: each of their names is given in ``names`` as a formula in the printout's names
     (or a number), each typed line evaluated at ``count`` random states beside the printout's
-    value of its left side. Returns {name: largest |typed - printout|}."""
+    value of its left side. Returns {name: largest |typed - printout|}. (sd.check's
+    ``customized=`` and ``names=`` give the exact verdict on the same lines.)"""
+    reader = Typed(eom, form, names)
     rng = np.random.default_rng(seed)
     theta, dtheta, ddtheta = (rng.uniform(-np.pi, np.pi, (count, eom.n)) for _ in range(3))
     params = {name: rng.uniform(0.5, 2.0) for name in eom.param_names}
     _, values = _run(eom, form.text, theta, dtheta, ddtheta, params)
-    known = Names(eom.n, list(eom.param_names) + [line.name for line in form.lines if line.name.isidentifier()])
 
     def value(formula, field):
-        for theirs, ours in names.items():
-            formula = re.sub(rf"\b{re.escape(theirs)}\b", f"({ours})", formula)
-        return np.broadcast_to(_numeric(parse(formula, known, field), values), (count,))
+        return np.broadcast_to(_numeric(reader.read(formula, field), values), (count,))
 
     return {name: float(np.max(np.abs(value(formula, name) - value(name, name)))) for name, formula in typed.items()}
+
+
+class Typed:
+    """How lines typed beside a printout are read: the chain's names, the printout's line
+    names (w3_x, t12, tau3) and ``aliases``, another program's names ({"WP13": "dw3_x",
+    "QP3": "dtheta3"}), each a formula in those; ``expand`` replaces the printout's names by
+    their lines, down to the chain's symbols. ``form`` may be None (aliases alone)."""
+
+    def __init__(self, eom, form=None, aliases=None, field="names"):
+        if form is not None and not isinstance(form, Customized):
+            raise SerialdynError(f"customized: {describe(form)} is not a printout; expected eom.customized(term)")
+        self.eom, self.form = eom, form
+        self.lines = [] if form is None else read(eom, form.text, "customized")
+        self.names = _LineNames(eom, [name for name, _ in self.lines if name.isidentifier()])
+        self.aliases = _aliases(aliases, field)
+
+    def read(self, formula, field):
+        """A typed formula (a string, its aliases replaced by their formulas) in the printout's names."""
+        if self.aliases and isinstance(formula, str):
+            formula = _ALIAS.sub(lambda word: f"({self.aliases[word[0]]})" if word[0] in self.aliases else word[0],
+                                 formula)
+        return parse(formula, self.names, field)
+
+    def defines(self, name):
+        """Whether ``name`` is a line of the printout or an alias: a left side to check."""
+        return name in self.aliases or symbol(name) in self.definitions
+
+    @cached_property
+    def definitions(self):
+        """{the symbol of each line: its value in the chain's symbols}, line by line."""
+        values = {}
+        for name, expression in self.lines:
+            values[symbol(name)] = expression.xreplace(values)
+        return values
+
+    def expand(self, expression, field):
+        """An expression in the printout's names in the chain's symbols, within the bounds of an exact check."""
+        if not self.lines:
+            return expression
+        return bounded(expression.xreplace(self.definitions), field)
+
+
+_ALIAS = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _aliases(aliases, field):
+    """{name: formula text} of another program's names, checked."""
+    if aliases is None:
+        return {}
+    if not isinstance(aliases, Mapping):
+        raise SerialdynError(f"{field}: {describe(aliases)} is not a dict; expected a dict from a name "
+                             "to a formula in the printout's names, such as {'QP3': 'dtheta3'}")
+    out = {}
+    for name, formula in aliases.items():
+        if not isinstance(name, str) or not _ALIAS.fullmatch(name):
+            raise SerialdynError(f"{field}: key {describe(name)} is not a name; expected letters, digits and _")
+        if isinstance(formula, (int, float)) and not isinstance(formula, bool):
+            formula = number(float(formula))
+        if not isinstance(formula, str):
+            raise SerialdynError(f"{field}[{name!r}]: {describe(formula)} is not a formula; "
+                                 "expected a string (or a number)")
+        out[name] = formula
+    return out
+
+
+class _LineNames(Names):
+    """The chain's names and a printout's line names."""
+
+    def __init__(self, eom, lines):
+        super().__init__(eom.n, eom.param_names)
+        self.lines = {name: symbol(name) for name in lines}
+
+    def meaning(self, name):
+        if name in self.lines:
+            return self.lines[name]
+        return super().meaning(name)
+
+    def expected(self):
+        if not self.lines:
+            return super().expected()
+        lines = list(self.lines)
+        return f"{super().expected()}, or a name of the printout's lines ({lines[0]} .. {lines[-1]})"
 
 
 def _run(eom, text, theta, dtheta, ddtheta, params):
