@@ -8,6 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -311,3 +312,37 @@ def test_check_names_the_field_of_an_unknown_intermediate():
         sd.check(eom, {"tau3": "0"}, names={"QP3": None})
     with pytest.raises(sd.SerialdynError, match=r"customized, line 1"):
         sd.check(eom, {"tau3": "0"}, customized=sd.derive(_puma()).customized("tau"))  # another chain's printout
+
+
+@pytest.mark.parametrize("chain", ["planar3r", "puma560"])
+def test_the_regressor_s_printout_reads_back_to_tau(chain):
+    eom = sd.derive(CHAINS[chain]())
+    reg = sd.regressor(eom, friction=True, armature=True)
+    form = reg.customized()
+    assert form.entries[0] == "Y[1,1]" and form.entries[-1] == f"Y[{eom.n},{reg.p}]"
+    assert max(len(line) for line in form.text.splitlines()) < 200
+    theta, dtheta, ddtheta, params = states(eom)
+    values = cu.evaluate(eom, form.text, theta, dtheta, ddtheta, params)
+    Y = np.stack([values[name] for name in form.entries], axis=-1).reshape(len(theta), eom.n, reg.p)
+    values = np.array([params[k] for k in eom.param_names]) if params else None
+    assert np.allclose(Y.reshape(-1, reg.p), reg.evaluate(theta, dtheta, ddtheta, values), rtol=0, atol=1e-12)
+    # Y π is τ, friction and rotors included: the Euler–Lagrange τ, derived apart from the regressor
+    tau = derived(eom, "tau", theta, dtheta, ddtheta, params)
+    assert np.allclose(Y @ reg.parameter_values(values), tau, rtol=1e-12, atol=1e-12)
+
+
+def test_the_energies_regressors_print_too_and_others_are_refused():
+    eom = sd.derive(sd.planar(3))
+    reg = sd.regressor(eom)
+    theta, dtheta, _, params = states(eom)
+    values = np.array([params[k] for k in eom.param_names])
+    for name, numbers in (("y_T", reg.kinetic(theta, dtheta, values)), ("y_V", reg.potential(theta, values))):
+        form = reg.customized(name)
+        printed = cu.evaluate(eom, form.text, theta, dtheta, params=params)
+        assert form.entries == tuple(f"{name}[{k + 1}]" for k in range(reg.p))
+        assert np.allclose(np.stack([printed[k] for k in form.entries], axis=-1), numbers, rtol=0, atol=1e-12)
+        assert f"{{{name}}}_{{12}} &= " in form.latex       # not the double subscript y_T_{12}
+    with pytest.raises(sd.SerialdynError, match="name: 'Z' is not a regressor"):
+        reg.customized("Z")
+    with pytest.raises(sd.SerialdynError, match=r"value: reads \['x'\], which are not the chain's symbols"):
+        cu.matrix(eom, ca.SX.sym("x"), "x")

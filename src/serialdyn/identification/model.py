@@ -75,11 +75,24 @@ class Regressor:
     def function(self, name="Y"):
         """casadi.Function of "Y", "y_T" or "y_V"; inputs as eom.function's (theta, dtheta,
         ddtheta, params: those it depends on)."""
-        expressions = {"Y": (self.Y, ("theta", "dtheta", "ddtheta")), "y_T": (self.y_T, ("theta", "dtheta")),
-                       "y_V": (self.y_V, ("theta",))}
-        if name not in expressions:
-            raise SerialdynError(f"name: {describe(name)} is not a regressor; expected one of {sorted(expressions)}")
-        return _function(self.eom, name, *expressions[name])
+        return _function(self.eom, name, *self._expression(name))
+
+    def customized(self, name="Y"):
+        """"Y", "y_T" or "y_V" in customized form: short assignments, the entries Y[i,j] last,
+        that serialdyn's formula reader reads back (docs/customized.md)."""
+        from ..notation import customized     # SymPy, imported on first use (import serialdyn stays fast)
+
+        return customized.matrix(self.eom, self._expression(name)[0], name)
+
+    def _expression(self, name):
+        """(SX, the inputs it reads) of "Y", "y_T" or "y_V"."""
+        if name == "Y":
+            return self.Y, ("theta", "dtheta", "ddtheta")
+        if name == "y_T":
+            return self.y_T, ("theta", "dtheta")
+        if name == "y_V":
+            return self.y_V, ("theta",)
+        raise SerialdynError(f"name: {describe(name)} is not a regressor; expected one of ['Y', 'y_T', 'y_V']")
 
     def evaluate(self, theta, dtheta, ddtheta, params=None):
         """Y at one state, (n, p), or at N states stacked, (N·n, p): rows n k .. n k + n - 1

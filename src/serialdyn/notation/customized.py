@@ -123,10 +123,40 @@ def customized(eom, name="tau", c_operations=None):
     labels = entries.entry_names(eom, name)
     chosen = [value[row, col]] if row is not None else [value[i, j] for i in range(value.shape[0])
                                                        for j in range(value.shape[1])]
+    texs = [_entry_tex(eom, term, label) for label in labels]
+    return _form(eom, term, recorder, chosen, labels, texs, c_operations)
+
+
+def matrix(eom, value, name):
+    """Any SX of ``eom``'s symbols (the regressor Y) in customized form: its entries
+    name[i,j] (name[k] of a row or a column, name of a scalar; name_{ij} in LaTeX), every
+    shared or long part a temporary (no recursion names it)."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise SerialdynError(f"name: {describe(name)} is not a name; expected letters, digits and _")
+    value = ca.densify(ca.SX(value))
+    known = {v.name() for v in ca.symvar(ca.vertcat(eom.theta, eom.dtheta, eom.ddtheta, eom.params))}
+    foreign = sorted(v.name() for v in ca.symvar(value) if v.name() not in known)
+    if foreign:
+        raise SerialdynError(f"value: reads {foreign}, which are not the chain's symbols; expected an SX in "
+                             "theta, dtheta, ddtheta and the chain's parameters")
+    rows, cols = value.shape
+    cells = [(i, j) for i in range(rows) for j in range(cols)]
+    indices = [() if (rows, cols) == (1, 1) else (i + 1,) if cols == 1 else (j + 1,) if rows == 1 else (i + 1, j + 1)
+               for i, j in cells]
+    sep = "," if max(rows, cols) > 9 else ""
+    labels = [name + (f"[{','.join(map(str, k))}]" if k else "") for k in indices]
+    # y_T_{1} is a double subscript to LaTeX; {y_T}_{1} is not
+    tex = f"{{{name}}}" if "_" in name else name
+    texs = [tex + (f"_{{{sep.join(map(str, k))}}}" if k else "") for k in indices]
+    return _form(eom, name, _Recorder(_Reserved(eom)), [value[i, j] for i, j in cells], labels, texs)
+
+
+def _form(eom, term, recorder, values, labels, texs, c_operations=None):
+    """The printout of ``values``: the recursion's definitions they read, then one line each."""
     printer = _Printer(eom, recorder.reserved)
-    for definition in recorder.needed(chosen):
+    for definition in recorder.needed(values):
         printer.define(definition)
-    printer.finish(list(zip(labels, (_entry_tex(eom, term, label) for label in labels))), chosen)
+    printer.finish(list(zip(labels, texs)), values)
     return Customized(term, tuple(printer.lines), tuple(labels), printer.operations, c_operations)
 
 
