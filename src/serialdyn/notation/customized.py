@@ -523,13 +523,12 @@ class Typed:
     "QP3": "dtheta3"}), each a formula in those; ``expand`` replaces the printout's names by
     their lines, down to the chain's symbols. ``form`` may be None (aliases alone)."""
 
-    def __init__(self, eom, form=None, aliases=None, field="names"):
+    def __init__(self, eom, form=None, aliases=None):
         if form is not None and not isinstance(form, Customized):
             raise SerialdynError(f"customized: {describe(form)} is not a printout; expected eom.customized(term)")
-        self.eom, self.form = eom, form
         self.lines = [] if form is None else read(eom, form.text, "customized")
         self.names = _LineNames(eom, [name for name, _ in self.lines if name.isidentifier()])
-        self.aliases = _aliases(aliases, field)
+        self.aliases = _aliases(aliases)
 
     def read(self, formula, field):
         """A typed formula (a string, its aliases replaced by their formulas) in the printout's names."""
@@ -539,8 +538,8 @@ class Typed:
         return parse(formula, self.names, field)
 
     def defines(self, name):
-        """Whether ``name`` is a line of the printout or an alias: a left side to check."""
-        return name in self.aliases or symbol(name) in self.definitions
+        """Whether ``name`` is the left side of one of the printout's lines."""
+        return symbol(name) in self.definitions
 
     @cached_property
     def definitions(self):
@@ -560,7 +559,7 @@ class Typed:
 _ALIAS = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
-def _aliases(aliases, field):
+def _aliases(aliases, field="names"):
     """{name: formula text} of another program's names, checked."""
     if aliases is None:
         return {}
