@@ -75,14 +75,8 @@ int main(void)
             error = fmax(error, fabs(e));
         }
         panda_inverse_dynamics(x, x + N, command, NULL, tau);
-        if (step % (RATE / 2) == 0)
-            printf("%8.3f  %.3e\n", t, error);
-        if (step >= (SECONDS - 1) * RATE)
-            worst = fmax(worst, error);
-        if (step < SECONDS * RATE && runge_kutta(x, tau, h) != 0) {
-            fprintf(stderr, "forward dynamics: the mass matrix is not positive definite\n");
+        if (advance(x, tau, step, error, &worst) != 0)
             return 2;
-        }
     }
     printf("max error over the last second: %.3e rad (tolerance %.0e)\n", worst, TOLERANCE);
     printf("inverse dynamics: %.0f ns per call\n", nanoseconds_per_call(x, command));

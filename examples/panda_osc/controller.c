@@ -125,14 +125,8 @@ int main(void)
             fprintf(stderr, "control: a matrix is not positive definite (a singular pose?)\n");
             return 2;
         }
-        if (step % (RATE / 2) == 0)
-            printf("%8.3f  %.3e\n", t, error);
-        if (step >= (SECONDS - 1) * RATE)
-            worst = fmax(worst, error);
-        if (step < SECONDS * RATE && runge_kutta(x, tau, h) != 0) {
-            fprintf(stderr, "forward dynamics: the mass matrix is not positive definite\n");
+        if (advance(x, tau, step, error, &worst) != 0)
             return 2;
-        }
     }
     printf("max position error over the last second: %.3e m (tolerance %.0e)\n", worst, TOLERANCE);
     printf("control step: %.0f ns\n", nanoseconds_per_step(x));
