@@ -105,7 +105,8 @@ def build(robot, eom, flags, formulation, loops, trig):
         sd.generate_c(eom, tmp, robot, formulation=formulation, loops=loops)
         header, source = (Path(tmp) / f"{robot}.{ext}" for ext in ("h", "c"))
         code = source.read_text() if trig == "branchless" else libm_trig(source.read_text())
-        texts = [header.read_text(), code, HARNESS.read_text(), json.dumps(flags),
+        texts = [header.read_text(), code, HARNESS.read_text(), (HERE / "c_harness" / "harness.h").read_text(),
+                 json.dumps(flags),
                  _run([CC, "--version"])]
         key = hashlib.sha256("\0".join(texts).encode()).hexdigest()[:10]
         out = BUILD / f"{robot}-{formulation}-{re.sub(r'[^A-Za-z0-9]+', '', ''.join(flags))}-{key}"
