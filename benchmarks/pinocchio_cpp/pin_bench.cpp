@@ -25,6 +25,9 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -79,6 +82,8 @@ static void expect(std::istream & in, const std::string & word)
 //   njoints <N>            (joints after the universe)
 //   joint <id> <parent> <name> <type> <axis 3> <R 9 row-major> <p 3>
 //         <mass> <lever 3> <I_com 9 row-major> <nv_j> <armature nv_j>
+//   frame <name> <parent joint> <R 9 row-major> <p 3>     (optional, at most one: the tip
+//         frame that the frame algorithms are timed on)
 //   end
 static Model load_model(const std::string & path)
 {
@@ -129,7 +134,24 @@ static Model load_model(const std::string & path)
                             pin::SE3::Identity());
     armatures.emplace_back(model.joints[jid].idx_v(), arm);
   }
-  expect(in, "end");
+  std::string tok;
+  in >> tok;
+  if (tok == "frame")
+  {
+    std::string name;
+    int parent;
+    in >> name >> parent;
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) in >> R(r, c);
+    for (int k = 0; k < 3; ++k) in >> p[k];
+    if (!in || parent < 1 || parent >= model.njoints)
+      throw std::runtime_error("model file: bad frame line");
+    model.addFrame(pin::Frame(name, pin::JointIndex(parent), pin::SE3(R, p), pin::OP_FRAME));
+    in >> tok;
+  }
+  if (tok != "end") throw std::runtime_error("model file: expected 'end', got '" + tok + "'");
   for (auto & a : armatures) model.armature.segment(a.first, a.second.size()) = a.second;
   return model;
 }
@@ -167,8 +189,21 @@ static States random_states(const Model & model, int n, unsigned long seed)
 
 static const char * const ALGORITHMS[] = {
   "rnea", "crba", "computeGeneralizedGravity", "nonLinearEffects", "aba", "computeCoriolisMatrix",
-  "computeRNEADerivatives", "computeABADerivatives"};
+  "computeRNEADerivatives", "computeABADerivatives", "computeJointTorqueRegressor",
+  // the last three need the model's tip frame (a "frame" line in the model file)
+  "framePlacement", "computeFrameJacobian", "frameClassicalAcceleration"};
 static const int N_ALGORITHMS = sizeof(ALGORITHMS) / sizeof(ALGORITHMS[0]);
+static const int N_FRAME_ALGORITHMS = 3;
+
+// The tip frame: the one a "frame" line added (the universe frame 0 is always there).
+static bool has_tip(const Model & m) { return m.frames.size() > 1; }
+static pin::FrameIndex tip(const Model & m) { return pin::FrameIndex(m.frames.size() - 1); }
+
+// The algorithms timed on this model: the frame ones only if it has a tip frame.
+static int n_algorithms(const Model & m)
+{
+  return has_tip(m) ? N_ALGORITHMS : N_ALGORITHMS - N_FRAME_ALGORITHMS;
+}
 
 // Runs algorithm number `which` (index into ALGORITHMS) once on every state.
 // One loop per algorithm, calling Pinocchio directly: no indirection per call.
@@ -177,6 +212,8 @@ static double run_batch(int which, const Model & m, Data & d, const States & s)
 {
   const int n = int(s.q.size());
   double sink = 0.0;
+  Data::Matrix6x J = Data::Matrix6x::Zero(6, m.nv); // computeFrameJacobian wants it zeroed once
+  const VectorXd zero = VectorXd::Zero(m.nv);
   switch (which)
   {
   case 0:
@@ -209,6 +246,31 @@ static double run_batch(int which, const Model & m, Data & d, const States & s)
     {
       pin::computeABADerivatives(m, d, s.q[i], s.v[i], s.tau[i]);
       sink += d.ddq_dq(0, m.nv - 1) + d.ddq_dv(0, m.nv - 1) + d.Minv(0, m.nv - 1);
+    }
+    break;
+  case 8: // Y(q, v, a) with tau = Y pi, 10 columns a joint
+    for (int i = 0; i < n; ++i)
+      sink += pin::computeJointTorqueRegressor(m, d, s.q[i], s.v[i], s.a[i])(m.nv - 1, 0);
+    break;
+  case 9: // the tip's pose: the joints' placements, then the frame's
+    for (int i = 0; i < n; ++i)
+    {
+      pin::forwardKinematics(m, d, s.q[i]);
+      sink += pin::updateFramePlacement(m, d, tip(m)).translation()[0];
+    }
+    break;
+  case 10: // the tip's Jacobian (it computes the placements along the tip's support itself)
+    for (int i = 0; i < n; ++i)
+    {
+      pin::computeFrameJacobian(m, d, s.q[i], tip(m), pin::LOCAL_WORLD_ALIGNED, J);
+      sink += J(0, m.nv - 1);
+    }
+    break;
+  case 11: // J-dot v of the tip: its classical acceleration at zero joint acceleration
+    for (int i = 0; i < n; ++i)
+    {
+      pin::forwardKinematics(m, d, s.q[i], s.v[i], zero);
+      sink += pin::getFrameClassicalAcceleration(m, d, tip(m), pin::LOCAL_WORLD_ALIGNED).linear()[0];
     }
     break;
   default:
@@ -298,6 +360,22 @@ static int cmd_check(const std::string & path, int n, unsigned long seed)
     print_vec(os, pin::aba(model, data, s.q[i], s.v[i], s.tau[i]));
     os << ",\"computeCoriolisMatrix\":";
     print_mat(os, pin::computeCoriolisMatrix(model, data, s.q[i], s.v[i]));
+    os << ",\"computeJointTorqueRegressor\":";
+    print_mat(os, pin::computeJointTorqueRegressor(model, data, s.q[i], s.v[i], s.a[i]));
+    if (has_tip(model))
+    {
+      pin::forwardKinematics(model, data, s.q[i]);
+      os << ",\"framePlacement\":";
+      print_mat(os, pin::updateFramePlacement(model, data, tip(model)).toHomogeneousMatrix());
+      Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
+      pin::computeFrameJacobian(model, data, s.q[i], tip(model), pin::LOCAL_WORLD_ALIGNED, J);
+      os << ",\"computeFrameJacobian\":";
+      print_mat(os, J);
+      pin::forwardKinematics(model, data, s.q[i], s.v[i], VectorXd::Zero(model.nv));
+      os << ",\"frameClassicalAcceleration\":";
+      print_vec(os, pin::getFrameClassicalAcceleration(model, data, tip(model), pin::LOCAL_WORLD_ALIGNED)
+                      .toVector());
+    }
     os << "}";
   }
   os << "]}" << std::endl;
@@ -332,7 +410,6 @@ static int cmd_bench(int argc, char ** argv)
     }
   }
   if (n < 1 || reps < 1) throw std::runtime_error("--n and --reps must be positive");
-  const int na = N_ALGORITHMS;
   volatile double sink = 0.0;
 
   std::ostringstream out;
@@ -342,6 +419,7 @@ static int cmd_bench(int argc, char ** argv)
     const Model model = load_model(robots[r].second);
     Data data(model);
     const States s = random_states(model, n, seed);
+    const int na = n_algorithms(model);
     // warm-up: one batch of each algorithm
     for (int a = 0; a < na; ++a) sink = sink + run_batch(a, model, data, s);
     // interleave the algorithms inside each repetition so that slow phases of

@@ -43,7 +43,10 @@ ALGORITHMS = (
     "nonLinearEffects",
     "aba",
     "computeCoriolisMatrix",
+    "computeJointTorqueRegressor",
 )
+# timed and checked only on a model exported with its tip frame (export_model(name, frame))
+FRAME_ALGORITHMS = ("framePlacement", "computeFrameJacobian", "frameClassicalAcceleration")
 
 # name -> (URDF path under example-robot-data's robots/, joints to lock at neutral)
 ROBOTS = {
@@ -98,8 +101,9 @@ def _f(x) -> str:
     return repr(float(x))  # shortest string that round-trips exactly
 
 
-def model_text(model) -> str:
-    """Plain-text form of a serial/tree model that pin_bench.cpp rebuilds."""
+def model_text(model, frame=None) -> str:
+    """Plain-text form of a serial/tree model that pin_bench.cpp rebuilds, with the frame
+    named `frame` (its parent joint and placement) if given."""
     lines = ["serialdyn-pinocchio-model 1", f"name {model.name}"]
     g = model.gravity
     lines.append("gravity " + " ".join(_f(x) for x in list(g.linear) + list(g.angular)))
@@ -123,14 +127,21 @@ def model_text(model) -> str:
         fields += [_f(x) for x in Y.inertia.reshape(-1)]  # about the COM, row-major
         fields += [str(j.nv)] + [_f(x) for x in arm]
         lines.append(" ".join(fields))
+    if frame is not None:
+        f = model.frames[model.getFrameId(frame)]
+        if f.name != frame:
+            raise KeyError(f"{model.name}: no frame {frame!r}")
+        lines.append(" ".join(["frame", frame, str(f.parentJoint)]
+                              + [_f(x) for x in f.placement.rotation.reshape(-1)]
+                              + [_f(x) for x in f.placement.translation]))
     lines.append("end")
     return "\n".join(lines) + "\n"
 
 
-def export_model(name: str) -> Path:
+def export_model(name: str, frame=None) -> Path:
     MODELS.mkdir(parents=True, exist_ok=True)
-    path = MODELS / f"{name}.txt"
-    text = model_text(wheel_model(name))
+    path = MODELS / (f"{name}.txt" if frame is None else f"{name}-{frame}.txt")
+    text = model_text(wheel_model(name), frame)
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
     return path
@@ -179,7 +190,7 @@ def build(flags) -> Path:
 # ----------------------------------------------------------------- check
 
 def check(binary: Path, name: str, n_states: int = CHECK_STATES, seed: int = CHECK_SEED,
-          tol: float = CHECK_TOL, verbose: bool = False) -> dict:
+          tol: float = CHECK_TOL, verbose: bool = False, frame=None) -> dict:
     """Compares pin_bench's rebuilt model against the wheel on random states.
 
     Every algorithm's output must agree with the wheel's to `tol`, scaled by
@@ -191,11 +202,12 @@ def check(binary: Path, name: str, n_states: int = CHECK_STATES, seed: int = CHE
 
     model = wheel_model(name)
     data = model.createData()
-    res = subprocess.run([str(binary), "check", str(export_model(name)), str(n_states), str(seed)],
+    res = subprocess.run([str(binary), "check", str(export_model(name, frame)), str(n_states), str(seed)],
                          capture_output=True, text=True, check=True)
     out = json.loads(res.stdout)
     assert (out["nq"], out["nv"]) == (model.nq, model.nv), (name, out["nq"], out["nv"])
-    errors = {a: 0.0 for a in ALGORITHMS}
+    checked = ALGORITHMS + (FRAME_ALGORITHMS if frame is not None else ())
+    errors = {a: 0.0 for a in checked}
     for st in out["states"]:
         q, v, a, tau = (np.array(st[k]) for k in ("q", "v", "a", "tau"))
         assert abs(pin.normalize(model, q) - q).max() < 1e-12, "C++ q is not a valid configuration"
@@ -207,8 +219,11 @@ def check(binary: Path, name: str, n_states: int = CHECK_STATES, seed: int = CHE
             "nonLinearEffects": pin.nonLinearEffects(model, data, q, v),
             "aba": pin.aba(model, data, q, v, tau),
             "computeCoriolisMatrix": pin.computeCoriolisMatrix(model, data, q, v),
+            "computeJointTorqueRegressor": pin.computeJointTorqueRegressor(model, data, q, v, a).copy(),
         }
-        for alg in ALGORITHMS:
+        if frame is not None:
+            ref.update(frame_outputs(model, data, model.getFrameId(frame), q, v))
+        for alg in checked:
             got = np.array(st[alg])
             if alg == "crba":
                 got = np.triu(got)
@@ -225,10 +240,26 @@ def check(binary: Path, name: str, n_states: int = CHECK_STATES, seed: int = CHE
     return errors
 
 
+def frame_outputs(model, data, fid, q, v) -> dict:
+    """The wheel's values of pin_bench's frame algorithms: the frame's homogeneous placement,
+    its LOCAL_WORLD_ALIGNED Jacobian ([linear; angular] rows) and classical acceleration at
+    zero joint acceleration ([linear; angular])."""
+    import numpy as np
+    import pinocchio as pin
+
+    pin.forwardKinematics(model, data, q)
+    placement = pin.updateFramePlacement(model, data, fid).homogeneous.copy()
+    jacobian = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED).copy()
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    acceleration = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+    return {"framePlacement": placement, "computeFrameJacobian": jacobian,
+            "frameClassicalAcceleration": acceleration}
+
+
 # ----------------------------------------------------------------- measure
 
 def measure(robot_names, flags, n: int = 1000, reps: int = 30, seed: int = 1,
-            verify: bool = True, raw: bool = False) -> dict:
+            verify: bool = True, raw: bool = False, frames=None) -> dict:
     """Times Pinocchio's C++ algorithms compiled with `flags`.
 
     robot_names: names from ROBOTS (e.g. ["panda", "ur5"]).
@@ -237,6 +268,8 @@ def measure(robot_names, flags, n: int = 1000, reps: int = 30, seed: int = 1,
     times (thread CPU time); returns
     {robot: {algorithm: {"median_ns": float, "min_ns": float}}}, ns per call
     (with `raw`, each algorithm also has "samples_ns": every batch's ns per call).
+    frames: {robot: frame name}; a robot named there is exported with that frame, and
+    FRAME_ALGORITHMS are timed (and checked) on it too.
     The first call for a set of flags compiles pin_bench (minutes); with
     `verify`, each robot's rebuilt model is checked once per binary against
     the wheel (see check()).
@@ -247,12 +280,13 @@ def measure(robot_names, flags, n: int = 1000, reps: int = 30, seed: int = 1,
         raise KeyError(f"unknown robots {unknown}; known: {sorted(ROBOTS)}")
     binary = build(flags)
     args = [str(binary), "bench", "--n", str(n), "--reps", str(reps), "--seed", str(seed)]
+    frames = frames or {}
     for r in robot_names:
-        path = export_model(r)
+        path = export_model(r, frames.get(r))
         if verify:
             stamp = binary.parent / f"checked-{r}-{hashlib.sha256(path.read_bytes()).hexdigest()[:10]}"
             if not stamp.exists():
-                check(binary, r)
+                check(binary, r, frame=frames.get(r))
                 stamp.write_text("ok\n")
         args.append(f"{r}={path}")
     if raw:
