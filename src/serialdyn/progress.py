@@ -10,7 +10,7 @@ import os
 import sys
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 
 ENV = "SERIALDYN_PROGRESS"
 _OFF = {"0", "false", "no", "off"}
@@ -44,12 +44,10 @@ def _jupyter():
 def _tqdm():
     """tqdm's notebook widget in Jupyter when ipywidgets is there, else its text bar."""
     if _jupyter():
-        try:
+        with suppress(ImportError):
             import ipywidgets  # noqa: F401  (tqdm.notebook needs it)
             from tqdm.notebook import tqdm
             return tqdm
-        except ImportError:
-            pass
     from tqdm.std import tqdm
     return tqdm
 
