@@ -227,6 +227,21 @@ def time_ours(binary, states_file, reps):
     return json.loads(_run([str(binary), "bench", str(states_file), str(reps)]))
 
 
+def interleaved_rounds(binaries, robots, flag_sets, rounds, reps, n, **peer):
+    """{flags: {"ours": [...], "pinocchio": [...]}}: our binaries' and Pinocchio's timings, one of
+    each per round and flag set, which goes first alternating from round to round (``peer``:
+    more arguments of pin_run.measure)."""
+    out = {flags: {"ours": [], "pinocchio": []} for flags in flag_sets}
+    for r in range(rounds):
+        for flags in flag_sets:
+            for side in (["ours", "pinocchio"] if r % 2 == 0 else ["pinocchio", "ours"]):
+                got = ({robot: time_ours(*binaries[robot, flags], reps) for robot in robots} if side == "ours"
+                       else pin_run.measure(robots, flags, n=n, reps=reps, seed=1, **peer))
+                out[flags][side].append(got)
+        print(f"round {r + 1}/{rounds} done", file=sys.stderr)
+    return out
+
+
 def summarize(rounds_ours, rounds_pin):
     """Per function: our and Pinocchio's median of medians and min of minima over rounds,
     and the median over rounds of the ratio of medians."""
@@ -317,18 +332,7 @@ def main(argv=None):
             binaries[robot, flags] = binary, states_file
             print(f"{robot} {flags}: checked, largest relative error "
                   f"{max(max(e.values()) for e in errors.values()):.1e}; text {text} bytes", file=sys.stderr)
-    for flags in flag_sets:
-        results["rounds"][flags] = {"ours": [], "pinocchio": []}
-    for r in range(args.rounds):
-        for flags in flag_sets:
-            sides = ["ours", "pinocchio"] if r % 2 == 0 else ["pinocchio", "ours"]
-            for side in sides:
-                if side == "ours":
-                    got = {robot: time_ours(*binaries[robot, flags], args.reps) for robot in args.robots}
-                else:
-                    got = pin_run.measure(args.robots, flags, n=args.n, reps=args.reps, seed=1)
-                results["rounds"][flags][side].append(got)
-        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
+    results["rounds"] = interleaved_rounds(binaries, args.robots, flag_sets, args.rounds, args.reps, args.n)
     for flags in flag_sets:
         rounds = results["rounds"][flags]
         results["summary"][flags] = {robot: summarize([x[robot] for x in rounds["ours"]],

@@ -227,17 +227,8 @@ def main(argv=None):
                            "max_relative_error": check(robot, eom, base, binary, pin_states, x)}
             binaries[robot, flags] = binary, states_file
             print(f"{robot} {flags}: checked {info[flags]['max_relative_error']}", file=sys.stderr)
-    for flags in flag_sets:
-        results["rounds"][flags] = {"ours": [], "pinocchio": []}
-    for r in range(args.rounds):
-        for flags in flag_sets:
-            for side in (["ours", "pinocchio"] if r % 2 == 0 else ["pinocchio", "ours"]):
-                if side == "ours":
-                    got = {robot: cvp.time_ours(*binaries[robot, flags], args.reps) for robot in args.robots}
-                else:
-                    got = pin_run.measure(args.robots, flags, n=args.n, reps=args.reps, seed=1, frames=frames)
-                results["rounds"][flags][side].append(got)
-        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
+    results["rounds"] = cvp.interleaved_rounds(binaries, args.robots, flag_sets, args.rounds, args.reps, args.n,
+                                               frames=frames)
     for flags in flag_sets:
         rounds = results["rounds"][flags]
         results["summary"][flags] = {robot: summarize([x[robot] for x in rounds["ours"]],
