@@ -242,6 +242,18 @@ def interleaved_rounds(binaries, robots, flag_sets, rounds, reps, n, **peer):
     return out
 
 
+def report(results, robots, summarize, markdown, path):
+    """Each robot's summary per flag set into ``results`` (by ``summarize`` of our rounds and
+    Pinocchio's), the load after the run, the JSON written to ``path``, the tables printed."""
+    for flags, rounds in results["rounds"].items():
+        results["summary"][flags] = {robot: summarize([x[robot] for x in rounds["ours"]],
+                                                      [x[robot] for x in rounds["pinocchio"]]) for robot in robots}
+    results["machine"]["load_average_after"] = open("/proc/loadavg").read().split()[:3]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=1))
+    print(markdown(results))
+
+
 def summarize(rounds_ours, rounds_pin):
     """Per function: our and Pinocchio's median of medians and min of minima over rounds,
     and the median over rounds of the ratio of medians."""
@@ -333,15 +345,7 @@ def main(argv=None):
             print(f"{robot} {flags}: checked, largest relative error "
                   f"{max(max(e.values()) for e in errors.values()):.1e}; text {text} bytes", file=sys.stderr)
     results["rounds"] = interleaved_rounds(binaries, args.robots, flag_sets, args.rounds, args.reps, args.n)
-    for flags in flag_sets:
-        rounds = results["rounds"][flags]
-        results["summary"][flags] = {robot: summarize([x[robot] for x in rounds["ours"]],
-                                                      [x[robot] for x in rounds["pinocchio"]])
-                                     for robot in args.robots}
-    results["machine"]["load_average_after"] = open("/proc/loadavg").read().split()[:3]
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=1))
-    print(markdown(results))
+    report(results, args.robots, summarize, markdown, args.json)
     print(f"\nall results: {args.json}", file=sys.stderr)
     return 0
 

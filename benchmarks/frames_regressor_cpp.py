@@ -229,15 +229,7 @@ def main(argv=None):
             print(f"{robot} {flags}: checked {info[flags]['max_relative_error']}", file=sys.stderr)
     results["rounds"] = cvp.interleaved_rounds(binaries, args.robots, flag_sets, args.rounds, args.reps, args.n,
                                                frames=frames)
-    for flags in flag_sets:
-        rounds = results["rounds"][flags]
-        results["summary"][flags] = {robot: summarize([x[robot] for x in rounds["ours"]],
-                                                      [x[robot] for x in rounds["pinocchio"]])
-                                     for robot in args.robots}
-    results["machine"]["load_average_after"] = open("/proc/loadavg").read().split()[:3]
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=1))
-    print(markdown(results))
+    cvp.report(results, args.robots, summarize, markdown, args.json)
     print("\n| robot | n | p | b | regressor ops | base regressor ops |\n| --- | ---: | ---: | ---: | ---: | ---: |")
     for robot, info in results["robots"].items():
         ops = info["operations"]
