@@ -199,7 +199,8 @@ def test_the_generated_c_of_frames_equals_the_python(tmp_path):
     frames = ["panda_hand", "panda_link4", "tool"]
     sources = sd.generate_c(eom, tmp_path, "panda", functions=["gravity"], frames=frames)
     header = open(sources[0]).read()
-    assert all(f"int panda_{kind}_{f}(" in header for kind in ("pose", "jacobian", "jacobian_dot_dtheta") for f in frames)
+    assert all(f"int panda_{kind}_{f}(" in header for kind in ("pose", "jacobian", "jacobian_dot_dtheta", "pose_jacobian")
+               for f in frames)
     dll = ctypes.CDLL(str(compile_c(sources[1:], tmp_path / "panda.so", ["-O1", "-fPIC", "-shared"])))
     pointer = ctypes.POINTER(ctypes.c_double)
     rng = np.random.default_rng(2)
@@ -216,6 +217,11 @@ def test_the_generated_c_of_frames_equals_the_python(tmp_path):
                 assert status == 0
                 got = out if want.ndim == 1 else out.reshape(want.shape[::-1]).T    # column-major
                 np.testing.assert_allclose(got, want, atol=1e-12)
+            T, J = np.zeros(16), np.zeros(42)
+            assert dll[f"panda_pose_jacobian_{frame}"](theta.ctypes.data_as(pointer), None, T.ctypes.data_as(pointer),
+                                                       J.ctypes.data_as(pointer)) == 0
+            np.testing.assert_allclose(T.reshape(4, 4).T, eom.frame_pose(frame, theta), atol=1e-12)
+            np.testing.assert_allclose(J.reshape(7, 6).T, eom.frame_jacobian(frame, theta), atol=1e-12)
 
 
 def test_frame_names_become_c_identifiers_that_cannot_clash(tmp_path):

@@ -41,10 +41,9 @@ static double run_batch(int which, const struct states *s)
             sink += out[6 * N - 1];
         }
         break;
-    case 2: /* what computeFrameJacobian leaves in data: the pose and J, two calls */
+    case 2: /* what computeFrameJacobian leaves in data: the pose and J, in one pass */
         for (i = 0; i < s->count; ++i) {
-            OF_FRAME(pose)(theta(s, i), NULL, T);
-            OF_FRAME(jacobian)(theta(s, i), NULL, out);
+            OF_FRAME(pose_jacobian)(theta(s, i), NULL, T, out);
             sink += T[12] + out[6 * N - 1];
         }
         break;

@@ -211,6 +211,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     for frame, identifier in frame_identifiers(eom, frames).items():
         for kind in FRAME_FUNCTIONS:
             unit.export_frame(kind, frame, identifier)
+        unit.export_pose_jacobian(frame, identifier)
     if batch:   # of one output each: the derivatives through their _stacked form
         for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
             unit.add(batch_function(name, eom.n, function))
@@ -300,6 +301,21 @@ class Unit:
         expression = self.eom.pose(frame) if kind == "pose" else getattr(self.eom, kind)(frame, "world")
         return self.add(self.straight(cname, inputs + ("params",), output,
                                       expression, f"frame {identifier}: {note}"))
+
+    def export_pose_jacobian(self, frame, identifier):
+        """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
+        one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
+        n, cname = self.eom.n, f"{self.name}_pose_jacobian_{identifier}"
+        both = ca.vertcat(ca.vec(self.eom.pose(frame)), ca.vec(self.eom.jacobian(frame, "world")))
+        stacked = self.add(self.straight(f"{cname}_stacked", ("theta", "params"), "out", both,
+                                         f"frame {identifier}: T (16) then J (6*NDOF), column-major", False))
+        body = [f"double both[{16 + 6 * n}];", "int k;", f"{stacked.cname}(theta, params, both);",
+                "for (k = 0; k < 16; ++k) T[k] = both[k];",
+                f"for (k = 0; k < {6 * n}; ++k) J[k] = both[16 + k];", "return 0;"]
+        args = ["const double *theta", "const double *params", "double *T", "double *J"]
+        return self.add(CFunction(cname, args, body, f"frame {identifier}: {FRAME_FUNCTIONS['pose'][2]}, and "
+                                  f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass", stacked.operations,
+                                  16 + 6 * n, 16 + 6 * n + stacked.work))
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
