@@ -777,7 +777,7 @@ def header_text(unit, stamp):
 def comment(text):
     """``text`` as inert content of one line of a C block comment: printable ASCII, every
     other character (line breaks, control characters, non-ASCII) and the backslash (which
-    could splice lines) spelled <U+XXXX>, no ?? (which could start a trigraph such as ??/),
+    could splice lines) spelled <U+hhhh> (hex), no ?? (which could start a trigraph such as ??/),
     no */ that would end the comment and no /* that -Wcomment warns of."""
     text = "".join(c if " " <= c <= "~" and c != "\\" else f"<U+{ord(c):04X}>" for c in text)
     text = re.sub(r"\?(?=\?)", "<U+003F>", text)
