@@ -73,7 +73,7 @@ class EquationsOfMotion(EulerLagrange):
     def wrench_torques(self, frame, theta, wrench, reference="world", params=None):
         """Jᵀ w: the joint torques that balance a wrench w = [n; f] at the frame's origin."""
         jacobian = self.frame_jacobian(frame, theta, reference, params)
-        w, batch = as_states(wrench, 6, "wrench")
+        w, _ = as_states(wrench, 6, "wrench")
         return (np.swapaxes(jacobian, -1, -2) @ w[..., None])[..., 0]
 
     def operational_space_inertia(self, frame, theta, reference="world", rows=None, damping=0.0, params=None):
