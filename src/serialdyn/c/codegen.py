@@ -215,6 +215,9 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     if batch:   # of one output each: the derivatives through their _stacked form
         for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
             unit.add(batch_function(name, eom.n, function))
+        for suffix in [s for s in DERIVATIVES if f"{name}_{s}_stacked" in unit.functions]:
+            unit.add(planes_batch_function(unit.functions[f"{name}_{suffix}_stacked"], eom.n,
+                                           len(GROUPS[DERIVATIVES[suffix][0]])))
     distinct_identifiers(unit)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -672,6 +675,27 @@ def batch_function(name, n, single):
     return CFunction(f"{single.cname}_batch", ["int count"] + single.args, body,
                      f"{single.cname} for count states, params shared", single.operations,
                      single.size, single.work)
+
+
+def planes_batch_function(stacked, n, count):
+    """NAME_<f>_planes_batch(states, inputs..., params, out): ``stacked``'s ``count`` matrices
+    for each state, in numpy's layout: out holds matrix j of every state, then matrix j + 1,
+    each row-major, so that each is one C-order (states, n, n) array (eom.compile()'s)."""
+    inputs = helper_inputs(stacked)
+    args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
+    body = [f"double m[{count * n * n}];", "int k, j, r, c, status;",
+            "for (k = 0; k < states; ++k) {",
+            f"    status = {stacked.cname}({args}, m);",
+            "    if (status != 0) return status;",
+            f"    for (j = 0; j < {count}; ++j)",
+            f"        for (r = 0; r < {n}; ++r)",
+            f"            for (c = 0; c < {n}; ++c)",
+            f"                out[((long)j * states + k) * {n * n} + r * {n} + c] = m[j * {n * n} + c * {n} + r];",
+            "}", "return 0;"]
+    return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch", ["int states"] + stacked.args, body,
+                     f"{stacked.cname} for states states, params shared, as {count} arrays (states, NDOF, NDOF) "
+                     "one after the other, each row-major", stacked.operations, count * n * n,
+                     count * n * n + stacked.work)
 
 
 def joint_identifiers(chain):

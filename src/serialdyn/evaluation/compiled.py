@@ -29,7 +29,8 @@ from .numeric import as_params, as_states, not_positive_definite
 
 NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
-# Every compiled function: one output each, the derivatives' outputs side by side (_stacked).
+# Every compiled function: one output each; the derivatives' k matrices as k blocks of one
+# array (_planes_batch), each block a row-major (N, n, n).
 SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 
 
@@ -61,7 +62,7 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
 def _bound(eom, path, directory, command, frames, base=None):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
-    functions = {s: _batch(library, f"{NAME}_{s}{'_stacked' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
+    functions = {s: _batch(library, f"{NAME}_{s}{'_planes' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
                  for s in SUFFIXES}
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
@@ -166,16 +167,15 @@ class Compiled:
         return self._split("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
 
     def _split(self, suffix, params, out, *inputs):
-        """The C's k column-major matrices, one after the other, as k arrays (..., n, n): new
-        ones, or ``out``'s, filled."""
+        """The C's k matrices, written as k blocks of one array (see _planes), as k arrays
+        (..., n, n): new ones, views of that array, or ``out``'s, filled."""
         count = len(GROUPS[DERIVATIVES[suffix][0]])
         if out is not None and not (isinstance(out, tuple) and len(out) == count):
             raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
-        stacked = self._call(suffix, params, None, *inputs)
-        columns = stacked.reshape(stacked.shape[:-1] + (count, self.n, self.n))
-        parts = [np.swapaxes(columns[..., k, :, :], -1, -2) for k in range(count)]
+        blocks = self._call(suffix, params, None, *inputs)
+        parts = tuple(_planes(blocks, count, self.n))
         if out is None:
-            return tuple(np.ascontiguousarray(part) for part in parts)
+            return parts
         for target, part in zip(out, parts):
             _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
         return out
@@ -293,8 +293,7 @@ class Compiled:
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
         term = DERIVATIVES[suffix][0] if suffix in DERIVATIVES else FUNCTIONS[suffix][0]
         value = self.eom.evaluate(term, **dict(zip(_inputs(suffix), arrays)), params=params)
-        out[...] = (np.swapaxes(np.stack(value, axis=-3), -1, -2).reshape(out.shape) if suffix in DERIVATIVES
-                    else value)
+        out[...] = np.stack(value).reshape(out.shape) if suffix in DERIVATIVES else value
         return int(suffix.startswith("forward_dynamics") and not np.all(np.isfinite(out)))
 
     def __repr__(self):
@@ -324,11 +323,18 @@ def _not_accepted(*args):
 
 def _size(suffix, n):
     """(rows, cols) of a function's output in C, and the rank of its numpy value; the
-    derivatives' k matrices as one vector, one column-major matrix after the other."""
+    derivatives' k matrices as one vector a state (the caller's shape; the C writes them as
+    blocks, see _planes)."""
     if suffix in DERIVATIVES:
         return len(GROUPS[DERIVATIVES[suffix][0]]) * n * n, 1, 1
     term = FUNCTIONS[suffix][0]
     return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
+
+
+def _planes(blocks, count, n):
+    """The ``count`` C-order arrays (N, n, n), or (n, n), that NAME_<f>_planes_batch writes one
+    after the other into ``blocks`` (shaped (N, count n²) or (count n²,) by the caller)."""
+    return blocks.reshape((count,) + blocks.shape[:-1] + (n, n))
 
 
 def _inputs(suffix):
