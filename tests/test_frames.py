@@ -263,6 +263,12 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
                                    atol=1e-14)
         np.testing.assert_allclose(fast.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params),
                                    eom.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params=params), atol=1e-13)
+        vector = np.array([params[name] for name in eom.param_names])   # taken as given, by the caller
+        for method, inputs in (("frame_pose", (thetas,)), ("frame_jacobian", (thetas,)),
+                               ("frame_jacobian_dot_dtheta", (thetas, dthetas))):
+            batch = getattr(fast, method)(frame, *inputs, vector)
+            assert batch.flags.c_contiguous and np.array_equal(batch, getattr(fast, method)(frame, *inputs, params))
+            assert np.array_equal(getattr(fast, method)(frame, *(x[3] for x in inputs), vector), batch[3])
     again = pickle.loads(pickle.dumps(fast))
     np.testing.assert_allclose(again.frame_jacobian("tool", thetas[1], params), fast.frame_jacobian("tool", thetas[1], params))
     with pytest.raises(sd.SerialdynError, match=r"frame: 'link1' was not compiled; expected one of \['tool', 'link2'\]"):

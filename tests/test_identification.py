@@ -293,6 +293,9 @@ def test_compiled_regressor_is_y_with_friction_and_armature(compiled_planar):
     assert ours.shape == (15, 39)
     assert relative(ours, reg.evaluate(theta, dtheta, ddtheta, params=params)) < 1e-13
     assert relative(fast.regressor(theta[2], dtheta[2], ddtheta[2], params=params), ours[6:9]) == 0
+    vector = np.array([params[name] for name in eom.param_names])     # taken as given, by the caller
+    assert np.array_equal(fast.regressor(theta, dtheta, ddtheta, params=vector), ours)
+    assert np.array_equal(fast.regressor(theta[2], dtheta[2], ddtheta[2], params=vector), ours[6:9])
     assert relative(ours @ reg.parameter_values(params),
                     eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
     with pytest.raises(sd.SerialdynError, match="params: missing"):
@@ -308,6 +311,8 @@ def test_compiled_base_regressor_is_y_b(compiled_planar):
     ours = fast.base_regressor(theta, dtheta, ddtheta, params=params)
     assert ours.shape == (12, base.b) and base.b == 15            # 9 inertial, FV and FC of each joint
     assert relative(ours, base.evaluate(theta, dtheta, ddtheta)) < 1e-13
+    vector = np.array([params[name] for name in eom.param_names])
+    assert np.array_equal(fast.base_regressor(theta, dtheta, ddtheta, params=vector), ours)
     assert relative(ours @ base.parameter_values(params),
                     eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
 

@@ -48,7 +48,8 @@ def load_caller(directory, command):
 
 # call(address, n, p, rows, cols, rank, params, out, x1[, x2[, x3]]) calls the _batch function at
 # address on the states x (all (n,) or all (N, n)) and returns out, a new array of
-# rank dimensions after N (0: a float, 1: (rows,), 2: (rows, cols)), so that n = 1 keeps its shape; C's column-major matrices are transposed in place. It returns None when an
+# rank dimensions after N (0: a float, 1: (rows,), 2: (rows, cols)), so that n = 1 keeps its shape; C's
+# column-major matrices are transposed in place (rows x cols ones through a copy). It returns None when an
 # argument is not exactly as the C needs it, and the C's status when that is not 0.
 CALLER_SOURCE = r"""
 #define PY_SSIZE_T_CLEAN
@@ -56,6 +57,7 @@ CALLER_SOURCE = r"""
 #include <Python.h>
 #include <limits.h>
 #include <math.h>
+#include <string.h>
 #include <numpy/arrayobject.h>
 
 #define MAGNITUDE SD_MAGNITUDE
@@ -146,7 +148,20 @@ static PyObject *call(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     } else {
         status = CALL;
     }
-    if (cols > 1)   /* column-major to row-major, each matrix in place */
+    if (cols > 1 && rows != cols) {   /* column-major to row-major, each matrix through a copy */
+        double *t = (double *)PyMem_Malloc((size_t)(rows * cols) * sizeof(double));
+        if (!t) {
+            Py_DECREF(out);
+            return PyErr_NoMemory();
+        }
+        for (s = 0; s < (count ? count : 1); ++s) {
+            memcpy(t, y + s * rows * cols, (size_t)(rows * cols) * sizeof(double));
+            for (j = 0; j < cols; ++j)
+                for (i = 0; i < rows; ++i)
+                    y[s * rows * cols + i * cols + j] = t[j * rows + i];
+        }
+        PyMem_Free(t);
+    } else if (cols > 1)   /* square: each matrix in place */
         for (s = 0; s < (count ? count : 1); ++s)
             for (j = 0; j < cols; ++j)
                 for (i = j + 1; i < rows; ++i) {

@@ -105,9 +105,11 @@ class Compiled:
         self.frames = tuple(frames or ())
         self._functions = functions
         self._sizes = {s: _size(s, self.n) for s in SUFFIXES}
+        self._sizes.update({(kind, frame): size for kind, size in _frame_sizes(self.n).items() for frame in self.frames})
+        self._sizes.update({s: (self.n, self._columns(s), 2) for s in REGRESSORS if s in functions})
         p = len(eom.param_names)
         self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
-                                  *self._sizes[s]) if caller else _not_accepted) for s in SUFFIXES}
+                                  *self._sizes[s]) if caller else _not_accepted) for s in self._sizes}
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, out=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -200,9 +202,12 @@ class Compiled:
             method = {"pose": "frame_pose", "jacobian": "frame_jacobian",
                       "jacobian_dot_dtheta": "frame_jacobian_dot_dtheta"}[kind]
             return getattr(self.eom, method)(frame, *inputs, params=params)
+        result = self._fast[kind, frame](params, None, *inputs)
+        if result is not None:     # the caller took the arrays as given (frame functions cannot fail)
+            return result
         arrays, count = self._states(FRAME_FUNCTIONS[kind][0], inputs)
         params = self._params(params)
-        rows, cols = {"pose": (4, 4), "jacobian": (6, self.n), "jacobian_dot_dtheta": (6, 1)}[kind]
+        rows, cols, _ = self._sizes[kind, frame]
         raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
         self._functions[kind, frame](max(count, 1), *(a.ctypes.data for a in arrays),
                                      None if params is None else params.ctypes.data, raw.ctypes.data)
@@ -218,18 +223,27 @@ class Compiled:
 
     def regressor(self, theta, dtheta, ddtheta, params=None):
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
-        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (by CasADi
         for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
-        return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
+        return self._stacked("regressor", params, theta, dtheta, ddtheta)
 
     def base_regressor(self, theta, dtheta, ddtheta, params=None):
         """Y_B of the base parameters given to eom.compile(base=...): (n, b) or (N·n, b)."""
         if self.base is None:
             raise SerialdynError("base: not given to eom.compile(); expected eom.compile(base=sd.regressor(eom).base)")
-        return self._stacked("base_regressor", self.base.b, params, theta, dtheta, ddtheta)
+        return self._stacked("base_regressor", params, theta, dtheta, ddtheta)
 
-    def _stacked(self, suffix, columns, params, *inputs):
-        """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
+    def _columns(self, suffix):
+        """The columns of a function of REGRESSORS: π's entries, or β's."""
+        return len(parameter_names(self.n, True, True)) if suffix == "regressor" else self.base.b
+
+    def _stacked(self, suffix, params, *inputs):
+        """An n x columns function of REGRESSORS at one state, or at N stacked into (N·n, columns)."""
+        columns = self._sizes[suffix][1] if suffix in self._sizes else self._columns(suffix)
+        if suffix in self._fast:
+            result = self._fast[suffix](params, None, *inputs)
+            if result is not None:
+                return result.reshape(-1, columns)
         arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
         params = self._params(params)
         build, states = REGRESSORS[suffix][3], max(count, 1)
@@ -335,6 +349,11 @@ def _planes(blocks, count, n):
     """The ``count`` C-order arrays (N, n, n), or (n, n), that NAME_<f>_planes_batch writes one
     after the other into ``blocks`` (shaped (N, count n²) or (count n²,) by the caller)."""
     return blocks.reshape((count,) + blocks.shape[:-1] + (n, n))
+
+
+def _frame_sizes(n):
+    """(rows, cols, rank) of each frame function's numpy value, as _size."""
+    return {"pose": (4, 4, 2), "jacobian": (6, n, 2), "jacobian_dot_dtheta": (6, 1, 1)}
 
 
 def _inputs(suffix):
