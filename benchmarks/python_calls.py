@@ -13,6 +13,9 @@ is taken the two must agree at random states (relative 1e-9).
    with native=True (-march=native); the same C through ctypes (the path without Python's
    headers); lists instead of arrays (the validating path); CasADi (eom's own methods).
 2. A batch of --states states in one call, against a Python loop over the Pinocchio call.
+3. One call of the hand frame's pose and Jacobian and of the regressor (its inertial columns),
+   against forwardKinematics + updateFramePlacement, computeFrameJacobian and
+   computeJointTorqueRegressor.
 
 Every entry is timed in turn within each repeat (interleaved), with the thread's CPU time
 (time.thread_time); the tables give medians and minima over the repeats, and the ratios
@@ -160,6 +163,41 @@ def batches(eom, variants, model, data, args, rng):
     return medians
 
 
+def task_space_calls(eom, variants, model, data, args, rng):
+    """One call of the hand's pose and Jacobian and of the regressor (eom.compile(frames=...)),
+    against Pinocchio's bindings computing the same: after checking that they agree, the
+    table and {(function, label): median}."""
+    frame, fid = "panda_hand", model.getFrameId("panda_hand")
+    fast = eom.compile(cache=args.cache, frames=[frame])
+    x = states(rng, eom.n)
+    q, v, a = x["theta"], x["dtheta"], x["ddtheta"]
+    reorder = np.r_[3:6, 0:3]       # Pinocchio's rows [v; ω], ours [ω; v]
+
+    def placement():
+        pin.forwardKinematics(model, data, q)
+        return pin.updateFramePlacement(model, data, fid).homogeneous
+
+    pairs = (("frame_pose", lambda: fast.frame_pose(frame, q), "forwardKinematics + updateFramePlacement",
+              placement, lambda ours: ours),
+             ("frame_jacobian", lambda: fast.frame_jacobian(frame, q), "computeFrameJacobian (LOCAL_WORLD_ALIGNED)",
+              lambda: pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED),
+              lambda ours: ours[reorder]),
+             ("regressor", lambda: fast.regressor(q, v, a), "computeJointTorqueRegressor",
+              lambda: pin.computeJointTorqueRegressor(model, data, q, v, a),
+              lambda ours: ours[:, :10 * eom.n]))   # the inertial columns: no friction, armature
+    print("\nOne call, the hand frame and the regressor, ns (thread CPU), median / min, and the ratio to "
+          "Pinocchio's (medians):\n")
+    print("| function | call | ns | / pin |\n| --- | --- | --- | --- |")
+    medians = {}
+    for ours, method, theirs, peer, comparable in pairs:
+        mine, reference = comparable(method()), np.array(peer())
+        assert np.abs(mine - reference).max() <= 1e-9 * max(1.0, np.abs(reference).max()), (ours, mine, reference)
+        entries = [(f"pin.{theirs}", loop(peer, args.number), args.number),
+                   ("-O2", loop(method, args.number), args.number)]
+        medians.update(table_rows(ours, entries, args.repeats, per_state=False))
+    return medians
+
+
 def summary(single, batch):
     """The issue's targets, from the medians."""
     print("\nTargets (medians; -O2 is the default, native=True adds -march=native):\n")
@@ -194,6 +232,7 @@ def main():
     eom, variants, model, data = load(args)
     check(eom, variants["-O2"], model, data, rng)
     summary(single_calls(eom, variants, model, data, args, rng), batches(eom, variants, model, data, args, rng))
+    task_space_calls(eom, variants, model, data, args, rng)
     print(f"\nload average at the end {Path('/proc/loadavg').read_text().split()[:3]}")
 
 
