@@ -15,7 +15,9 @@ random states (relative 1e-9).
    that generate_c reports for its two functions.
 2. C: ns per state of NAME_inverse_dynamics_derivatives and NAME_forward_dynamics_derivatives
    (through their _stacked_batch functions, 1000 states a call, ctypes' cost spread over
-   them), compiled with each --flags, and the compile time of the two functions alone.
+   them), compiled with each --flags, and the compile time of the two functions alone: with
+   -DSD_NO_PAIRS, one state a call as Pinocchio computes them, and as generated, two states
+   at a time (", batch"; c/lanes.py).
 3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default, and
    native=True with -O3),
    against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
@@ -203,10 +205,13 @@ def main():
             states = [np.ascontiguousarray(rng.uniform(-2, 2, (1000, eom.n))) for _ in range(3)]
             timers, compile_seconds = {}, {}
             for flags in flag_sets:
-                dll, seconds = build(eom, robot, flags, tmp)
-                compile_seconds[" ".join(flags)] = seconds
-                for function, outputs in zip(FUNCTIONS, (2, 3)):
-                    timers[f"{function} {' '.join(flags)}"] = c_timer(dll, robot, function, eom.n, states, outputs)
+                # one state a call, as Pinocchio's; and the batches, two states at a time (c/lanes.py)
+                for kind, extra in (("", ["-DSD_NO_PAIRS"]), (", batch", [])):
+                    dll, seconds = build(eom, robot, flags + extra, tmp)
+                    compile_seconds[" ".join(flags) + kind] = seconds
+                    for function, outputs in zip(FUNCTIONS, (2, 3)):
+                        timers[f"{function} {' '.join(flags)}{kind}"] = c_timer(dll, robot, function, eom.n, states,
+                                                                              outputs)
             samples = {k: [] for k in timers}
             peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
             for _ in range(args.repeats):
@@ -221,8 +226,9 @@ def main():
                 print(f"  {key:<50} {median(values):>9.0f}")
             for key, values in peer.items() if args.pinocchio_cpp else ():
                 function, flags = [f for f in FUNCTIONS if PEERS[f] == key.split()[0]][0], key.split(" ", 1)[1]
-                ratio = median(samples[f"{function} {flags}"]) / median(values)
-                print(f"  Pinocchio C++ {key:<36} {median(values):>9.0f}   ours / Pinocchio {ratio:.2f}")
+                ratio, batch = (median(samples[f"{function} {flags}{kind}"]) / median(values) for kind in ("", ", batch"))
+                print(f"  Pinocchio C++ {key:<36} {median(values):>9.0f}   ours / Pinocchio {ratio:.2f} one state "
+                      f"a call, {batch:.2f} in batches")
             print("compile seconds of the two functions:", {k: round(v, 1) for k, v in compile_seconds.items()})
 
             if robot != args.robots[0]:

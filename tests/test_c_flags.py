@@ -5,7 +5,8 @@ away (a planar 2R arm's gravity came out [1, -0.5] for [0.96, -0.47]); x87 arith
 (-mfpmath=387, -mno-sse2, 32-bit x86) left it with excess precision, so that it did not
 round (a 2R arm's tau came out 7.5e-3 for -7.98). Each flag, under GCC and clang when
 installed, builds the generated C of a small arm together with a harness of sd_sin and
-sd_cos, checked against libm angle by angle and against CasADi term by term.
+sd_cos, checked against libm angle by angle and against CasADi term by term, one state at a
+time and in batches two states at a time (c/lanes.py; on x87 without lanes).
 """
 
 import ctypes
@@ -18,6 +19,7 @@ import pytest
 from test_c_trig import HARNESS, angles
 
 import serialdyn as sd
+from serialdyn.c import lanes
 from serialdyn.c.statements import TRIG_SOURCE
 from serialdyn.c.codegen import FUNCTIONS
 from serialdyn.evaluation.cache import LIBRARY, _compile_then_link
@@ -39,7 +41,11 @@ def sources(tmp_path_factory):
     directory = tmp_path_factory.mktemp("flags")
     eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[1.0, 2.0], inertias=[0.1, 0.2], gravity=9.81,
                               viscous=[0.1, 0.2]))
-    sd.generate_c(eom, directory, "arm")
+    saved, lanes.LANES_FROM = lanes.LANES_FROM, 0     # the batches two states at a time, under every flag
+    try:
+        sd.generate_c(eom, directory, "arm", batch=True)
+    finally:
+        lanes.LANES_FROM = saved
     (directory / "trig.c").write_text(HARNESS % TRIG_SOURCE)
     return directory, eom
 
@@ -95,6 +101,14 @@ def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
             assert status == 0
             got = out.reshape(expected.shape, order="F")
             assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max()), (suffix, got, expected)
+    states = {k: rng.uniform(-4, 4, (3, eom.n)) for k in ("theta", "dtheta", "ddtheta", "tau")}
+    for suffix, (term, _, _) in FUNCTIONS.items():
+        singles = [np.atleast_1d(eom.evaluate(term, **{k: states[k][j] for k in TERMS[term]})).reshape(-1, order="F")
+                   for j in range(3)]
+        out = np.zeros(3 * singles[0].size)
+        assert getattr(library, f"arm_{suffix}_batch")(3, *(pointer(states[k]) for k in TERMS[term]), None,
+                                                       pointer(out)) == 0
+        assert np.abs(out - np.concatenate(singles)).max() <= 1e-12 * max(1.0, np.abs(out).max()), (suffix, "batch")
 
 
 def test_elsewhere_a_barrier_through_memory_keeps_the_reduction(tmp_path):

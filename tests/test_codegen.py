@@ -247,9 +247,10 @@ def test_code_is_readable_and_says_where_it_comes_from(build):
     assert TRIG_SOURCE in source
     for function in re.split(r"\n(?=int |static )", source.replace(TRIG_SOURCE, "")):
         # sin and cos only of joint angles, each once per function, into a local named after
-        # the joint (or, in a function split into parts, into its work array for the parts)
+        # the joint (or, in a function split into parts, into its work array for the parts;
+        # for two states at once, c/lanes.py, of the second state's too: theta[7 + j])
         calls = re.findall(r"\b(sd_sin|sd_cos|sin|cos)\(([^)]*)\)", function)
-        assert all(re.fullmatch(r"theta\[\d\]", x) for _, x in calls) and len(set(calls)) == len(calls), calls
+        assert all(re.fullmatch(r"theta\[(7 \+ )?\d\]", x) for _, x in calls) and len(set(calls)) == len(calls), calls
         named = re.findall(r"const double ([cs])_panda_joint(\d) = sd_(sin|cos)\(theta\[(\d)\]\);", function)
         assert all(kind == f[0] and int(joint) == int(k) + 1 for kind, joint, f, k in named), named
         if calls:

@@ -32,6 +32,7 @@ from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
+from .lanes import LANES, LANES_SOURCE, lanes_code, lanes_name
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -214,10 +215,10 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         unit.export_pose_jacobian(frame, identifier)
     if batch:   # of one output each: the derivatives through their _stacked form
         for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
-            unit.add(batch_function(name, eom.n, function))
+            unit.add(batch_function(name, eom.n, function, unit.lanes(function)))
         for suffix in [s for s in DERIVATIVES if f"{name}_{s}_stacked" in unit.functions]:
-            unit.add(planes_batch_function(unit.functions[f"{name}_{suffix}_stacked"], eom.n,
-                                           len(GROUPS[DERIVATIVES[suffix][0]])))
+            stacked = unit.functions[f"{name}_{suffix}_stacked"]
+            unit.add(planes_batch_function(stacked, eom.n, len(GROUPS[DERIVATIVES[suffix][0]]), unit.lanes(stacked)))
     distinct_identifiers(unit)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -225,7 +226,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     header.write_text(header_text(unit, stamp))
     source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
+                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
+                      + "\n".join(f.text() for f in unit.functions.values()))
     return [str(header), str(source)]
 
 
@@ -243,13 +245,17 @@ class CFunction:
     exported: bool = True
     parts: str = ""     # the static functions it calls, emitted before it
     attribute: str = ""     # a line before the definition
+    code: object = None     # its Statements, for straight-line code (lanes.py pairs them)
+    computed_by: object = None  # the CFunction that fills its output, when it only calls one
+    guard: str = ""         # a preprocessor condition it is emitted under
 
     def prototype(self):
         return wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
 
     def text(self):
-        return (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
+        text = (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
                 + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
+        return f"#if {self.guard}\n{text}#endif\n" if self.guard else text
 
 
 class Unit:
@@ -320,6 +326,28 @@ class Unit:
                                   f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass", stacked.operations,
                                   16 + 6 * n, 16 + 6 * n + stacked.work))
 
+    def lanes(self, function):
+        """The function on two states at once that serves ``function``'s batches, added once:
+        its straight-line code's (lanes_function), or the forward dynamics' derivatives' over
+        the pair of their ∂τ/∂x; None where there is none."""
+        owner = function.computed_by or function
+        cname = lanes_name(owner)
+        if cname not in self.functions:
+            suffix = "forward_dynamics_derivatives"
+            if owner.cname == f"{self.name}_{suffix}_stacked":
+                pair = self.lanes(self.tau_derivatives())
+                kernel = pair and CFunction(cname, owner.args[:3] + ["const double *params", "double *out"],
+                                            self.forward_derivatives_body(2, pair), "; ".join(
+                                                (DERIVATIVES[suffix][1], "two states at once, one after the other")),
+                                            2 * owner.operations, 2 * owner.size, 2 * owner.work, exported=False,
+                                            guard=LANES)
+            else:
+                kernel = lanes_function(owner, self.eom.n)
+            if kernel is None:
+                return None
+            self.add(kernel)
+        return self.functions[cname]
+
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
         cname = f"{self.name}_{term}"
@@ -336,10 +364,10 @@ class Unit:
         args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
         if len(code.statements) <= CHUNK:
             return CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations,
-                             expression.numel(), exported=exported, attribute=attribute)
+                             expression.numel(), exported=exported, attribute=attribute, code=code)
         parts, body, work = code.chunked(cname, args, attribute)
         return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(),
-                         work, exported, parts, attribute)
+                         work, exported, parts, attribute, code)
 
     def forward_dynamics(self, cname, note):
         """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias, solved
@@ -492,34 +520,52 @@ class Unit:
         n = self.eom.n
         mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
         factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
-        body = [f"double inertia[{n * n}], ddtheta[{n}], rest[{n}], both[{2 * n * n}];", "int i, j, k;",
-                f"{mass.cname}(theta, params, inertia);",
-                f"if ({factor.cname}(inertia)) return 1;",
-                f"{inverse.cname}(inertia, ddtheta_wrt_tau);",
-                f"{bias.cname}(theta, dtheta, params, rest);",
-                f"for (k = 0; k < {n}; ++k) rest[k] = tau[k] - rest[k];",
-                f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
-                "    double s = 0.0;",
-                f"    for (k = 0; k < {n}; ++k) s += ddtheta_wrt_tau[k * {n} + i] * rest[k];",
-                "    ddtheta[i] = s;", "}",
-                f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
-                f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
-                f"    for (i = 0; i < {n}; ++i) {{",
-                f"        ddtheta_wrt_theta[j * {n} + i] = 0.0;",
-                f"        ddtheta_wrt_dtheta[j * {n} + i] = 0.0;",
-                "    }",
-                f"    for (k = 0; k < {n}; ++k) {{",
-                f"        const double x = both[j * {n} + k], v = both[{n * n} + j * {n} + k];",
-                f"        const double *column = ddtheta_wrt_tau + k * {n};",
-                f"        for (i = 0; i < {n}; ++i) {{",
-                f"            ddtheta_wrt_theta[j * {n} + i] -= column[i] * x;",
-                f"            ddtheta_wrt_dtheta[j * {n} + i] -= column[i] * v;",
-                "        }", "    }", "}",
-                "return 0;"]
+        body = self.forward_derivatives_body(1, stacked)
         operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
                       + stacked.operations + 4 * n ** 3)
         work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
+
+    def forward_derivatives_body(self, states, tau_derivatives):
+        """The lines of the forward dynamics' derivatives of ``states`` states (1, or 2 whose
+        inputs and outputs lie one after the other, the outputs stacked), with
+        ``tau_derivatives`` of as many states: all factored before anything is written."""
+        n, nn = self.eom.n, self.eom.n ** 2
+        mass, bias = self.export("mass_matrix"), self.export("bias")
+        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
+        target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
+        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{n}], both[{states * 2 * nn}];",
+                "int i, j, k;"]
+        for l in range(states):
+            body += [f"{mass.cname}({shifted('theta', l * n)}, params, {shifted('inertia', l * nn)});",
+                     f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
+        for l in range(states):
+            inverted = target(l, 2)
+            body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
+                     f"{bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, rest);",
+                     f"for (k = 0; k < {n}; ++k) rest[k] = {shifted('tau', l * n)}[k] - rest[k];",
+                     f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
+                     "    double s = 0.0;",
+                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * rest[k];",
+                     f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
+        body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
+        for l in range(states):
+            wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
+            both = shifted("both", l * 2 * nn)
+            body += [f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
+                     f"    for (i = 0; i < {n}; ++i) {{",
+                     f"        {wrt_theta}[j * {n} + i] = 0.0;",
+                     f"        {wrt_dtheta}[j * {n} + i] = 0.0;",
+                     "    }",
+                     f"    for (k = 0; k < {n}; ++k) {{",
+                     f"        const double x = {both}[j * {n} + k], v = {both}[{nn} + j * {n} + k];",
+                     f"        const double *column = {inverted} + k * {n};",
+                     f"        for (i = 0; i < {n}; ++i) {{",
+                     f"            {wrt_theta}[j * {n} + i] -= column[i] * x;",
+                     f"            {wrt_dtheta}[j * {n} + i] -= column[i] * v;",
+                     "        }", "    }", "}"]
+        return body + ["return 0;"]
 
     def cholesky_inverse(self):
         """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle:
@@ -648,6 +694,11 @@ def columns(cname, inputs, output, note, helper, n):
                      n + helper.work)
 
 
+def shifted(pointer, offset):
+    """A C pointer ``offset`` doubles on."""
+    return f"({pointer} + {offset})" if offset else pointer
+
+
 def helper_inputs(function):
     return [arg.split("*")[-1] for arg in function.args[:-1]]
 
@@ -661,41 +712,64 @@ def stacked_function(function, n, computed_by=None):
             f"{function.cname}({', '.join(inputs + [f'out + {k * n * n}' for k in range(count)])})")
     return CFunction(f"{function.cname}_stacked", function.args[:-count] + ["double *out"], [f"return {call};"],
                      f"{function.cname} with its outputs one after the other in out ({count}*NDOF*NDOF)",
-                     function.operations, count * n * n, function.work)
+                     function.operations, count * n * n, function.work, computed_by=computed_by)
 
 
-def batch_function(name, n, single):
-    """NAME_f_batch(count, ...): ``single`` for ``count`` states stored one after the other."""
+def batch_function(name, n, single, lanes=None):
+    """NAME_f_batch(count, ...): ``single`` for ``count`` states stored one after the other,
+    two at a time by ``lanes`` (lanes_function) where the C has lanes."""
     inputs, output = helper_inputs(single), single.args[-1].split("*")[-1]
     args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
-    body = ["int k, status;",
-            "for (k = 0; k < count; ++k) {",
-            f"    status = {single.cname}({args}, {output} + (long)k * {single.size});",
-            "    if (status != 0) return status;", "}", "return 0;"]
+    body = ["int k = 0, status;"]
+    if lanes is not None:   # a pair that fails leaves k there: the states run one by one, as without lanes
+        body += [f"#if {LANES}", f"while (k + 1 < count && {lanes.cname}({args}, {output} + (long)k * {single.size}) == 0)",
+                 "    k += 2;", "#endif"]
+    body += ["for (; k < count; ++k) {",
+             f"    status = {single.cname}({args}, {output} + (long)k * {single.size});",
+             "    if (status != 0) return status;", "}", "return 0;"]
     return CFunction(f"{single.cname}_batch", ["int count"] + single.args, body,
                      f"{single.cname} for count states, params shared", single.operations,
                      single.size, single.work)
 
 
-def planes_batch_function(stacked, n, count):
+def lanes_function(function, n):
+    """NAME_f_lanes: ``function`` on two states at once (see lanes.py), or None where it is
+    not straight-line arithmetic."""
+    code = lanes_code(function, n)
+    if code is None:
+        return None
+    parts, body = code
+    return CFunction(lanes_name(function), function.args, body + ["return 0;"],
+                     f"{function.cname} on two states at once, one after the other in each array",
+                     function.operations, 2 * function.size, 2 * function.work, exported=False, parts=parts,
+                     guard=LANES)
+
+
+def planes_batch_function(stacked, n, count, lanes=None):
     """NAME_<f>_planes_batch(states, inputs..., params, out): ``stacked``'s ``count`` matrices
     for each state, in numpy's layout: out holds matrix j of every state, then matrix j + 1,
-    each row-major, so that each is one C-order (states, n, n) array (eom.compile()'s)."""
-    inputs = helper_inputs(stacked)
+    each row-major, so that each is one C-order (states, n, n) array (eom.compile()'s). Two
+    states at a time by ``lanes`` where the C has lanes."""
+    inputs, size = helper_inputs(stacked), count * n * n
     args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
-    body = [f"double m[{count * n * n}];", "int k, j, r, c, status;",
-            "for (k = 0; k < states; ++k) {",
-            f"    status = {stacked.cname}({args}, m);",
-            "    if (status != 0) return status;",
-            f"    for (j = 0; j < {count}; ++j)",
-            f"        for (r = 0; r < {n}; ++r)",
-            f"            for (c = 0; c < {n}; ++c)",
-            f"                out[((long)j * states + k) * {n * n} + r * {n} + c] = m[j * {n * n} + c * {n} + r];",
-            "}", "return 0;"]
+    body = [f"double m[{2 * size}];", "int k, got, l, j, r, c, status;",
+            "for (k = 0; k < states; k += got) {", "    got = 1;"]
+    if lanes is not None:
+        body += [f"#if {LANES}", f"    if (k + 1 < states && {lanes.cname}({args}, m) == 0)", "        got = 2;",
+                 "    else", "#endif"]
+    body += ["    {", f"        status = {stacked.cname}({args}, m);", "        if (status != 0) return status;",
+             "    }",
+             "    for (l = 0; l < got; ++l)",
+             f"        for (j = 0; j < {count}; ++j)",
+             f"            for (r = 0; r < {n}; ++r)",
+             f"                for (c = 0; c < {n}; ++c)",
+             f"                    out[((long)j * states + k + l) * {n * n} + r * {n} + c] = "
+             f"m[l * {size} + j * {n * n} + c * {n} + r];",
+             "}", "return 0;"]
     return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch", ["int states"] + stacked.args, body,
                      f"{stacked.cname} for states states, params shared, as {count} arrays (states, NDOF, NDOF) "
-                     "one after the other, each row-major", stacked.operations, count * n * n,
-                     count * n * n + stacked.work)
+                     "one after the other, each row-major", stacked.operations, size,
+                     2 * size + max(stacked.work, 2 * stacked.work if lanes else 0))
 
 
 def joint_identifiers(chain):

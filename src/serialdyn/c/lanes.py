@@ -1,0 +1,140 @@
+"""Two states at once: straight-line C with every double a pair, for the _batch functions.
+
+A batch runs the same straight-line code for every state. Written on GCC's vector type of
+two doubles (clang has it too), each statement works on two states in one SSE2 or NEON
+instruction, so that a batch pays one state's instructions for two. Long straight-line code
+is bound by fetching and decoding its instructions, not by arithmetic: the Panda's ∂τ/∂θ and
+∂τ/∂θ̇, about 84 KB of code at -O2, ran at 1800 ns a state one state at a time and at
+1056 ns two at a time (docs/compiled.md). The operations and their order are the scalar
+code's, so the values are its own wherever the compiler contracts both alike (tests).
+
+Only the arithmetic of CasADi's SX (+, -, *, /, negation, squares) is paired, and sign (Coulomb
+friction) lane by lane; a function with anything else (comparisons, calls) keeps its scalar
+batch. Where doubles are not evaluated as doubles (x87: FLT_EVAL_METHOD neither 0 nor 16,
+which GCC gives with AVX512-FP16), or the vector type has no registers of its own, or
+without GCC's extensions, SD_PAIRS is 0 and the batches run one state at a time.
+"""
+
+import re
+
+from .statements import CHUNK
+
+LANES_SOURCE = r"""/* Two states at once in the _batch functions (see serialdyn's c/lanes.py): GCC's and
+ * clang's vectors of two doubles, where they are SSE2 or NEON registers and doubles are
+ * evaluated as doubles. -DSD_NO_PAIRS turns them off. */
+#if defined(__GNUC__) && (FLT_EVAL_METHOD == 0 || FLT_EVAL_METHOD == 16) \
+    && (defined(__SSE2__) || defined(__aarch64__)) \
+    && !defined(SD_NO_PAIRS)
+#define SD_PAIRS 1
+typedef double sd_pair __attribute__((vector_size(16)));
+#define SD_PAIR(a, b) ((sd_pair){(a), (b)})
+#define SD_SIGN(x) ((double)(((x) > 0) - ((x) < 0)))
+#else
+#define SD_PAIRS 0
+#endif
+"""
+
+LANES = "SD_PAIRS"   # the macro that says whether the C pairs states
+# Shorter code is paired at no gain or a loss: at -O2 the Panda's I (506 operations) took
+# 111 ns a state in pairs against 101 alone, τ (810) 125 against 131; its regressor (1789)
+# 419 against 586, ∂τ/∂θ and ∂τ/∂θ̇ (6293) 1018 against 1872.
+LANES_FROM = 1000
+# A computed slot, or a joint's cosine or sine: a pair. Parameters (p_) and literals: one value.
+_PAIRED = re.compile(r"\b(?:w\d+|[cs]_\w+)\b")
+# Anything but arithmetic on operands: a call, a cast, a comparison, a choice.
+_UNPAIRED = re.compile(r"[A-Za-z_]\w*\s*\(|\(double\)|[?<>=!&|]")
+_STATEMENT = re.compile(r"^(w\d+) = (.*);$")
+# sign(x), Coulomb friction's (Statements' OP_SIGN): taken lane by lane.
+_SIGN = re.compile(r"^\(double\)\(\((\S+) > 0\) - \(\1 < 0\)\)$")
+
+
+def lanes_code(function, n):
+    """(static parts, body) of ``function``'s code on two states, or None when it is not
+    straight-line arithmetic of LANES_FROM operations or more. Its arguments are ``function``'s: each input holds two states
+    one after the other (n values each), and out receives two outputs one after the other;
+    the parts of chunked code are named after ``cname``."""
+    code = function.code
+    if code is None or code.operations < LANES_FROM or any(_unpaired(text) for text, _, _, _ in code.statements):
+        return None
+    pair = _Pairing([x for x in code.inputs if x != "params"], code.output, n, function.size)
+    if len(code.statements) <= CHUNK:
+        return "", [pair.line(line) for line in code.local_body()]
+    parts, body, _ = code.chunked(lanes_name(function), function.args)
+    parts = "".join(pair.line(line) for line in parts.splitlines(keepends=True)).replace("double *w)", "sd_pair *w)")
+    return parts, [pair.line(line) for line in body]
+
+
+def lanes_name(function):
+    return f"{function.cname}_lanes"
+
+
+def _unpaired(text):
+    """Whether a statement does more than arithmetic (its output's copy aside)."""
+    match = _STATEMENT.match(text)
+    return match is not None and not _SIGN.match(match.group(2)) and _UNPAIRED.search(match.group(2)) is not None
+
+
+class _Pairing:
+    """Rewrites the lines of a Statements body for two states: inputs read as pairs, pairs
+    declared where doubles were, each output written twice."""
+
+    def __init__(self, arrays, output, n, size):
+        self.output, self.n, self.size = output, n, size
+        self.input = re.compile(rf"\b({'|'.join(arrays)})\[(\d+)\]") if arrays else None
+
+    def line(self, line):
+        stripped, indent = line.strip(), line[:len(line) - len(line.lstrip())]
+        end = "\n" if line.endswith("\n") else ""
+        return indent + self.rewrite(stripped) + end if stripped else line
+
+    def rewrite(self, text):
+        if text.startswith("double w["):                      # the work array of chunked parts
+            return "sd_pair" + text[len("double"):]
+        if text.startswith("double w"):                       # declarations of slots
+            return "sd_pair" + text[len("double"):]
+        if text.startswith(("const double c_", "const double s_")):
+            name, value = text[len("const double "):-1].split(" = ")
+            return f"const sd_pair {name} = {self.trig(value)};"
+        if text.startswith("w[") and " = sd_" in text:        # a part table's cosine or sine
+            statement, comment = text.split(";", 1)
+            slot, value = statement.split(" = ")
+            return f"{slot} = {self.trig(value)};{comment}"
+        if text.startswith(f"{self.output}["):
+            target, value = text[:-1].split(" = ")
+            index = target[len(self.output) + 1:-1]
+            lanes = f"{self.output}[{self.size} + {index}]"
+            if _PAIRED.search(value) or (self.input and self.input.search(value)):
+                return f"{{ const sd_pair o = {self.paired(value)}; {target} = o[0]; {lanes} = o[1]; }}"
+            return f"{target} = {value}; {lanes} = {value};"
+        match = _STATEMENT.match(text)
+        if match and not match.group(2).startswith("w["):     # not a part's load from w
+            slot, value = match.groups()
+            sign = _SIGN.match(value)
+            if sign:
+                return f"{slot} = SD_PAIR({', '.join(f'SD_SIGN({x})' for x in self.lanes(sign.group(1)))});"
+            if _PAIRED.search(value) or (self.input and self.input.search(value)):
+                return f"{slot} = {self.paired(value)};"
+            return f"{slot} = SD_PAIR({value}, {value});"    # parameters and literals alone
+        return text
+
+    def lanes(self, operand):
+        """The two states' values of one operand: entries of an input, the halves of a pair, or
+        a parameter or literal twice."""
+        entry = self.input and self.input.fullmatch(operand)
+        if entry:
+            return f"{entry[1]}[{entry[2]}]", f"{entry[1]}[{self.n} + {entry[2]}]"
+        if _PAIRED.fullmatch(operand):
+            return f"{operand}[0]", f"{operand}[1]"
+        return operand, operand
+
+    def paired(self, value):
+        """``value`` with each input entry read for both states."""
+        if self.input is None:
+            return value
+        return self.input.sub(lambda m: f"SD_PAIR({m[1]}[{m[2]}], {m[1]}[{self.n} + {m[2]}])", value)
+
+    def trig(self, value):
+        """sd_cos(theta[j]) of both states, or a part's pair from w, as it is."""
+        if value.startswith("w["):
+            return value
+        return f"SD_PAIR({value}, {self.input.sub(lambda m: f'{m[1]}[{self.n} + {m[2]}]', value)})"
