@@ -271,6 +271,101 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
         sd.identify(base, still, still, still, eom.inverse_dynamics(still, still, still))
 
 
+# Identification without accelerations: the energy theorem
+
+def fourier_motion(n, step, duration, seed=0):
+    """(t, θ, θ̇, θ̈) of an analytic Fourier trajectory sampled every ``step``."""
+    rng = np.random.default_rng(seed)
+    trajectory = sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
+                                      0.3 * rng.normal(size=n), 10.0)
+    t = np.arange(0.0, duration + step / 2, step)
+    return (t, *trajectory.sample(t))
+
+
+def test_energy_regressors_of_the_base_give_energy_differences_and_dissipation(random_arm):
+    """Δy_H,B β = ΔH of the Euler–Lagrange T + V and y_D,B β = θ̇ᵀ friction: the energy model
+    groups by the same K (its constant columns aside), geometry numeric or fixed by base_at."""
+    eom, base = random_arm
+    _, theta, dtheta, _ = fourier_motion(eom.n, 0.3, 3.0)
+    stored, dissipated = base.energy(theta, dtheta)
+    H = eom.evaluate("T", theta=theta, dtheta=dtheta) + eom.evaluate("V", theta=theta)
+    assert relative(np.diff(stored @ base.values), np.diff(H.reshape(-1))) < 1e-12
+    friction = np.sum(dtheta * eom.evaluate("friction", dtheta=dtheta), axis=1)
+    assert relative(dissipated @ base.values, friction) < 1e-12
+    planar = sd.derive(sd.planar(3))                 # a3 and the inertial symbols left free by base_at
+    geometry = dict(a1=0.5, a2=0.4, g=9.81)
+    symbolic = sd.regressor(planar).base_at(geometry)
+    params = dict(geometry, a3=0.3, m1=2.0, m2=1.5, m3=1.0, I1=0.1, I2=0.05, I3=0.02)
+    _, theta, dtheta, _ = fourier_motion(3, 0.3, 3.0)
+    H = planar.evaluate("T", theta=theta, dtheta=dtheta, params=params) + planar.evaluate("V", theta=theta,
+                                                                                            params=params)
+    stored = symbolic.energy(theta, dtheta)[0] @ symbolic.parameter_values(params)
+    assert relative(np.diff(stored), np.diff(H.reshape(-1))) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def energy_motion(random_arm):
+    """Noise-free samples of the random arm along a Fourier trajectory, at 2 ms and 1 ms."""
+    eom, _ = random_arm
+    out = {}
+    for step in (2e-3, 1e-3):
+        t, theta, dtheta, ddtheta = fourier_motion(eom.n, step, 20.0)
+        out[step] = t, theta, dtheta, eom.inverse_dynamics(theta, dtheta, ddtheta)
+    return out
+
+
+def test_energy_identification_is_limited_by_its_quadrature(random_arm, energy_motion):
+    """Noise-free data: β̂'s error is the quadrature's, falling as h² (trapezoid) and h⁴
+    (Simpson) with the step h; Simpson at 1 ms recovers β to 1e-9."""
+    eom, base = random_arm
+    error = {}
+    for rule in ("trapezoid", "simpson"):
+        for step, (t, theta, dtheta, tau) in energy_motion.items():
+            estimate = sd.identify_energy(base, t, theta, dtheta, tau, window=int(round(0.02 / step)), rule=rule)
+            error[rule, step] = relative(estimate.values, base.values)
+    assert estimate.names == base.names and 1 < estimate.condition < 1e5
+    assert 3.5 < error["trapezoid", 2e-3] / error["trapezoid", 1e-3] < 4.5
+    assert error["trapezoid", 1e-3] < 1e-4
+    assert error["simpson", 2e-3] / error["simpson", 1e-3] > 10
+    assert error["simpson", 1e-3] < 1e-9
+
+
+@pytest.mark.parametrize("known", [False, True])
+def test_energy_identification_from_noisy_torques_is_within_the_reported_deviations(random_arm, energy_motion, known):
+    eom, base = random_arm
+    t, theta, dtheta, tau = energy_motion[2e-3]
+    sigma = np.array([0.05, 0.2, 0.1, 0.02]) if known else np.full(eom.n, 0.1)
+    rng = np.random.default_rng(12)
+    tau = tau + rng.normal(size=tau.shape) * sigma
+    estimate = sd.identify_energy(base, t, theta, dtheta, tau, window=10, noise=sigma if known else None,
+                                  rule="simpson")
+    z = (estimate.values - base.values) / estimate.std
+    assert np.abs(z).max() < 4.5
+    assert 0.6 < np.sqrt(np.mean(z ** 2)) < 1.5
+    assert np.abs(estimate.noise / sigma - 1).max() < 0.1
+
+
+def test_identify_energy_refuses_what_it_cannot_use(random_arm, energy_motion):
+    eom, base = random_arm
+    t, theta, dtheta, tau = (x[:400] for x in energy_motion[2e-3])
+    with pytest.raises(sd.SerialdynError, match="t: .* is not a time line; expected 400 strictly increasing"):
+        sd.identify_energy(base, t[::-1], theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="t: .* expected 400"):
+        sd.identify_energy(base, t[:-1], theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="tau: 399 samples where theta has 400"):
+        sd.identify_energy(base, t, theta, dtheta, tau[:-1])
+    with pytest.raises(sd.SerialdynError, match="window: 0 is not a count"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=0)
+    with pytest.raises(sd.SerialdynError, match="window: 5 is not a count; .*even for Simpson"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=5, rule="simpson")
+    with pytest.raises(sd.SerialdynError, match="rule: 'midpoint' is not a quadrature rule"):
+        sd.identify_energy(base, t, theta, dtheta, tau, rule="midpoint")
+    with pytest.raises(sd.SerialdynError, match="theta: 400 samples make 13 windows of 30 intervals for 17 base"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=30)
+    with pytest.raises(sd.SerialdynError, match="noise: 'joints' is not a noise model of energies"):
+        sd.identify_energy(base, t, theta, dtheta, tau, noise="joints")
+
+
 # The regressor in C: NAME_regressor (strict compilation of it is in test_codegen's build)
 
 GEOMETRY = {"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81}

@@ -14,6 +14,7 @@ from .descriptions.urdf import from_urdf
 from .equations import EquationsOfMotion, derive
 from .errors import PhysicalConsistencyWarning, SerialdynError
 from .identification.base import BaseParameters
+from .identification.energy import identify_energy
 from .identification.estimation import Estimate, identify
 from .identification.excitation import FourierTrajectory, excitation
 from .identification.model import Regressor, regressor
@@ -42,5 +43,5 @@ __all__ = [
     "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "FourierTrajectory",
     "PhysicalConsistencyWarning", "PhysicalParameters", "Regressor", "SerialdynError",
     "as_sympy", "check", "derive", "dh", "excitation", "from_mjcf", "from_urdf", "generate_c",
-    "identify", "load", "physical_parameters", "planar", "regressor",
+    "identify", "identify_energy", "load", "physical_parameters", "planar", "regressor",
 ]

@@ -56,7 +56,8 @@ class BaseParameters:
     others were added to it; K: numpy b x p; Y: casadi.SX n x b (the columns of the
     regressor for B, the chain's symbols replaced by the values used); indices: B, the
     columns of π kept; beta: β as SX of the chain's symbols; combinations: each β_k
-    written out, "ZZ1R = ZZ1 + 0.25 M2 + ...".
+    written out, "ZZ1R = ZZ1 + 0.25 M2 + ..."; fixed: (symbols, values) of the chain that
+    Y was evaluated at (base_at), or None.
     """
 
     regressor: object
@@ -65,6 +66,7 @@ class BaseParameters:
     Y: ca.SX
     indices: tuple
     values_at: np.ndarray = None
+    fixed: tuple = None
 
     @property
     def b(self):
@@ -91,19 +93,52 @@ class BaseParameters:
         """Each β_k written out as its standard parameters ("ZZ1R = ZZ1 + 0.25 M2 + ...")."""
         return tuple(combination(name, row, self.regressor.names) for name, row in zip(self.names, self.K))
 
-    def function(self):
-        """casadi.Function "base_Y" of (theta, dtheta, ddtheta)."""
+    def function(self, name="Y"):
+        """casadi.Function "base_Y" of (theta, dtheta, ddtheta), or "base_y_H", "base_y_D" of
+        (theta, dtheta) for name "y_H", "y_D"."""
         eom = self.regressor.eom
-        return ca.Function("base_Y", [eom.theta, eom.dtheta, eom.ddtheta], [self.Y],
-                           ["theta", "dtheta", "ddtheta"], ["base_Y"])
+        inputs = ("theta", "dtheta", "ddtheta") if name == "Y" else ("theta", "dtheta")
+        symbols = dict(theta=eom.theta, dtheta=eom.dtheta, ddtheta=eom.ddtheta)
+        return ca.Function(f"base_{name}", [symbols[k] for k in inputs], [getattr(self, name)], list(inputs),
+                           [f"base_{name}"])
 
     def evaluate(self, theta, dtheta, ddtheta):
         """Y_B at one state, (n, b), or N states stacked, (N·n, b)."""
-        cache = self.__dict__.setdefault("_evaluator", [])
-        if not cache:
-            cache.append(Stacked(self.function()))
-        return stacked_states(_WithoutParams(self.regressor.eom), cache[0], (theta, dtheta, ddtheta), None,
-                              self.regressor.n)
+        return self._stacked("Y", (theta, dtheta, ddtheta), self.regressor.n)
+
+    @cached_property
+    def y_H(self):
+        """y_H,B, 1 x b: the base columns of y_T + y_V, so that H(t_b) - H(t_a) = Δy_H,B β.
+
+        H's regressor y_H = y_T + y_V satisfies d y_H / dt = θ̇ᵀ Y_inertial (the energy
+        theorem, column by column). Where Y_D = Y_B X identically, d/dt (y_H,D - y_H,B X) = 0:
+        the energy model groups as the dynamic one, up to a constant per column that every
+        difference cancels. The chain's symbols Y does not depend on (base_at left them
+        free) enter y_H only through such constants, so they are set to 0.
+        """
+        return self._energy_columns(self.regressor.y_T + self.regressor.y_V)
+
+    @cached_property
+    def y_D(self):
+        """y_D,B, 1 x b: the base columns of the friction's dissipated power Π^D = y_D π."""
+        return self._energy_columns(self.regressor.y_D)
+
+    def _energy_columns(self, row):
+        """The base columns of an energy regressor, the geometry as in Y, free symbols 0."""
+        row = fix(row, self.fixed)[:, list(self.indices)]
+        eom = self.regressor.eom
+        return ca.substitute(row, eom.params, ca.DM.zeros(eom.params.numel())) if eom.param_names else row
+
+    def energy(self, theta, dtheta):
+        """(y_H,B, y_D,B) at one state, (b,) each, or N states, (N, b) each."""
+        return tuple(self._stacked(name, (theta, dtheta), None) for name in ("y_H", "y_D"))
+
+    def _stacked(self, name, states, rows):
+        """"Y", "y_H" or "y_D" of the base at the states (stacking.stacked)."""
+        cache = self.__dict__.setdefault("_evaluators", {})
+        if name not in cache:
+            cache[name] = Stacked(self.function(name))
+        return stacked_states(_WithoutParams(self.regressor.eom), cache[name], states, None, rows)
 
     def __str__(self):
         return "\n".join(self.combinations)
@@ -179,7 +214,8 @@ def base_parameters(reg, params=None):
     """β = K π, Y_B, their names, for the regressor ``reg`` (params: values of the chain's
     symbols that Y depends on, when it depends on any)."""
     eom = reg.eom
-    Y, values = geometry_fixed(reg, params)
+    fixed, values = geometry_fixed(reg, params)
+    Y = fix(reg.Y, fixed)
     sample = ca.Function("W", [eom.theta, eom.dtheta, eom.ddtheta], [Y])
     rng = np.random.default_rng(0)
     count = max(20, 3 * reg.p // eom.n + 10)
@@ -200,7 +236,7 @@ def base_parameters(reg, params=None):
     verify(sample, K, kept, rng, eom.n, count)
     names = tuple(reg.names[k] + ("R" if np.count_nonzero(row) > 1 else "") for k, row in zip(kept, K))
     base_values = K @ values if values is not None else None
-    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values)
+    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, fixed)
 
 
 def combinations_matrix(scaled, norms, kept, dependent, p):
@@ -231,24 +267,28 @@ def verify(sample, K, kept, rng, n, count):
                              f"most {VERIFIED:.0e} (a chain near a singular geometry?)")
 
 
+def fix(expression, fixed):
+    """The expression with the symbols of ``fixed`` (symbols, values), or as it is (None)."""
+    return expression if fixed is None else ca.substitute(expression, *fixed)
+
+
 def geometry_fixed(reg, params):
-    """(Y with the chain's symbols replaced by their values, π's values or None)."""
+    """((the chain's symbols to fix, their values) as SX and DM, or None; π's values or None)."""
     eom = reg.eom
     if not eom.param_names:
-        return reg.Y, reg.values
+        return None, reg.values
     used = [name for name, symbol in zip(eom.param_names, eom.chain.params) if ca.depends_on(reg.Y, symbol)]
     if params is None:
         if used:
             raise SerialdynError(f"params: missing; the regressor depends on the chain's symbols {used}, "
                                  "expected their values: reg.base_at({name: value})")
-        return reg.Y, None
+        return None, None
     if isinstance(params, dict) and set(params) != set(eom.param_names):
         unknown = sorted(set(params) - set(eom.param_names))
         missing = [k for k in used if k not in params]
         if unknown or missing:
             raise SerialdynError(f"params: unknown names {unknown}, missing {missing}; expected values for {used}")
         symbols = [eom.chain.params[eom.param_names.index(k)] for k in params]
-        Y = ca.substitute(reg.Y, ca.vertcat(*symbols), ca.DM([float(params[k]) for k in params]))
-        return Y, None
+        return (ca.vertcat(*symbols), ca.DM([float(params[k]) for k in params])), None
     values = as_params(params, eom.param_names)
-    return ca.substitute(reg.Y, eom.params, ca.DM(values)), reg.parameter_values(values)
+    return (eom.params, ca.DM(values)), reg.parameter_values(values)

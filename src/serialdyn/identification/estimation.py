@@ -37,16 +37,10 @@ def identify(base, theta, dtheta, ddtheta, tau, noise=None):
     """β̂ from N samples (θ, θ̇, θ̈, τ; arrays N x n) for ``base`` (reg.base, or a Regressor,
     whose base is used). noise: None (one unknown σ for all joints), "joints" (one unknown σ_j
     per joint, Gautier's two steps) or n known standard deviations σ_j."""
-    base = getattr(base, "base", base)
-    if not hasattr(base, "K") or not hasattr(base, "evaluate"):
-        raise SerialdynError(f"base: {describe(base)} is not base parameters; expected reg.base or sd.regressor(eom)")
+    base = base_of(base)
     n, b = base.regressor.n, base.b
-    samples = [as_states(x, n, field)[0].reshape(-1, n) for field, x in
-               (("theta", theta), ("dtheta", dtheta), ("ddtheta", ddtheta), ("tau", tau))]
+    samples = sampled(n, (("theta", theta), ("dtheta", dtheta), ("ddtheta", ddtheta), ("tau", tau)))
     count = samples[0].shape[0]
-    for field, array in zip(("dtheta", "ddtheta", "tau"), samples[1:]):
-        if array.shape[0] != count:
-            raise SerialdynError(f"{field}: {array.shape[0]} samples where theta has {count}; expected {count}")
     if count * n < b:
         raise SerialdynError(f"theta: {count} samples of {n} joints for {b} base parameters; expected at least "
                              f"{-(-b // n)} samples")
@@ -65,6 +59,25 @@ def identify(base, theta, dtheta, ddtheta, tau, noise=None):
     return Estimate(base.names, beta, np.sqrt(np.diag(covariance)), covariance, condition, sigma, rms)
 
 
+def base_of(base):
+    """reg.base, or a Regressor's base, checked."""
+    base = getattr(base, "base", base)
+    if not hasattr(base, "K") or not hasattr(base, "evaluate"):
+        raise SerialdynError(f"base: {describe(base)} is not base parameters; expected reg.base or sd.regressor(eom)")
+    return base
+
+
+def sampled(n, fields):
+    """The (field, value) pairs as arrays N x n, as many samples each as the first."""
+    samples = [as_states(x, n, field)[0].reshape(-1, n) for field, x in fields]
+    count = samples[0].shape[0]
+    for (field, _), array in zip(fields[1:], samples[1:]):
+        if array.shape[0] != count:
+            raise SerialdynError(f"{field}: {array.shape[0]} samples where {fields[0][0]} has {count}; "
+                                 f"expected {count}")
+    return samples
+
+
 def joint_noise(noise, n):
     """None, "joints", or the n positive σ_j as an array."""
     if noise is None or (isinstance(noise, str) and noise == "joints"):
@@ -80,11 +93,15 @@ def joint_noise(noise, n):
 
 
 def weighted_fit(W, y, sigma, n):
-    """(β̂, (W̃ᵀ W̃)⁻¹, the residual τ - W β̂, cond W̃) with rows of joint j divided by σ_j.
+    """row_fit with the rows of joint j divided by σ_j."""
+    return row_fit(W, y, np.tile(1.0 / sigma, W.shape[0] // n))
+
+
+def row_fit(W, y, weights):
+    """(β̂, (W̃ᵀ W̃)⁻¹, the residual y - W β̂, cond W̃), W̃ = W with row k times weights_k.
 
     By the SVD of W̃ = U S Vᵀ: β̂ = V S⁻¹ Uᵀ ỹ and (W̃ᵀ W̃)⁻¹ = V S⁻² Vᵀ.
     """
-    weights = np.tile(1.0 / sigma, W.shape[0] // n)
     U, s, Vt = np.linalg.svd(W * weights[:, None], full_matrices=False)
     if s[-1] <= s[0] * 1e-14:
         raise SerialdynError(f"theta: the samples do not excite every base parameter (condition number "

@@ -56,6 +56,11 @@ class Regressor:
         """y_V, 1 x p: V = y_V π (V up to the constant the chain's V has)."""
         return linear.potential_regressor(self.eom.chain, self.eom.links, self.friction, self.armature)
 
+    @cached_property
+    def y_D(self):
+        """y_D, 1 x p: the power friction dissipates, Π^D = y_D π (zero without friction columns)."""
+        return linear.dissipation_regressor(self.eom.chain, self.eom.dtheta, self.friction, self.armature)
+
     @property
     def values(self):
         """π as numbers, numpy (p,); a chain with symbols needs ``parameter_values(params)``."""

@@ -158,10 +158,20 @@ def potential_regressor(chain, links, friction=False, armature=False):
     return ca.horzcat(*bodies, *_joint_entries(chain, (0, 0), ca.SX.zeros(chain.n), friction, armature))
 
 
+def dissipation_regressor(chain, dtheta, friction=False, armature=False):
+    """y_D, 1 x p, with the power friction dissipates Π^D = θ̇ᵀ τ_friction = y_D π: θ̇_j² for
+    FV_j and |θ̇_j| for FC_j (θ̇_j sign θ̇_j), zero elsewhere (the armature stores energy in T)."""
+    return ca.horzcat(ca.SX(1, 10 * chain.n),
+                      *_joint_entries(chain, lambda j: (dtheta[j] ** 2, ca.fabs(dtheta[j])), ca.SX.zeros(chain.n),
+                                      friction, armature))
+
+
 def _joint_entries(chain, friction_entries, armature_entries, friction, armature):
-    """The joints' entries of an energy regressor, in π's order (FV_j, FC_j, IA_j)."""
+    """The joints' entries of an energy regressor, in π's order (FV_j, FC_j, IA_j);
+    friction_entries: (FV_j's, FC_j's), or a function of j giving them."""
     out = []
     for j in range(chain.n):
-        out += [ca.SX(x) for x in friction_entries] if friction else []
+        entries = friction_entries(j) if callable(friction_entries) else friction_entries
+        out += [ca.SX(x) for x in entries] if friction else []
         out += [armature_entries[j]] if armature else []
     return out
