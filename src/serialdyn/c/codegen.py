@@ -14,8 +14,8 @@ dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
 they become C loops over O(n) straight-line code: I and C by their composite-body recursions
 over tables of link data (``crba.link_table``, ``christoffel.link_table``); in the "lagrange"
-formulation, column by column from I v and C v at unit vectors v. The ABI is described in
-docs/c-code.md.
+formulation, column by column from I v and C v at unit vectors v. The regressors (n² blocks of
+ten) likewise, over ``regressor.regressor_table``. The ABI is described in docs/c-code.md.
 """
 
 import datetime
@@ -81,8 +81,8 @@ DERIVATIVES = {
 # output holds, its expression from the equations of motion and the base parameters). The
 # regressor has every column sd.regressor can give (friction and armature too, so that
 # Y pi = tau of NAME_inverse_dynamics for any chain); straight-line, 10 n (n + 1) / 2 blocks,
-# it is emitted by default below LOOPS_FROM joints only. The base regressor's columns are
-# those of the base parameters given (generate_c's ``base``).
+# or with ``loops`` C loops over O(n) code (Unit.regressor_loops). The base regressor's
+# columns are those of the base parameters given (generate_c's ``base``).
 REGRESSORS = {
     "regressor": (("theta", "dtheta", "ddtheta"), "Y",
                   "Y with tau = Y pi, NDOF*NREG, column-major; pi in the order of the REG_ indices",
@@ -181,11 +181,12 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
 
     formulation: "recursive" or "lagrange" (see the module docstring). functions: a subset of
     ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...) and ``REGRESSORS``, all by default
-    (the regressor below LOOPS_FROM joints, the base regressor when ``base`` is given:
-    sd.regressor(eom).base); those a function calls come along. batch: also emit
+    (the base regressor when ``base`` is given: sd.regressor(eom).base); those a function
+    calls come along. batch: also emit
     NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
-    shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
+    shared. loops: I, C and the regressors as C loops over O(n) code (default: from
+    LOOPS_FROM joints on).
     frames: names of frames (eom.frames) that get NAME_pose_F, NAME_jacobian_F and
     NAME_jacobian_dot_dtheta_F, F the frame's name as a C identifier.
     """
@@ -196,8 +197,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
     checked_base(eom, base)
     known = list(FUNCTIONS) + list(DERIVATIVES) + list(REGRESSORS)
-    default = (list(FUNCTIONS) + list(DERIVATIVES) + (["regressor"] if eom.n < LOOPS_FROM else [])
-               + (["base_regressor"] if base else []))
+    default = list(FUNCTIONS) + list(DERIVATIVES) + ["regressor"] + (["base_regressor"] if base else [])
     chosen = default if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
     unknown = [f for f in chosen or [] if f not in known]
     if not chosen or unknown:
@@ -279,6 +279,8 @@ class Unit:
             return self.derivatives(suffix)
         if suffix in REGRESSORS:
             inputs, output, note, build = REGRESSORS[suffix]
+            if self.loops:
+                return self.add(self.regressor_loops(cname, suffix))
             return self.add(self.straight(cname, inputs + ("params",), output, build(self.eom, self.base), note))
         term, output, note = FUNCTIONS[suffix]
         inputs = TERMS[term] + ("params",)
@@ -432,6 +434,82 @@ class Unit:
                     "m[2] += link[9] * f[1] - link[10] * f[0];", "return 0;"]
             self.add(CFunction(cname, ["const double *link", "double *m", "double *f"], body,
                                "(m, f) <- (R m + p x R f, R f) (link: R column-major, then p)", 42, 6,
+                               exported=False))
+        return self.functions[cname]
+
+    def regressor_loops(self, cname, suffix):
+        """Y, or Y_B (the base's columns of Y), as C loops over regressor.regressor_table:
+
+            s = S_j,  Y[j, block j] = s . A_j,  then for i = j+1 ... n-1:  s <- X_i s,  Y[j, block i] = s . A_i
+
+        and the joints' columns θ̇_j, sign θ̇_j, θ̈_j; each value is written to the output's
+        column ``at[c]`` of Y's column c (-1: not in the output)."""
+        n, size = self.eom.n, regressor.REGRESSOR_TABLE
+        full = regressor.parameter_names(n, friction=True, armature=True)
+        if suffix == "base_regressor":
+            base, at = self.base, [-1] * len(full)
+            for k, column in enumerate(base.indices):
+                at[full.index(base.regressor.names[column])] = k
+            table, width = self.regressor_table(base.fixed), base.b
+        else:
+            at, table, width = list(range(len(full))), self.regressor_table(None), len(full)
+        carry = self.carry_twist()
+        store = lambda column, value: f"if ((b = at[{column}]) >= 0) Y[b * {n} + j] = {value};"
+        dot = lambda first, last, offset: " + ".join(f"s[{r}] * a[{offset + r - first}]" for r in range(first, last))
+        rows = [", ".join(map(str, at[k:k + 20])) for k in range(0, len(at), 20)]
+        body = [f"static const int at[{len(full)}] = {{", *(f"    {row}," for row in rows), "};",
+                f"double t[{n * size}], s[6];", "const double *a;", "int b, c, i, j, k;",
+                f"{table.cname}(theta, dtheta, ddtheta, params, t);",
+                f"for (k = 0; k < {n * width}; ++k) Y[k] = 0.0;",
+                f"for (j = 0; j < {n}; ++j) {{",
+                f"    for (k = 0; k < 6; ++k) s[k] = t[{size} * j + 12 + k];",
+                f"    for (i = j; i < {n}; ++i) {{",
+                f"        if (i > j) {carry.cname}(t + {size} * i, s);",
+                f"        a = t + {size} * i + 18;",
+                f"        {store('10 * i', dot(3, 6, 0))}",
+                "        a += 3;",
+                "        for (c = 1; c < 4; ++c, a += 6) {",
+                f"            {store('10 * i + c', dot(0, 6, 0))}", "        }",
+                "        for (c = 4; c < 10; ++c, a += 3) {",
+                f"            {store('10 * i + c', dot(0, 3, 0))}", "        }",
+                "    }",
+                f"    {store(f'{10 * n} + 3 * j', 'dtheta[j]')}",
+                f"    {store(f'{10 * n} + 3 * j + 1', '(dtheta[j] > 0 ? 1.0 : dtheta[j] < 0 ? -1.0 : 0.0)')}",
+                f"    {store(f'{10 * n} + 3 * j + 2', 'ddtheta[j]')}",
+                "}", "return 0;"]
+        operations = table.operations + 45 * n * (n - 1) // 2 + 68 * n * (n + 1) // 2
+        args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *Y"]
+        return CFunction(cname, args, body, f"{REGRESSORS[suffix][2]}; body columns in loops", operations,
+                         n * width, n * size + 6 + table.work)
+
+    def regressor_table(self, fixed):
+        """NAME_regressor_table, static; NAME_base_regressor_table with the base's symbols
+        ``fixed`` (symbols, values), as its straight-line Y_B has them."""
+        cname = f"{self.name}_{'regressor' if fixed is None else 'base_regressor'}_table"
+        if cname not in self.functions:
+            eom = self.eom
+            table = regressor.regressor_table(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
+            table = table if fixed is None else ca.substitute(table, *fixed)
+            self.add(self.straight(cname, ("theta", "dtheta", "ddtheta", "params"), "out", table,
+                                   f"per link the {regressor.REGRESSOR_TABLE} numbers of regressor.regressor_table",
+                                   False))
+        return self.functions[cname]
+
+    def carry_twist(self):
+        """A twist s = (σ, u) from frame k-1 to frame k: σ <- Rᵀ σ, u <- Rᵀ (u + σ x p)."""
+        cname = f"{self.name}_carry_twist"
+        if cname not in self.functions:
+            body = ["const double w[3] = {s[0], s[1], s[2]};",
+                    "const double u[3] = {s[3] + s[1] * link[11] - s[2] * link[10],",
+                    "                     s[4] + s[2] * link[9] - s[0] * link[11],",
+                    "                     s[5] + s[0] * link[10] - s[1] * link[9]};",
+                    "int r;",
+                    "for (r = 0; r < 3; ++r) {",
+                    "    s[r] = link[3 * r] * w[0] + link[3 * r + 1] * w[1] + link[3 * r + 2] * w[2];",
+                    "    s[3 + r] = link[3 * r] * u[0] + link[3 * r + 1] * u[1] + link[3 * r + 2] * u[2];",
+                    "}", "return 0;"]
+            self.add(CFunction(cname, ["const double *link", "double *s"], body,
+                               "(w, u) <- (R^T w, R^T (u + w x p)) (link: R column-major, then p)", 45, 6,
                                exported=False))
         return self.functions[cname]
 

@@ -16,7 +16,6 @@ import tempfile
 from functools import partial
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, REGRESSORS, frame_identifiers, generate_c
@@ -66,7 +65,7 @@ def _bound(eom, path, directory, command, frames, base=None):
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
     functions.update({s: _batch(library, f"{NAME}_{s}_batch", len(inputs)) for s, (inputs, _, _, _) in REGRESSORS.items()
-                      if hasattr(library, f"{NAME}_{s}_batch")})   # the regressor is not emitted for long chains
+                      if hasattr(library, f"{NAME}_{s}_batch")})   # the base regressor only with base=
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base)
 
@@ -218,8 +217,7 @@ class Compiled:
 
     def regressor(self, theta, dtheta, ddtheta, params=None):
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
-        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
-        for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes)."""
         return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
 
     def base_regressor(self, theta, dtheta, ddtheta, params=None):
@@ -232,16 +230,11 @@ class Compiled:
         """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
         arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
         params = self._params(params)
-        build, states = REGRESSORS[suffix][3], max(count, 1)
-        if suffix not in self._functions:
-            eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
-            f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
-            Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
-        else:
-            out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
-            self._functions[suffix](states, *(a.ctypes.data for a in arrays),
-                                    None if params is None else params.ctypes.data, out.ctypes.data)
-            Y = out.transpose(0, 2, 1)
+        states = max(count, 1)
+        out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
+        self._functions[suffix](states, *(a.ctypes.data for a in arrays),
+                                None if params is None else params.ctypes.data, out.ctypes.data)
+        Y = out.transpose(0, 2, 1)
         return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):

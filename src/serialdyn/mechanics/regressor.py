@@ -27,6 +27,8 @@ from .crba import body_composite, motion_subspace
 from .kinematics import joint_rotations
 from .newton_euler import motions
 
+# Numbers per link in regressor_table.
+REGRESSOR_TABLE = 57
 # The ten standard parameters of a body, in Pinocchio's order, in textbook (Khalil's) names.
 BODY_NAMES = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")
 # The per-joint parameters: viscous and Coulomb friction, and the rotor's armature.
@@ -118,6 +120,24 @@ def body_regressor(chain, theta, dtheta, ddtheta):
             row.append(power(twist, blocks[i]))
         rows.append(ca.horzcat(*row))
     return ca.vertcat(*rows)
+
+
+def regressor_table(chain, theta, dtheta, ddtheta):
+    """Per link i, the 57 numbers a loop needs to form Y's body columns, O(n) in all:
+
+        R_i (9, column-major) and p_i (3): frame i in frame i-1;  S_i (spin 3, slide 3);
+        A_i's entries that are not structurally zero (``inertial_regressor``), column by
+        column: M's force rows (3), MX, MY, MZ's six rows each (18), XX ... ZZ's moment rows (18).
+
+    Then, as in ``body_regressor``, s = S_j, Y[j, block j] = sᵀ A_j and for i > j, s carried
+    into frame i (``carried_twist``), Y[j, block i] = sᵀ A_i.
+    """
+    table = []
+    for joint, motion in zip(chain.joints, motions(chain, theta, dtheta, ddtheta, -chain.gravity)):
+        A = inertial_regressor(motion)
+        table += [ca.vec(motion.rotation), motion.translation, *motion_subspace(joint), A[3:, 0],
+                  *(A[:, c] for c in (1, 2, 3)), *(A[:3, c] for c in range(4, 10))]
+    return ca.vertcat(*table)
 
 
 def joint_regressor(chain, dtheta, ddtheta, friction=False, armature=False):

@@ -1,0 +1,78 @@
+"""NAME_regressor and NAME_base_regressor as C loops (codegen's ``loops``, the default from
+LOOPS_FROM joints on) against the CasADi evaluation of sd.regressor: a random 16-joint chain,
+a short one with prismatic joints, friction and armature, and the symbolic planar 3R whose
+base parameters fix its geometry. One strict compilation for the module.
+"""
+
+import ctypes
+
+import numpy as np
+import pytest
+from cbuild import compile_c
+from random_chains import random_chain
+from test_newton_euler import chain_for
+
+import serialdyn as sd
+from serialdyn.c.codegen import LOOPS_FROM
+
+GEOMETRY = {"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81}
+
+
+def cases():
+    """name -> (eom, base, params, generate_c's loops)."""
+    long = sd.derive(random_chain(LOOPS_FROM, np.random.default_rng(16), friction=True, armature=True))
+    short = sd.derive(chain_for(2))
+    planar = sd.derive(sd.planar(3))
+    params = dict(GEOMETRY, m1=2.0, m2=1.5, m3=1.0, I1=0.1, I2=0.05, I3=0.02)
+    return {"long": (long, sd.regressor(long, friction=True).base, None, None),
+            "short": (short, sd.regressor(short, friction=True, armature=True).base, None, True),
+            "planar": (planar, sd.regressor(planar).base_at(GEOMETRY),
+                       np.array([params[k] for k in planar.param_names]), True)}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("regressor-loops")
+    table = cases()
+    sources = [sd.generate_c(eom, directory, name, functions=["regressor", "base_regressor"], loops=loops,
+                             base=base)[1] for name, (eom, base, _, loops) in table.items()]
+    return table, ctypes.CDLL(str(compile_c(sources, directory / "loops.so", ["-O1", "-fPIC", "-shared"]))), directory
+
+
+def call(library, function, n, width, states, params):
+    """NAME_<function> at each state, (N·n, width)."""
+    pointer = ctypes.POINTER(ctypes.c_double)
+    rows = []
+    for state in zip(*states):
+        out = np.zeros(n * width)
+        args = [np.ascontiguousarray(x).ctypes.data_as(pointer) for x in state]
+        given = None if params is None else params.ctypes.data_as(pointer)
+        assert getattr(library, function)(*args, given, out.ctypes.data_as(pointer)) == 0
+        rows.append(out.reshape(width, n).T)       # column-major
+    return np.vstack(rows)
+
+
+def relative(ours, theirs):
+    return np.abs(ours - theirs).max() / np.abs(theirs).max()
+
+
+@pytest.mark.parametrize("name", ["long", "short", "planar"])
+def test_looped_regressors_are_y_and_y_b(built, name):
+    table, library, directory = built
+    eom, base, params, _ = table[name]
+    assert "body columns in loops" in (directory / f"{name}.c").read_text()
+    rng = np.random.default_rng(3)
+    states = tuple(rng.uniform(-s, s, (3, eom.n)) for s in (np.pi, 2.0, 3.0))
+    reg = sd.regressor(eom, friction=True, armature=True)
+    Y = call(library, f"{name}_regressor", eom.n, reg.p, states, params)
+    assert relative(Y, reg.evaluate(*states, params=params)) < 1e-12
+    tau = eom.inverse_dynamics(*states, params=params).reshape(-1)
+    assert relative(Y @ reg.parameter_values(params), tau) < 1e-12
+    Y_B = call(library, f"{name}_base_regressor", eom.n, base.b, states, params)
+    assert relative(Y_B, base.evaluate(*states)) < 1e-12
+
+
+def test_the_regressor_is_emitted_by_default_at_any_length(tmp_path):
+    eom = sd.derive(random_chain(LOOPS_FROM, np.random.default_rng(1)))
+    header = open(sd.generate_c(eom, tmp_path, "arm")[0]).read()
+    assert f"#define arm_NREG {13 * LOOPS_FROM}" in header and "int arm_regressor(" in header
