@@ -190,6 +190,53 @@ def test_symbolic_geometry_regresses_and_needs_numbers_for_the_base():
                     W @ reg.parameter_values(params)) < 1e-12
 
 
+def test_planar_3r_symbolic_base_parameters_are_the_classic_grouped_ones_exactly():
+    """sd.planar(3), a_i symbolic: K's entries are a1, a1², a2, a2² exactly (SX), printed so,
+    and Y_B β = τ at random states and random values of every symbol."""
+    eom = sd.derive(sd.planar(3))
+    exact = sd.regressor(eom).base_symbolic
+    assert exact.symbols == ("a1", "a2", "g") and exact.degree == 2
+    assert exact.combinations == ("MX1R = MX1 + a1 M2 + a1 M3", "MY1", "ZZ1R = ZZ1 + a1² M2 + a1² M3",
+                                  "MX2R = MX2 + a2 M3", "MY2", "ZZ2R = ZZ2 + a2² M3", "MX3", "MY3", "ZZ3")
+    a1, a2 = (eom.chain.params[eom.param_names.index(k)] for k in ("a1", "a2"))
+    names = sd.regressor(eom).names
+    hand = {"MX1R": {"MX1": 1, "M2": a1, "M3": a1}, "MY1": {"MY1": 1}, "ZZ1R": {"ZZ1": 1, "M2": a1 ** 2, "M3": a1 ** 2},
+            "MX2R": {"MX2": 1, "M3": a2}, "MY2": {"MY2": 1}, "ZZ2R": {"ZZ2": 1, "M3": a2 ** 2},
+            "MX3": {"MX3": 1}, "MY3": {"MY3": 1}, "ZZ3": {"ZZ3": 1}}
+    K = ca.vertcat(*(ca.horzcat(*(ca.SX(row.get(name, 0)) for name in names)) for row in hand.values()))
+    assert exact.names == tuple(hand)
+    assert ca.sparsify(ca.simplify(exact.K - K)).nnz() == 0
+    rng = np.random.default_rng(8)
+    params = dict(zip(eom.param_names, rng.uniform(-2.0, 2.0, len(eom.param_names))))
+    theta, dtheta, ddtheta = states(rng, 3)
+    at = exact.at({k: params[k] for k in exact.symbols})
+    beta = np.array(ca.Function("beta", [eom.params], [exact.beta])([params[k] for k in eom.param_names]))
+    assert relative(at.evaluate(theta, dtheta, ddtheta) @ beta.reshape(-1),
+                    eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
+
+
+def test_dh_symbolic_base_parameters_agree_with_the_numeric_ones_at_any_geometry():
+    """Modified and standard DH with symbolic d and a: K at random geometry is base_at's K."""
+    rows = [dict(a=0.0, alpha=np.pi / 2, d="d1", theta=0.0), dict(a="a2", alpha=0.0, d=0.0, theta=0.3),
+            dict(a="a3", alpha=-np.pi / 2, d="d3", theta=0.0, joint="prismatic"),
+            dict(a=0.1, alpha=np.pi / 2, d="d4", theta=0.0)]
+    rng = np.random.default_rng(4)
+    for convention in ("modified", "standard"):
+        reg = sd.regressor(sd.derive(sd.dh(rows, convention, dh_bodies(rng))))
+        exact = reg.base_symbolic
+        geometry = dict(zip(exact.symbols, rng.uniform(-1.0, 1.0, len(exact.symbols))))
+        assert np.abs(exact.at(geometry).K - reg.base_at(geometry).K).max() < 1e-12
+
+
+def test_symbolic_angles_are_refused_by_the_exact_base():
+    rows = [dict(a=0.0, alpha=0.5, d=0.2, theta=0.0), dict(a="a2", alpha="alpha2", d=0.0, theta=0.0),
+            dict(a="a3", alpha=0.3, d=0.1, theta=0.0)]
+    reg = sd.regressor(sd.derive(sd.dh(rows, "modified", dh_bodies(np.random.default_rng(1))[:3])))
+    with pytest.raises(sd.SerialdynError, match=r"not polynomials of degree at most 4 in the chain's symbols "
+                                                r"\['a2', 'alpha2', 'a3'\]; expected lengths"):
+        reg.base_symbolic
+
+
 def test_names_are_pinocchio_s_order_in_textbook_form():
     reg = sd.regressor(sd.derive(sd.planar(lengths=[1.0, 1.0])), friction=True, armature=True)
     assert reg.names[:10] == ("M1", "MX1", "MY1", "MZ1", "XX1", "XY1", "YY1", "XZ1", "YZ1", "ZZ1")

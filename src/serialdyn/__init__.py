@@ -19,6 +19,7 @@ from .identification.estimation import Estimate, identify
 from .identification.excitation import FourierTrajectory, excitation
 from .identification.model import Regressor, regressor
 from .identification.physical import PhysicalParameters, physical_parameters
+from .identification.symbolic import SymbolicBaseParameters
 
 __version__ = "0.1.0"
 
@@ -41,7 +42,7 @@ def __dir__():
 
 __all__ = [
     "BaseParameters", "Body", "Chain", "CheckReport", "EquationsOfMotion", "Estimate", "FourierTrajectory",
-    "PhysicalConsistencyWarning", "PhysicalParameters", "Regressor", "SerialdynError",
+    "PhysicalConsistencyWarning", "PhysicalParameters", "Regressor", "SerialdynError", "SymbolicBaseParameters",
     "as_sympy", "check", "derive", "dh", "excitation", "from_mjcf", "from_urdf", "generate_c",
     "identify", "identify_energy", "load", "physical_parameters", "planar", "regressor",
 ]

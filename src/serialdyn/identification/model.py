@@ -11,6 +11,7 @@ from ..evaluation.numeric import as_params
 from ..mechanics import regressor as linear
 from .base import base_parameters
 from .stacking import Stacked, stacked
+from .symbolic import symbolic_base
 
 
 def regressor(eom, friction=False, armature=False):
@@ -123,6 +124,12 @@ class Regressor:
         """The base parameters (sd.BaseParameters); the chain's geometry must be numeric,
         else ``base_at(params)``."""
         return base_parameters(self)
+
+    @cached_property
+    def base_symbolic(self):
+        """The base parameters with K exact in the chain's symbols that Y depends on
+        (sd.SymbolicBaseParameters; lengths and g, see identification.symbolic)."""
+        return symbolic_base(self)
 
     def base_at(self, params):
         """The base parameters at given values of the chain's symbols."""
