@@ -35,7 +35,7 @@ def built(tmp_path_factory):
     directory = tmp_path_factory.mktemp("regressor-loops")
     table = cases()
     sources = [sd.generate_c(eom, directory, name, functions=["regressor", "base_regressor"], loops=loops,
-                             base=base)[1] for name, (eom, base, _, loops) in table.items()]
+                             base=base, batch=True)[1] for name, (eom, base, _, loops) in table.items()]
     return table, ctypes.CDLL(str(compile_c(sources, directory / "loops.so", ["-O1", "-fPIC", "-shared"]))), directory
 
 
@@ -70,6 +70,20 @@ def test_looped_regressors_are_y_and_y_b(built, name):
     assert relative(Y @ reg.parameter_values(params), tau) < 1e-12
     Y_B = call(library, f"{name}_base_regressor", eom.n, base.b, states, params)
     assert relative(Y_B, base.evaluate(*states)) < 1e-12
+
+
+def test_the_batch_form_stacks_the_states(built):
+    """NAME_regressor_batch over N states (C-order (N, n) inputs) equals N single calls."""
+    table, library, _ = built
+    eom, _, _, _ = table["long"]
+    rng = np.random.default_rng(4)
+    states = tuple(np.ascontiguousarray(rng.uniform(-1, 1, (3, eom.n))) for _ in range(3))
+    width, pointer = 13 * eom.n, ctypes.POINTER(ctypes.c_double)
+    out = np.zeros(3 * eom.n * width)
+    assert library.long_regressor_batch(ctypes.c_int(3), *(x.ctypes.data_as(pointer) for x in states), None,
+                                        out.ctypes.data_as(pointer)) == 0
+    stacked = np.vstack([block.reshape(width, eom.n).T for block in out.reshape(3, -1)])
+    assert np.array_equal(stacked, call(library, "long_regressor", eom.n, width, states, None))
 
 
 def test_the_regressor_is_emitted_by_default_at_any_length(tmp_path):
