@@ -411,6 +411,8 @@ def test_identify_energy_refuses_what_it_cannot_use(random_arm, energy_motion):
         sd.identify_energy(base, t, theta, dtheta, tau, window=30)
     with pytest.raises(sd.SerialdynError, match="noise: 'joints' is not a noise model of energies"):
         sd.identify_energy(base, t, theta, dtheta, tau, noise="joints")
+    with pytest.raises(sd.SerialdynError, match="name: 'y_T' is not a base regressor"):
+        base.function("y_T")
 
 
 # The regressor in C: NAME_regressor (strict compilation of it is in test_codegen's build)

@@ -26,7 +26,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import SerialdynError
+from ..errors import SerialdynError, describe
 from ..evaluation.numeric import as_params
 from .stacking import Stacked, stack_rows
 from .stacking import stacked as stacked_states
@@ -57,7 +57,8 @@ class BaseParameters:
     regressor for B, the chain's symbols replaced by the values used); indices: B, the
     columns of π kept; beta: β as SX of the chain's symbols; combinations: each β_k
     written out, "ZZ1R = ZZ1 + 0.25 M2 + ..."; fixed: (symbols, values) of the chain that
-    Y was evaluated at (base_at), or None.
+    Y was evaluated at (base_at), or None; y_H, y_D: the energy model's base columns (1 x b
+    SX each, ΔH = Δy_H β, Π^D = y_D β), energy(theta, dtheta) their values.
     """
 
     regressor: object
@@ -96,6 +97,8 @@ class BaseParameters:
     def function(self, name="Y"):
         """casadi.Function "base_Y" of (theta, dtheta, ddtheta), or "base_y_H", "base_y_D" of
         (theta, dtheta) for name "y_H", "y_D"."""
+        if name not in ("Y", "y_H", "y_D"):
+            raise SerialdynError(f"name: {describe(name)} is not a base regressor; expected one of ['Y', 'y_H', 'y_D']")
         eom = self.regressor.eom
         inputs = ("theta", "dtheta", "ddtheta") if name == "Y" else ("theta", "dtheta")
         symbols = dict(theta=eom.theta, dtheta=eom.dtheta, ddtheta=eom.ddtheta)
