@@ -348,6 +348,7 @@ def test_without_a_compiler_casadi_answers_and_warns_once(planar3, monkeypatch):
     out = np.zeros((7, 3))
     theta, dtheta, ddtheta = rng.uniform(-1, 1, (3, 7, 3))
     assert fallback.inverse_dynamics(theta, dtheta, ddtheta, params, out=out) is out
+    assert_close(fallback.regressor(theta, dtheta, ddtheta, params), fast.regressor(theta, dtheta, ddtheta, params))
     assert_close(out, fast.inverse_dynamics(theta, dtheta, ddtheta, params))
     with pytest.raises(sd.SerialdynError, match="theta"):
         fallback.mass_matrix(np.zeros(2), params)

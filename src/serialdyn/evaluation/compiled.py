@@ -16,6 +16,7 @@ import tempfile
 from functools import partial
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, REGRESSORS, frame_identifiers, generate_c
@@ -217,7 +218,8 @@ class Compiled:
 
     def regressor(self, theta, dtheta, ddtheta, params=None):
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
-        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes)."""
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
+        without a C compiler)."""
         return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
 
     def base_regressor(self, theta, dtheta, ddtheta, params=None):
@@ -230,11 +232,16 @@ class Compiled:
         """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
         arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
         params = self._params(params)
-        states = max(count, 1)
-        out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
-        self._functions[suffix](states, *(a.ctypes.data for a in arrays),
-                                None if params is None else params.ctypes.data, out.ctypes.data)
-        Y = out.transpose(0, 2, 1)
+        build, states = REGRESSORS[suffix][3], max(count, 1)
+        if suffix not in self._functions:      # the "casadi" backend: no C compiler
+            eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
+            f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
+            Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
+        else:
+            out = np.empty((states, columns, self.n))   # n x columns, column-major, per state
+            self._functions[suffix](states, *(a.ctypes.data for a in arrays),
+                                    None if params is None else params.ctypes.data, out.ctypes.data)
+            Y = out.transpose(0, 2, 1)
         return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
