@@ -1,7 +1,8 @@
 """NAME_regressor and NAME_base_regressor as C loops (codegen's ``loops``, the default from
 LOOPS_FROM joints on) against the CasADi evaluation of sd.regressor: a random 16-joint chain,
 a short one with prismatic joints, friction and armature, and the symbolic planar 3R whose
-base parameters fix its geometry. One strict compilation for the module.
+base parameters fix its geometry or, exact (reg.base_symbolic), take it from params. One
+strict compilation for the module.
 """
 
 import ctypes
@@ -24,10 +25,12 @@ def cases():
     short = sd.derive(chain_for(2))
     planar = sd.derive(sd.planar(3))
     params = dict(GEOMETRY, m1=2.0, m2=1.5, m3=1.0, I1=0.1, I2=0.05, I3=0.02)
+    values = np.array([params[k] for k in planar.param_names])
+    exact = sd.regressor(planar).base_symbolic          # Y_B of the geometry in params
     return {"long": (long, sd.regressor(long, friction=True).base, None, None),
             "short": (short, sd.regressor(short, friction=True, armature=True).base, None, True),
-            "planar": (planar, sd.regressor(planar).base_at(GEOMETRY),
-                       np.array([params[k] for k in planar.param_names]), True)}
+            "planar": (planar, sd.regressor(planar).base_at(GEOMETRY), values, True),
+            "exact": (planar, exact, values, True), "exact_straight": (planar, exact, values, False)}
 
 
 @pytest.fixture(scope="module")
@@ -56,11 +59,13 @@ def relative(ours, theirs):
     return np.abs(ours - theirs).max() / np.abs(theirs).max()
 
 
-@pytest.mark.parametrize("name", ["long", "short", "planar"])
+@pytest.mark.parametrize("name", ["long", "short", "planar", "exact", "exact_straight"])
 def test_looped_regressors_are_y_and_y_b(built, name):
     table, library, directory = built
-    eom, base, params, _ = table[name]
-    assert "body columns in loops" in (directory / f"{name}.c").read_text()
+    eom, base, params, loops = table[name]
+    assert ("body columns in loops" in (directory / f"{name}.c").read_text()) == (loops is not False)
+    if isinstance(base, sd.SymbolicBaseParameters):
+        base = base.at(dict(zip(eom.param_names, params)))
     rng = np.random.default_rng(3)
     states = tuple(rng.uniform(-s, s, (3, eom.n)) for s in (np.pi, 2.0, 3.0))
     reg = sd.regressor(eom, friction=True, armature=True)
@@ -70,6 +75,8 @@ def test_looped_regressors_are_y_and_y_b(built, name):
     assert relative(Y @ reg.parameter_values(params), tau) < 1e-12
     Y_B = call(library, f"{name}_base_regressor", eom.n, base.b, states, params)
     assert relative(Y_B, base.evaluate(*states)) < 1e-12
+    if name == "exact":
+        assert "#define exact_BASE_ZZ1R 2   /* ZZ1R = ZZ1 + a1^2 M2 + a1^2 M3 */" in (directory / "exact.h").read_text()
 
 
 def test_the_batch_form_stacks_the_states(built):

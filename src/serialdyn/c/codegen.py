@@ -872,9 +872,16 @@ def regressor_macros(name, n):
 
 def base_macros(name, base):
     """NAME_NBASE and NAME_BASE_<name>, each base parameter's index, with its combination of
-    standard parameters in a comment (names and numbers only)."""
+    standard parameters in a comment (names, numbers and, for exact ones, powers written a1^2)."""
     return [f"#define {name}_NBASE {base.b}"] + [
-        f"#define {name}_BASE_{b} {k}   /* {comment(text)} */" for k, (b, text) in enumerate(zip(base.names, base.combinations))]
+        f"#define {name}_BASE_{b} {k}   /* {comment(ascii_powers(text))} */"
+        for k, (b, text) in enumerate(zip(base.names, base.combinations))]
+
+
+def ascii_powers(text):
+    """"a1² M2" as "a1^2 M2"."""
+    superscripts = "⁰¹²³⁴⁵⁶⁷⁸⁹"
+    return re.sub(f"[{superscripts}]+", lambda m: "^" + "".join(str(superscripts.index(c)) for c in m.group()), text)
 
 
 def checked_base(eom, base):

@@ -48,7 +48,8 @@ class SymbolicBaseParameters:
     names: the b names (as BaseParameters'); K: casadi.SX b x p of ``symbols``; Y: casadi.SX
     n x b, the columns B of Y (symbolic); indices: B; symbols: the names of the chain's
     symbols K may depend on (those Y depends on); combinations: each β_k written out,
-    "ZZ1R = ZZ1 + a1² M2 + a1² M3"; degree: the polynomials' total degree used.
+    "ZZ1R = ZZ1 + a1² M2 + a1² M3"; degree: the polynomials' total degree used. As
+    generate_c's base=, NAME_base_regressor takes the geometry from params.
     """
 
     regressor: object
@@ -59,6 +60,7 @@ class SymbolicBaseParameters:
     symbols: tuple
     combinations: tuple
     degree: int
+    fixed = None      # as BaseParameters': no symbol fixed (generate_c's base= reads it)
 
     @property
     def b(self):
