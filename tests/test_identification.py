@@ -399,6 +399,8 @@ def test_identify_energy_refuses_what_it_cannot_use(random_arm, energy_motion):
         sd.identify_energy(base, t[::-1], theta, dtheta, tau)
     with pytest.raises(sd.SerialdynError, match="t: .* expected 400"):
         sd.identify_energy(base, t[:-1], theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="t: .* is not a time line"):
+        sd.identify_energy(base, np.where(t > 0.5, np.nan, t), theta, dtheta, tau)
     with pytest.raises(sd.SerialdynError, match="tau: 399 samples where theta has 400"):
         sd.identify_energy(base, t, theta, dtheta, tau[:-1])
     with pytest.raises(sd.SerialdynError, match="window: 0 is not a count"):

@@ -24,6 +24,7 @@ by its inverse (neighbours share one end sample, whose small correlation is igno
 
 import numpy as np
 
+from ..descriptions.symbols import MAGNITUDE
 from ..errors import SerialdynError, describe
 from .estimation import Estimate, base_of, joint_noise, row_fit, sampled
 
@@ -61,12 +62,13 @@ def identify_energy(base, t, theta, dtheta, tau, window=10, noise=None, rule="tr
 
 
 def sample_times(t, count):
-    """t as ``count`` strictly increasing finite times."""
+    """t as ``count`` strictly increasing times within ±MAGNITUDE (as the states)."""
     try:
         times = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
         times = None
-    if times is None or times.shape != (count,) or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+    if (times is None or times.shape != (count,) or not np.all(np.abs(times) <= MAGNITUDE)
+            or np.any(np.diff(times) <= 0)):
         raise SerialdynError(f"t: {describe(t)} is not a time line; expected {count} strictly increasing finite "
                              "times, one per sample")
     return times
