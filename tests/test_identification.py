@@ -228,13 +228,32 @@ def test_dh_symbolic_base_parameters_agree_with_the_numeric_ones_at_any_geometry
         assert np.abs(exact.at(geometry).K - reg.base_at(geometry).K).max() < 1e-12
 
 
-def test_symbolic_angles_are_refused_by_the_exact_base():
+def test_a_symbolic_twist_groups_through_its_cosine_and_sine():
+    """alpha2 symbolic: found to be an angle, K polynomial in cos alpha2 and sin alpha2 (and
+    the lengths), equal to base_at's K at random geometry."""
     rows = [dict(a=0.0, alpha=0.5, d=0.2, theta=0.0), dict(a="a2", alpha="alpha2", d=0.0, theta=0.0),
             dict(a="a3", alpha=0.3, d=0.1, theta=0.0)]
     reg = sd.regressor(sd.derive(sd.dh(rows, "modified", dh_bodies(np.random.default_rng(1))[:3])))
-    with pytest.raises(sd.SerialdynError, match=r"not polynomials of degree at most 4 in the chain's symbols "
-                                                r"\['a2', 'alpha2', 'a3'\]; expected lengths"):
-        reg.base_symbolic
+    exact = reg.base_symbolic
+    assert exact.symbols == ("a2", "alpha2", "a3")
+    assert any("sin alpha2" in text for text in exact.combinations)
+    assert not any("cos a2" in text or "sin a3" in text for text in exact.combinations)
+    rng = np.random.default_rng(6)
+    for _ in range(2):
+        geometry = dict(zip(exact.symbols, rng.uniform(-2.0, 2.0, 3)))
+        assert np.abs(exact.at(geometry).K - reg.base_at(geometry).K).max() < 1e-12
+
+
+def test_the_exact_base_refuses_what_no_polynomial_fits(monkeypatch):
+    """With polynomials of degree 1 only, the planar 3R's a1² fits neither as a length nor
+    through cos a1 and sin a1."""
+    from serialdyn.identification import symbolic
+
+    monkeypatch.setattr(symbolic, "DEGREES", (1,))
+    with pytest.raises(sd.SerialdynError, match=r"not polynomials of degree at most 1 in the chain's symbols "
+                                                r"\['a1', 'a2', 'g'\] \(of degree 2 in the cosine and sine of "
+                                                r"\['a1', 'a2'\]\)"):
+        sd.regressor(sd.derive(sd.planar(3))).base_symbolic
 
 
 def test_names_are_pinocchio_s_order_in_textbook_form():

@@ -1,5 +1,5 @@
 """Exact base parameters when the geometry is symbolic: K as expressions of the chain's
-symbols that Y depends on (lengths, offsets, g).
+symbols that Y depends on (lengths, offsets, g, angles).
 
 The grouping's structure, which columns B are kept and which depend on them, is Gautier's
 QR (base.base_parameters) at one random numeric geometry: the generic structure, which holds
@@ -7,12 +7,17 @@ wherever the geometry is not special (a length exactly 0, or axes made parallel 
 coefficient of Y_D = Y_B X is then a function of the geometry. When the symbols are lengths
 it is a polynomial: Khalil's grouping moves a body's parameters through the translation to
 the previous frame (parallel-axis terms, quadratic in it) and sums along the chain, as in the
-planar 3R's ZZ1R = ZZ1 + a1² (M2 + M3). So X is fitted by a polynomial of total degree
-≤ 2, 3, 4 in the symbols (the first that fits to 1e-9) at random geometries, its coefficients
-snapped to round fractions (denominators up to 1000, within 1e-11) or zero, and the result
-verified: Y_B K = Y at fresh random states and fresh random geometry to ``VERIFIED`` of Y's
-largest entry. Symbols inside a sine or cosine (a symbolic twist or joint offset) make
-coefficients that are not polynomials in the symbols: refused by that check.
+planar 3R's ZZ1R = ZZ1 + a1² (M2 + M3); a symbolic angle (a DH twist α, a fixed rotation)
+enters through the rotations, so polynomially through its cosine and sine (SYMORO's C α, S α).
+Which symbols are angles is decided first: along a line through a random geometry in each
+symbol, X is a polynomial of degree ≤ 4 in a length and not in an angle. Then X is fitted at
+random geometries by polynomials of total degree ≤ 2, 3, 4 in the lengths (the first that
+fits to 1e-9) and of degree ≤ 2 in sin α, cos α of each angle (cos α to the power 0 or 1, as
+cos² α = 1 - sin² α would make the basis degenerate; terms below 1e-8 refitted away), its
+coefficients snapped to round
+fractions (denominators up to 1000, within 1e-11) or zero, and the result verified:
+Y_B K = Y at fresh random states and fresh random geometry to ``VERIFIED`` of Y's largest
+entry. What fits no such polynomial is refused.
 """
 
 import itertools
@@ -27,15 +32,20 @@ from ..errors import SerialdynError
 from .base import VERIFIED, BaseParameters, base_parameters, fix, geometry_fixed, sample_states
 from .stacking import stack_rows
 
+# The total degrees in the lengths tried, in turn.
 DEGREES = (2, 3, 4)
-# More monomials than this at a degree: that degree is not tried (the fit would need as many
-# base parameter computations' worth of samples).
-MONOMIALS = 400
+# The degree in the cosine and sine of each angle (a rotation's entries are of degree 1, and a
+# body grouped through it takes them twice).
+ANGLE_DEGREE = 2
+# More monomials than this: not tried (the fit samples twice as many geometries).
+MONOMIALS = 2000
 # A fit whose residual is below this (relative to X's largest entry) is exact.
 FITTED = 1e-9
 # A fitted coefficient this close (relative) to a round fraction is that fraction; one this
 # small (relative to X's largest entry) is 0. The fit's own error is ~1e-13.
 SNAPPED = 1e-11
+# Terms of a fit below this (relative to X's largest entry) are refitted away (``pruned``).
+PRUNED = 1e-8
 # Geometric symbols are sampled in this range: away from 0, where lengths make special geometry.
 RANGE = (0.5, 1.5)
 _SUPERSCRIPTS = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -100,45 +110,84 @@ def symbolic_base(reg, seed=0):
     sample = ca.Function("W", [eom.theta, eom.dtheta, eom.ddtheta, symbols], [reg.Y])
     count = max(20, 3 * reg.p // eom.n + 10)
     states = sample_states(rng, eom.n, count)
-    fitted = next((f for f in (polynomial_fit(sample, states, rng, kept, dependent, len(used), degree)
+    angle = angles(sample, states, rng, kept, dependent, len(used))
+    fitted = next((f for f in (polynomial_fit(sample, states, rng, kept, dependent, angle, degree)
                                 for degree in DEGREES) if f is not None), None)
-    K = kernel(fitted[1], kept, dependent, reg.p, symbols) if fitted else None
+    K = kernel(fitted[1], kept, dependent, reg.p, symbols, angle) if fitted else None
     if K is None or not verified(sample, K, kept, rng, eom.n, count, len(used)):
         raise SerialdynError(f"base parameters: the coefficients of the grouping are not polynomials of degree at most "
-                             f"{DEGREES[-1]} in the chain's symbols {list(names)}; expected lengths (symbolic angles "
-                             "are not supported: give them numbers with reg.base_at)")
+                             f"{DEGREES[-1]} in the chain's symbols {list(names)} (of degree {ANGLE_DEGREE} in the "
+                             f"cosine and sine of {[x for x, a in zip(names, angle) if a]}) with at most {MONOMIALS} "
+                             "terms; expected lengths and angles (else give numbers with reg.base_at)")
     degree, polynomials = fitted
-    combinations = tuple(written(name, k, polynomials, kept, dependent, reg.names, names)
+    combinations = tuple(written(name, k, polynomials, kept, dependent, reg.names, names, angle)
                          for k, name in enumerate(structure.names))
     return SymbolicBaseParameters(reg, structure.names, K, reg.Y[:, kept], tuple(kept), names, combinations, degree)
 
 
-def polynomial_fit(sample, states, rng, kept, dependent, symbols, degree):
+def angles(sample, states, rng, kept, dependent, symbols):
+    """Per symbol, whether it is an angle: X along a line in it, through a random geometry,
+    fits no polynomial of degree ≤ DEGREES[-1] (cos and sin are far from any on the line's
+    length 1)."""
+    out = []
+    line = np.linspace(*RANGE, 2 * DEGREES[-1] + 3)
+    for k in range(symbols):
+        geometry = np.tile(rng.uniform(*RANGE, symbols), (len(line), 1))
+        geometry[:, k] = line
+        X = np.array([coefficients(W, g, kept, dependent) for W, g in zip(regressors_at(sample, states, geometry),
+                                                                          geometry)]).reshape(len(line), -1)
+        design = np.vander(line, DEGREES[-1] + 1)
+        residual = design @ np.linalg.lstsq(design, X, rcond=None)[0] - X
+        out.append(bool(np.abs(residual).max() > FITTED * max(np.abs(X).max(), 1.0)))
+    return tuple(out)
+
+
+def polynomial_fit(sample, states, rng, kept, dependent, angle, degree):
     """(degree, X as polynomials: per kept k, per dependent d, [(coefficient, exponents)]) fitted
     exactly at random geometries, or None (no exact fit, or too many monomials to try)."""
-    monomials = exponents(symbols, degree)
+    monomials = exponents(angle, degree)
     if len(monomials) > MONOMIALS:
         return None
-    geometry = rng.uniform(*RANGE, (2 * len(monomials) + 5 if symbols else 1, symbols))
+    geometry = fitting_geometry(rng, 2 * len(monomials) + 5 if angle else 1, angle)
     X = np.array([coefficients(W, g, kept, dependent) for W, g in zip(regressors_at(sample, states, geometry), geometry)])
     X = X.reshape(len(geometry), -1)
-    design = np.array([[np.prod(g ** np.array(e)) for e in monomials] for g in geometry])
+    design = np.array([[monomial(g, e, angle, np) for e in monomials] for g in geometry])
     fit = np.linalg.lstsq(design, X, rcond=None)[0]
     scale = max(np.abs(X).max(), 1.0)
     if not np.abs(design @ fit - X).max() <= FITTED * scale:
         return None
+    for k in range(X.shape[1]):
+        fit[:, k] = pruned(design, X[:, k], fit[:, k], scale)
     columns = lambda k, d: fit[:, k * len(dependent) + d]
     return degree, [[[(snap(c, scale), e) for c, e in zip(columns(k, d), monomials)] for d in range(len(dependent))]
                     for k in range(len(kept))]
 
 
-def exponents(count, degree):
-    """The exponent tuples of the monomials in ``count`` variables of total degree ≤ degree."""
-    out = []
-    for total in range(degree + 1):
-        for factors in itertools.combinations_with_replacement(range(count), total):
-            out.append(tuple(factors.count(k) for k in range(count)))
-    return out
+def pruned(design, x, c, scale):
+    """The fit c of x refitted on its terms above PRUNED (a large basis leaves ~1e-10 of
+    round-off on the others), when that still fits; else c."""
+    support = np.abs(c) > PRUNED * scale
+    refit = np.zeros_like(c)
+    if support.any():
+        refit[support] = np.linalg.lstsq(design[:, support], x, rcond=None)[0]
+    return refit if np.abs(design @ refit - x).max() <= FITTED * scale else c
+
+
+def fitting_geometry(rng, count, angle):
+    """``count`` random geometries: lengths in RANGE, angles around the whole circle (on a
+    short arc sin^a cos^b are nearly dependent)."""
+    lengths = rng.uniform(*RANGE, (count, len(angle)))
+    return np.where(np.array(angle, bool), rng.uniform(-np.pi, np.pi, (count, len(angle))), lengths)
+
+
+def exponents(angle, degree):
+    """The monomials, each a tuple of (a, b) per symbol: x^a for a length x (b = 0), of total
+    degree ≤ ``degree`` in the lengths; sin^a α cos^b α for an angle α, a + b ≤ ANGLE_DEGREE
+    and b ≤ 1, for each angle."""
+    options = [[(a, b) for a in range(ANGLE_DEGREE + 1) for b in (0, 1) if a + b <= ANGLE_DEGREE] if is_angle
+               else [(a, 0) for a in range(degree + 1)] for is_angle in angle]
+    return [e for e in itertools.product(*options)
+            if sum(a for (a, _), is_angle in zip(e, angle) if not is_angle) <= degree]
 
 
 def regressors_at(sample, states, geometry):
@@ -169,21 +218,26 @@ def snap(c, scale):
     return fraction if abs(float(fraction) - c) <= SNAPPED * abs(c) else c
 
 
-def kernel(polynomials, kept, dependent, p, symbols):
+def kernel(polynomials, kept, dependent, p, symbols, angle):
     """K as SX: 1 at (k, B_k), the polynomial X_kd at (k, d)."""
     K = ca.SX(len(kept), p)
     for k, column in enumerate(kept):
         K[k, column] = 1
         for d, polynomial in zip(dependent, polynomials[k]):
-            K[k, d] = sum((float(c) * monomial(symbols, e) for c, e in polynomial if c != 0), ca.SX(0))
+            K[k, d] = sum((float(c) * monomial(symbols, e, angle, ca) for c, e in polynomial if c != 0), ca.SX(0))
     return ca.sparsify(ca.simplify(K))
 
 
-def monomial(symbols, powers):
-    """Π symbols_k ** powers_k as SX."""
-    out = ca.SX(1)
-    for k, power in enumerate(powers):
-        out = out * symbols[k] ** power if power else out
+def monomial(values, powers, angle, lib):
+    """Π x^a over the lengths x, sin^a α cos^b α over the angles α, of the symbols' ``values``
+    (numpy, or SX with ``lib`` ca)."""
+    out = 1
+    for k, ((a, b), is_angle) in enumerate(zip(powers, angle)):
+        x = values[k]
+        if is_angle:
+            out = out * (lib.sin(x) ** a if a else 1) * (lib.cos(x) if b else 1)
+        elif a:
+            out = out * x ** a
     return out
 
 
@@ -198,24 +252,25 @@ def verified(sample, K, kept, rng, n, count, symbols):
     return True
 
 
-def written(name, k, polynomials, kept, dependent, standard, symbols):
+def written(name, k, polynomials, kept, dependent, standard, symbols, angle):
     """"ZZ1R = ZZ1 + a1² M2 + a1² M3": β_k as its standard parameters, coefficients exact."""
     terms = [f"+ {standard[kept[k]]}"]
     for d, polynomial in zip(dependent, polynomials[k]):
         nonzero = [(c, e) for c, e in polynomial if c != 0]
         if nonzero:
-            sign, factor = coefficient_text(nonzero, symbols)
+            sign, factor = coefficient_text(nonzero, symbols, angle)
             terms.append(f"{sign} {factor + ' ' if factor else ''}{standard[d]}")
     text = " ".join(terms)[2:]
     return name if text == name else f"{name} = {text}"
 
 
-def coefficient_text(terms, symbols):
+def coefficient_text(terms, symbols, angle):
     """(sign, text) of a polynomial's nonzero terms: ("+", "a1²"), ("-", "0.316 a2"),
-    ("+", "") for 1, ("+", "(a1² + 2 a1 a2)") for several."""
+    ("+", "") for 1, ("+", "(a1² + 2 a1 a2)") for several; angles as "sin² alpha2 cos alpha2"."""
     parts = []
     for c, e in terms:
-        factors = " ".join(s + (str(p).translate(_SUPERSCRIPTS) if p > 1 else "") for s, p in zip(symbols, e) if p)
+        factors = " ".join(factor_text(name, a, b, is_angle) for name, (a, b), is_angle in zip(symbols, e, angle)
+                           if a or b)
         magnitude = abs(c)
         number = "" if magnitude == 1 else number_text(magnitude)
         parts.append(("-" if c < 0 else "+", " ".join(x for x in (number, factors) if x) or "1"))
@@ -224,6 +279,14 @@ def coefficient_text(terms, symbols):
         return sign, "" if text == "1" else text
     body = " ".join(f"{sign} {text}" for sign, text in parts)
     return "+", "(" + (body[2:] if body.startswith("+") else "-" + body[2:]) + ")"
+
+
+def factor_text(name, a, b, is_angle):
+    """"a1²", or for an angle "sin² alpha2", "cos alpha2", "sin alpha2 cos alpha2"."""
+    power = lambda text, p: text + (str(p).translate(_SUPERSCRIPTS) if p > 1 else "")
+    if not is_angle:
+        return power(name, a)
+    return " ".join(x for x in ((power("sin", a) + f" {name}") if a else "", f"cos {name}" if b else "") if x)
 
 
 def number_text(x):
