@@ -22,7 +22,7 @@ from ..evaluation.numeric import as_states
 class Estimate:
     """β̂ with its standard deviations; condition: the 2-norm condition number of the
     stacked (weighted) regressor; noise: the σ_j used (given or estimated); residual: the
-    rms torque error per joint."""
+    rms torque error per joint (sd.identify_energy: the rms energy error of its windows, (1,))."""
 
     names: tuple
     values: np.ndarray
