@@ -190,6 +190,72 @@ def test_symbolic_geometry_regresses_and_needs_numbers_for_the_base():
                     W @ reg.parameter_values(params)) < 1e-12
 
 
+def test_planar_3r_symbolic_base_parameters_are_the_classic_grouped_ones_exactly():
+    """sd.planar(3), a_i symbolic: K's entries are a1, a1², a2, a2² exactly (SX), printed so,
+    and Y_B β = τ at random states and random values of every symbol."""
+    eom = sd.derive(sd.planar(3))
+    exact = sd.regressor(eom).base_symbolic
+    assert exact.symbols == ("a1", "a2", "g") and exact.degree == 2
+    assert exact.combinations == ("MX1R = MX1 + a1 M2 + a1 M3", "MY1", "ZZ1R = ZZ1 + a1² M2 + a1² M3",
+                                  "MX2R = MX2 + a2 M3", "MY2", "ZZ2R = ZZ2 + a2² M3", "MX3", "MY3", "ZZ3")
+    a1, a2 = (eom.chain.params[eom.param_names.index(k)] for k in ("a1", "a2"))
+    names = sd.regressor(eom).names
+    hand = {"MX1R": {"MX1": 1, "M2": a1, "M3": a1}, "MY1": {"MY1": 1}, "ZZ1R": {"ZZ1": 1, "M2": a1 ** 2, "M3": a1 ** 2},
+            "MX2R": {"MX2": 1, "M3": a2}, "MY2": {"MY2": 1}, "ZZ2R": {"ZZ2": 1, "M3": a2 ** 2},
+            "MX3": {"MX3": 1}, "MY3": {"MY3": 1}, "ZZ3": {"ZZ3": 1}}
+    K = ca.vertcat(*(ca.horzcat(*(ca.SX(row.get(name, 0)) for name in names)) for row in hand.values()))
+    assert exact.names == tuple(hand)
+    assert ca.sparsify(ca.simplify(exact.K - K)).nnz() == 0
+    rng = np.random.default_rng(8)
+    params = dict(zip(eom.param_names, rng.uniform(-2.0, 2.0, len(eom.param_names))))
+    theta, dtheta, ddtheta = states(rng, 3)
+    at = exact.at({k: params[k] for k in exact.symbols})
+    beta = np.array(ca.Function("beta", [eom.params], [exact.beta])([params[k] for k in eom.param_names]))
+    assert relative(at.evaluate(theta, dtheta, ddtheta) @ beta.reshape(-1),
+                    eom.inverse_dynamics(theta, dtheta, ddtheta, params=params).reshape(-1)) < 1e-12
+
+
+def test_dh_symbolic_base_parameters_agree_with_the_numeric_ones_at_any_geometry():
+    """Modified and standard DH with symbolic d and a: K at random geometry is base_at's K."""
+    rows = [dict(a=0.0, alpha=np.pi / 2, d="d1", theta=0.0), dict(a="a2", alpha=0.0, d=0.0, theta=0.3),
+            dict(a="a3", alpha=-np.pi / 2, d="d3", theta=0.0, joint="prismatic"),
+            dict(a=0.1, alpha=np.pi / 2, d="d4", theta=0.0)]
+    rng = np.random.default_rng(4)
+    for convention in ("modified", "standard"):
+        reg = sd.regressor(sd.derive(sd.dh(rows, convention, dh_bodies(rng))))
+        exact = reg.base_symbolic
+        geometry = dict(zip(exact.symbols, rng.uniform(-1.0, 1.0, len(exact.symbols))))
+        assert np.abs(exact.at(geometry).K - reg.base_at(geometry).K).max() < 1e-12
+
+
+def test_a_symbolic_twist_groups_through_its_cosine_and_sine():
+    """alpha2 symbolic: found to be an angle, K polynomial in cos alpha2 and sin alpha2 (and
+    the lengths), equal to base_at's K at random geometry."""
+    rows = [dict(a=0.0, alpha=0.5, d=0.2, theta=0.0), dict(a="a2", alpha="alpha2", d=0.0, theta=0.0),
+            dict(a="a3", alpha=0.3, d=0.1, theta=0.0)]
+    reg = sd.regressor(sd.derive(sd.dh(rows, "modified", dh_bodies(np.random.default_rng(1))[:3])))
+    exact = reg.base_symbolic
+    assert exact.symbols == ("a2", "alpha2", "a3")
+    assert any("sin alpha2" in text for text in exact.combinations)
+    assert not any("cos a2" in text or "sin a3" in text for text in exact.combinations)
+    rng = np.random.default_rng(6)
+    for _ in range(2):
+        geometry = dict(zip(exact.symbols, rng.uniform(-2.0, 2.0, 3)))
+        assert np.abs(exact.at(geometry).K - reg.base_at(geometry).K).max() < 1e-12
+
+
+def test_the_exact_base_refuses_what_no_polynomial_fits(monkeypatch):
+    """With polynomials of degree 1 only, the planar 3R's a1² fits neither as a length nor
+    through cos a1 and sin a1."""
+    from serialdyn.identification import symbolic
+
+    monkeypatch.setattr(symbolic, "DEGREES", (1,))
+    with pytest.raises(sd.SerialdynError, match=r"not polynomials of degree at most 1 in the chain's symbols "
+                                                r"\['a1', 'a2', 'g'\] \(of degree 2 in the cosine and sine of "
+                                                r"\['a1', 'a2'\]\)"):
+        sd.regressor(sd.derive(sd.planar(3))).base_symbolic
+
+
 def test_names_are_pinocchio_s_order_in_textbook_form():
     reg = sd.regressor(sd.derive(sd.planar(lengths=[1.0, 1.0])), friction=True, armature=True)
     assert reg.names[:10] == ("M1", "MX1", "MY1", "MZ1", "XX1", "XY1", "YY1", "XZ1", "YZ1", "ZZ1")
@@ -269,6 +335,105 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
     still = np.zeros_like(theta)
     with pytest.raises(sd.SerialdynError, match="do not excite every base parameter"):
         sd.identify(base, still, still, still, eom.inverse_dynamics(still, still, still))
+
+
+# Identification without accelerations: the energy theorem
+
+def fourier_motion(n, step, duration, seed=0):
+    """(t, θ, θ̇, θ̈) of an analytic Fourier trajectory sampled every ``step``."""
+    rng = np.random.default_rng(seed)
+    trajectory = sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
+                                      0.3 * rng.normal(size=n), 10.0)
+    t = np.arange(0.0, duration + step / 2, step)
+    return (t, *trajectory.sample(t))
+
+
+def test_energy_regressors_of_the_base_give_energy_differences_and_dissipation(random_arm):
+    """Δy_H,B β = ΔH of the Euler–Lagrange T + V and y_D,B β = θ̇ᵀ friction: the energy model
+    groups by the same K (its constant columns aside), geometry numeric or fixed by base_at."""
+    eom, base = random_arm
+    _, theta, dtheta, _ = fourier_motion(eom.n, 0.3, 3.0)
+    stored, dissipated = base.energy(theta, dtheta)
+    H = eom.evaluate("T", theta=theta, dtheta=dtheta) + eom.evaluate("V", theta=theta)
+    assert relative(np.diff(stored @ base.values), np.diff(H.reshape(-1))) < 1e-12
+    friction = np.sum(dtheta * eom.evaluate("friction", dtheta=dtheta), axis=1)
+    assert relative(dissipated @ base.values, friction) < 1e-12
+    planar = sd.derive(sd.planar(3))                 # a3 and the inertial symbols left free by base_at
+    geometry = dict(a1=0.5, a2=0.4, g=9.81)
+    symbolic = sd.regressor(planar).base_at(geometry)
+    params = dict(geometry, a3=0.3, m1=2.0, m2=1.5, m3=1.0, I1=0.1, I2=0.05, I3=0.02)
+    _, theta, dtheta, _ = fourier_motion(3, 0.3, 3.0)
+    H = planar.evaluate("T", theta=theta, dtheta=dtheta, params=params) + planar.evaluate("V", theta=theta,
+                                                                                            params=params)
+    stored = symbolic.energy(theta, dtheta)[0] @ symbolic.parameter_values(params)
+    assert relative(np.diff(stored), np.diff(H.reshape(-1))) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def energy_motion(random_arm):
+    """Noise-free samples of the random arm along a Fourier trajectory, at 2 ms and 1 ms."""
+    eom, _ = random_arm
+    out = {}
+    for step in (2e-3, 1e-3):
+        t, theta, dtheta, ddtheta = fourier_motion(eom.n, step, 20.0)
+        out[step] = t, theta, dtheta, eom.inverse_dynamics(theta, dtheta, ddtheta)
+    return out
+
+
+def test_energy_identification_is_limited_by_its_quadrature(random_arm, energy_motion):
+    """Noise-free data: β̂'s error is the quadrature's, falling as h² (trapezoid) and h⁴
+    (Simpson) with the step h; Simpson at 1 ms recovers β to 1e-9."""
+    eom, base = random_arm
+    error = {}
+    for rule in ("trapezoid", "simpson"):
+        for step, (t, theta, dtheta, tau) in energy_motion.items():
+            estimate = sd.identify_energy(base, t, theta, dtheta, tau, window=int(round(0.02 / step)), rule=rule)
+            error[rule, step] = relative(estimate.values, base.values)
+    assert estimate.names == base.names and 1 < estimate.condition < 1e5
+    assert 3.5 < error["trapezoid", 2e-3] / error["trapezoid", 1e-3] < 4.5
+    assert error["trapezoid", 1e-3] < 1e-4
+    assert error["simpson", 2e-3] / error["simpson", 1e-3] > 10
+    assert error["simpson", 1e-3] < 1e-9
+
+
+@pytest.mark.parametrize("known", [False, True])
+def test_energy_identification_from_noisy_torques_is_within_the_reported_deviations(random_arm, energy_motion, known):
+    eom, base = random_arm
+    t, theta, dtheta, tau = energy_motion[2e-3]
+    sigma = np.array([0.05, 0.2, 0.1, 0.02]) if known else np.full(eom.n, 0.1)
+    rng = np.random.default_rng(12)
+    tau = tau + rng.normal(size=tau.shape) * sigma
+    estimate = sd.identify_energy(base, t, theta, dtheta, tau, window=10, noise=sigma if known else None,
+                                  rule="simpson")
+    z = (estimate.values - base.values) / estimate.std
+    assert np.abs(z).max() < 4.5
+    assert 0.6 < np.sqrt(np.mean(z ** 2)) < 1.5
+    assert np.abs(estimate.noise / sigma - 1).max() < 0.1
+
+
+def test_identify_energy_refuses_what_it_cannot_use(random_arm, energy_motion):
+    eom, base = random_arm
+    t, theta, dtheta, tau = (x[:400] for x in energy_motion[2e-3])
+    with pytest.raises(sd.SerialdynError, match="t: .* is not a time line; expected 400 strictly increasing"):
+        sd.identify_energy(base, t[::-1], theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="t: .* expected 400"):
+        sd.identify_energy(base, t[:-1], theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="t: .* is not a time line"):
+        sd.identify_energy(base, np.where(t > 0.5, np.nan, t), theta, dtheta, tau)
+    with pytest.raises(sd.SerialdynError, match="tau: 399 samples where theta has 400"):
+        sd.identify_energy(base, t, theta, dtheta, tau[:-1])
+    with pytest.raises(sd.SerialdynError, match="window: 0 is not a count"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=0)
+    with pytest.raises(sd.SerialdynError, match="window: 5 is not a count; .*even for Simpson"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=5, rule="simpson")
+    with pytest.raises(sd.SerialdynError, match="rule: 'midpoint' is not a quadrature rule"):
+        sd.identify_energy(base, t, theta, dtheta, tau, rule="midpoint")
+    with pytest.raises(sd.SerialdynError, match="theta: 400 samples make 13 windows of 30 intervals for 17 base"):
+        sd.identify_energy(base, t, theta, dtheta, tau, window=30)
+    with pytest.raises(sd.SerialdynError, match="noise: 'joints' is not a noise model of energies"):
+        sd.identify_energy(base, t, theta, dtheta, tau, noise="joints")
+    with pytest.raises(sd.SerialdynError, match="name: 'y_T' is not a base regressor"):
+        base.function("y_T")
 
 
 # The regressor in C: NAME_regressor (strict compilation of it is in test_codegen's build)

@@ -67,7 +67,7 @@ def _bound(eom, path, directory, command, frames, base=None):
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
     functions.update({s: _batch(library, f"{NAME}_{s}_batch", len(inputs)) for s, (inputs, _, _, _) in REGRESSORS.items()
-                      if hasattr(library, f"{NAME}_{s}_batch")})   # the regressor is not emitted for long chains
+                      if hasattr(library, f"{NAME}_{s}_batch")})   # the base regressor only with base=
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base)
 
@@ -223,8 +223,8 @@ class Compiled:
 
     def regressor(self, theta, dtheta, ddtheta, params=None):
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
-        or at N states stacked, (N·n, p), by NAME_regressor_batch (by CasADi
-        for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (by CasADi without a C
+        compiler)."""
         return self._stacked("regressor", params, theta, dtheta, ddtheta)
 
     def base_regressor(self, theta, dtheta, ddtheta, params=None):
@@ -247,7 +247,7 @@ class Compiled:
         arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
         params = self._params(params)
         build, states = REGRESSORS[suffix][3], max(count, 1)
-        if suffix not in self._functions:
+        if suffix not in self._functions:      # the "casadi" backend: no C compiler
             eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
             f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
             Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])

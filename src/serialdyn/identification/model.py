@@ -11,6 +11,7 @@ from ..evaluation.numeric import as_params
 from ..mechanics import regressor as linear
 from .base import base_parameters
 from .stacking import Stacked, stacked
+from .symbolic import symbolic_base
 
 
 def regressor(eom, friction=False, armature=False):
@@ -55,6 +56,11 @@ class Regressor:
     def y_V(self):
         """y_V, 1 x p: V = y_V π (V up to the constant the chain's V has)."""
         return linear.potential_regressor(self.eom.chain, self.eom.links, self.friction, self.armature)
+
+    @cached_property
+    def y_D(self):
+        """y_D, 1 x p: the power friction dissipates, Π^D = y_D π (zero without friction columns)."""
+        return linear.dissipation_regressor(self.eom.chain, self.eom.dtheta, self.friction, self.armature)
 
     @property
     def values(self):
@@ -118,6 +124,12 @@ class Regressor:
         """The base parameters (sd.BaseParameters); the chain's geometry must be numeric,
         else ``base_at(params)``."""
         return base_parameters(self)
+
+    @cached_property
+    def base_symbolic(self):
+        """The base parameters with K exact in the chain's symbols that Y depends on
+        (sd.SymbolicBaseParameters; lengths and g, see identification.symbolic)."""
+        return symbolic_base(self)
 
     def base_at(self, params):
         """The base parameters at given values of the chain's symbols."""

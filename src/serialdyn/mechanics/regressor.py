@@ -27,6 +27,8 @@ from .crba import body_composite, motion_subspace
 from .kinematics import joint_rotations
 from .newton_euler import motions
 
+# Numbers per link in regressor_table.
+REGRESSOR_TABLE = 57
 # The ten standard parameters of a body, in Pinocchio's order, in textbook (Khalil's) names.
 BODY_NAMES = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")
 # The per-joint parameters: viscous and Coulomb friction, and the rotor's armature.
@@ -120,6 +122,24 @@ def body_regressor(chain, theta, dtheta, ddtheta):
     return ca.vertcat(*rows)
 
 
+def regressor_table(chain, theta, dtheta, ddtheta):
+    """Per link i, the 57 numbers a loop needs to form Y's body columns, O(n) in all:
+
+        R_i (9, column-major) and p_i (3): frame i in frame i-1;  S_i (spin 3, slide 3);
+        A_i's entries that are not structurally zero (``inertial_regressor``), column by
+        column: M's force rows (3), MX, MY, MZ's six rows each (18), XX ... ZZ's moment rows (18).
+
+    Then, as in ``body_regressor``, s = S_j, Y[j, block j] = sᵀ A_j and for i > j, s carried
+    into frame i (``carried_twist``), Y[j, block i] = sᵀ A_i.
+    """
+    table = []
+    for joint, motion in zip(chain.joints, motions(chain, theta, dtheta, ddtheta, -chain.gravity)):
+        A = inertial_regressor(motion)
+        table += [ca.vec(motion.rotation), motion.translation, *motion_subspace(joint), A[3:, 0],
+                  *(A[:, c] for c in (1, 2, 3)), *(A[:3, c] for c in range(4, 10))]
+    return ca.vertcat(*table)
+
+
 def joint_regressor(chain, dtheta, ddtheta, friction=False, armature=False):
     """The per-joint columns: θ̇_j (viscous), sign θ̇_j (Coulomb), θ̈_j (armature) in row j."""
     columns = []
@@ -158,10 +178,20 @@ def potential_regressor(chain, links, friction=False, armature=False):
     return ca.horzcat(*bodies, *_joint_entries(chain, (0, 0), ca.SX.zeros(chain.n), friction, armature))
 
 
+def dissipation_regressor(chain, dtheta, friction=False, armature=False):
+    """y_D, 1 x p, with the power friction dissipates Π^D = θ̇ᵀ τ_friction = y_D π: θ̇_j² for
+    FV_j and |θ̇_j| for FC_j (θ̇_j sign θ̇_j), zero elsewhere (the armature stores energy in T)."""
+    return ca.horzcat(ca.SX(1, 10 * chain.n),
+                      *_joint_entries(chain, lambda j: (dtheta[j] ** 2, ca.fabs(dtheta[j])), ca.SX.zeros(chain.n),
+                                      friction, armature))
+
+
 def _joint_entries(chain, friction_entries, armature_entries, friction, armature):
-    """The joints' entries of an energy regressor, in π's order (FV_j, FC_j, IA_j)."""
+    """The joints' entries of an energy regressor, in π's order (FV_j, FC_j, IA_j);
+    friction_entries: (FV_j's, FC_j's), or a function of j giving them."""
     out = []
     for j in range(chain.n):
-        out += [ca.SX(x) for x in friction_entries] if friction else []
+        entries = friction_entries(j) if callable(friction_entries) else friction_entries
+        out += [ca.SX(x) for x in entries] if friction else []
         out += [armature_entries[j]] if armature else []
     return out
