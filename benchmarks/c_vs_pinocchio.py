@@ -95,6 +95,7 @@ def _run(command, **kw):
 
 def libm_trig(source):
     """The generated C with each joint's sin and cos from libm instead of its branch-free sd_sincos."""
+    source = re.sub(r"\bsd_sincos\((theta\[\d+\]), &([^,]+), &([^)]+)\);", r"\2 = sin(\1); \3 = cos(\1);", source)
     return re.sub(r"\bsd_(sin|cos)\(theta\[", r"\1(theta[", source)
 
 

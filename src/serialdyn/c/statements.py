@@ -81,7 +81,7 @@ class Statements:
             live = self._live_in(chunk) | (live - {s[2] for s in chunk})
         names = [a.split("*")[-1] for a in args]
         parts, body = [], [f"double w[{self.size + len(table)}];"]
-        body += [f"w[{slot}] = {self.sources[local][0]};  /* {local} */" for local, slot in table.items()]
+        body += self._computed(table, table)
         for k, (chunk, live_out) in enumerate(zip(chunks, reversed(ends))):
             part = f"{cname}_part{k}"
             lines = self._part(chunk, table, self._live_in(chunk), live_out)
@@ -96,13 +96,32 @@ class Statements:
         texts, used, read = self._gather(statements)
         slots = sorted({x for _, _, slot, reads in statements for x in (slot, *reads) if x is not None})
         written = {slot for _, _, slot, _ in statements if slot is not None}
-        lines = [f"const double {local} = " + (f"w[{table[local]}];" if local in table else f"{self.sources[local][0]};")
-                 for local in used]
+        lines = [f"const double {local} = w[{table[local]}];" for local in used if local in table]
+        lines += self._computed([x for x in used if x not in table])
         lines += ["double " + ", ".join(f"w{x}" for x in slots[k:k + 16]) + ";" for k in range(0, len(slots), 16)]
         read |= {self.sources[local][1] for local in used if local not in table}
         lines += [f"(void){x};" for x in self.inputs + (self.output,) if x not in read]
         lines += [f"w{x} = w[{x}];" for x in sorted(live_in)]
         return lines + texts + [f"w[{x}] = w{x};" for x in sorted(written & live_out)]
+
+    def _computed(self, computed, into=None):
+        """The lines that compute the locals ``computed`` (parameters, sines and cosines): as
+        const locals, or with ``into`` ({local: slot}) into w. A joint whose cosine and sine
+        are both read gets them from one sd_sincos call: GCC at -march=native inlined sd_cos
+        and sd_sin of one angle without sharing their work (the Panda's pose 84 ns against 56)."""
+        place = (lambda local: local) if into is None else (lambda local: f"w[{into[local]}]")
+        note = (lambda *names: "") if into is None else (lambda *names: f"  /* {', '.join(names)} */")
+        lines = []
+        for local in computed:
+            sine = "s" + local[1:]
+            if local[:2] == "c_" and sine in computed:
+                lines += [f"double {local}, {sine};"] if into is None else []
+                lines.append(f"sd_sincos(theta[{self.sources[local][2][0]}], &{place(sine)}, &{place(local)});"
+                             + note(local, sine))
+            elif not (local[:2] == "s_" and "c" + local[1:] in computed):
+                lines.append(("const double " if into is None else "") + f"{place(local)} = {self.sources[local][0]};"
+                             + note(local))
+        return lines
 
     @staticmethod
     def _live_in(statements):
@@ -202,8 +221,8 @@ def wrap(opening, args, closing):
 # of the reduction from them (GCC when it reassociates, clang always; tests/test_c_flags.py),
 # and other compilers refuse -ffast-math with #error. It is empty under GCC's exact flags;
 # where it is on, it costs about 5 % of the Panda's I (measured with GCC -O2: it keeps GCC
-# from pairing two joints' reductions in one vector). Inlined, GCC shares the reduction
-# between sd_sin(x) and sd_cos(x). Within 2 ulp of glibc, and within 2 ulp of 1 near the
+# from pairing two joints' reductions in one vector). A joint whose sine and cosine are both
+# read gets them from one sd_sincos call (Statements._computed). Within 2 ulp of glibc, and within 2 ulp of 1 near the
 # zeros of sin at large angles (tests/test_c_trig.py). On x87 (-mfpmath=387, -mno-sse2,
 # 32-bit x86) the sum carries excess precision, is no integer, and GCC's default
 # -fexcess-precision=fast kept it in a register for k while the quadrant came from the
@@ -249,7 +268,7 @@ static double (*const volatile sd_libm_cos)(double) = cos;
 #define SD_LIBM(f) f
 #endif
 
-/* Inlined into each caller, so that GCC computes the reduction of an angle once. */
+/* Inlined into each caller. */
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
@@ -286,8 +305,15 @@ static inline void sd_sincos(double x, double *s, double *c)
     *c = out.d;
 }
 
-static inline double sd_sin(double x) { double s, c; sd_sincos(x, &s, &c); return s; }
-static inline double sd_cos(double x) { double s, c; sd_sincos(x, &s, &c); return c; }
+/* For a function that reads only one of an angle's sine and cosine: a NAME.c may call
+ * neither, and clang warns of an unused static function. */
+#if defined(__GNUC__)
+#define SD_MAYBE_UNUSED __attribute__((unused))
+#else
+#define SD_MAYBE_UNUSED
+#endif
+static inline SD_MAYBE_UNUSED double sd_sin(double x) { double s, c; sd_sincos(x, &s, &c); return s; }
+static inline SD_MAYBE_UNUSED double sd_cos(double x) { double s, c; sd_sincos(x, &s, &c); return c; }
 """
 
 # Marks the functions that GCC's SLP vectorizer slows down when AVX is on: it packs the
