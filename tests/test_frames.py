@@ -291,3 +291,28 @@ def test_the_seed_3r_jacobian_entries_check_against_the_book_s_closed_forms():
         sd.check(eom, {"J(tool)[7,1]": "0"})
     with pytest.raises(sd.SerialdynError, match=r"frame: 'hand' is not a frame"):
         sd.check(eom, {"J(hand)[1,1]": "0"})
+
+
+def test_jacobians_of_prismatic_and_unaligned_joints_are_the_rates_of_the_pose():
+    """[ω; v] from central differences of T_0f along θ̇ (Ṙ Rᵀ = [ω]×, v = ṗ), on a chain of
+    revolute and prismatic joints about random axes; a middle link's columns beyond it are 0."""
+    from random_chains import random_chain
+
+    rng = np.random.default_rng(9)
+    eom = sd.derive(random_chain(5, rng, prismatic=0.5))
+    assert [j.kind[0] for j in eom.chain.joints] == list("rpprr")
+    theta, dtheta = rng.uniform(-np.pi, np.pi, eom.n), rng.uniform(-2, 2, eom.n)
+    step = 1e-6
+    for frame in ("link3", "tool"):
+        T = eom.frame_pose(frame, theta)
+        rate = (eom.frame_pose(frame, theta + step * dtheta) - eom.frame_pose(frame, theta - step * dtheta)) / (2 * step)
+        spin = rate[:3, :3] @ T[:3, :3].T
+        twist = np.concatenate([[spin[2, 1], spin[0, 2], spin[1, 0]], rate[:3, 3]])
+        J = eom.frame_jacobian(frame, theta)
+        np.testing.assert_allclose(J @ dtheta, twist, atol=1e-8)
+        R = np.kron(np.eye(2), T[:3, :3])
+        np.testing.assert_allclose(eom.frame_jacobian(frame, theta, "local"), R.T @ J, atol=1e-12)
+        Js = [eom.frame_jacobian(frame, theta + s * step * dtheta) for s in (1, -1)]
+        np.testing.assert_allclose(eom.frame_jacobian_dot_dtheta(frame, theta, dtheta),
+                                   (Js[0] - Js[1]) @ dtheta / (2 * step), atol=1e-7)
+    assert not eom.frame_jacobian("link3", theta)[:, 3:].any()

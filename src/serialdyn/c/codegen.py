@@ -306,7 +306,8 @@ class Unit:
         """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
         one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
         n, cname = self.eom.n, f"{self.name}_pose_jacobian_{identifier}"
-        both = ca.vertcat(ca.vec(self.eom.pose(frame)), ca.vec(self.eom.jacobian(frame, "world")))
+        # each term builds its own placements: cse makes them one
+        both = ca.cse(ca.vertcat(ca.vec(self.eom.pose(frame)), ca.vec(self.eom.jacobian(frame, "world"))))
         stacked = self.add(self.straight(f"{cname}_stacked", ("theta", "params"), "out", both,
                                          f"frame {identifier}: T (16) then J (6*NDOF), column-major", False))
         body = [f"double both[{16 + 6 * n}];", "int k;", f"{stacked.cname}(theta, params, both);",

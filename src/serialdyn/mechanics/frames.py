@@ -6,6 +6,8 @@ fixed to body i at (R_f, p_f) in frame i moves with it, and since every twist is
 
     t_f = [ω_f; v_f] = [R_fᵀ ω_i; R_fᵀ (v_i + ω_i × p_f)] = J(θ) θ̇,   J = ∂t_f/∂θ̇
 
+whose columns are the joints' axes and the frame's origin in the world (world_jacobian).
+
 Rows follow the seed's twists, angular part first ([ω; v]); a linear-first convention is
 the same rows swapped, J[[3, 4, 5, 0, 1, 2]]. "world" gives ω and the velocity of the
 frame's origin on the world's axes, "local" on the frame's own axes.
@@ -15,6 +17,7 @@ import casadi as ca
 
 from ..errors import SerialdynError, describe
 from ..geometry.rotations import transform
+from .crba import motion_subspace
 
 REFERENCES = ("world", "local")
 
@@ -32,9 +35,10 @@ def body_placements(links):
     return out
 
 
-def frame_placement(links, frame):
-    """(R_0f, p_0f): the frame's rotation and origin in the world."""
-    rotation, origin = body_placements(links)[frame.body]
+def frame_placement(links, frame, placements=None):
+    """(R_0f, p_0f): the frame's rotation and origin in the world (from the body placements
+    given, or computed)."""
+    rotation, origin = (placements or body_placements(links))[frame.body]
     return rotation @ frame.rotation, origin + rotation @ frame.translation
 
 
@@ -43,41 +47,51 @@ def pose(links, frame):
     return transform(*frame_placement(links, frame))
 
 
-def local_twist(links, frame):
-    """t_f = [R_fᵀ ω_i; R_fᵀ (v_i + ω_i × p_f)] on the frame's axes (zero on the base)."""
-    if frame.body == 0:
-        return ca.SX.zeros(6)
-    link = links[frame.body - 1]
-    velocity = link.velocity + ca.cross(link.omega, frame.translation)
-    return ca.vertcat(frame.rotation.T @ link.omega, frame.rotation.T @ velocity)
-
-
-def world_twist(links, frame):
-    """[ω; v] of the frame on the world's axes: blockdiag(R_0f, R_0f) t_f."""
+def jacobian(joints, links, frame, reference):
+    """J = ∂t_f/∂θ̇ (6 × n), t_f = J θ̇: ``world_jacobian``, for "local" on the frame's axes,
+    blockdiag(R_0fᵀ, R_0fᵀ) J_world."""
+    world = world_jacobian(joints, links, frame)
+    if checked_reference(reference) == "world":
+        return world
     rotation, _ = frame_placement(links, frame)
-    twist = local_twist(links, frame)
-    return ca.vertcat(rotation @ twist[:3], rotation @ twist[3:])
+    return ca.vertcat(rotation.T @ world[:3, :], rotation.T @ world[3:, :])
 
 
-def twist(links, frame, reference):
-    """The frame's twist with rows on the axes ``reference`` names."""
-    return {"world": world_twist, "local": local_twist}[checked_reference(reference)](links, frame)
+def world_jacobian(joints, links, frame):
+    """J on the world's axes at the frame's origin, a column per joint from its unit twist
+    S_i = [s_ω; s_v] in frame i (crba.motion_subspace: [a_i; 0] revolute, [0; a_i] prismatic):
+
+        J_i = [z_i; R_0i s_v + z_i × (p_0f - p_0i)],   z_i = R_0i s_ω
+
+    for the joints up to the frame's body, 0 beyond: the columns of ∂t_f/∂θ̇ from the
+    placements the pose computes (∂t_f/∂θ̇ of the body-frame twist took 578 operations for
+    the Panda's hand against 196).
+    """
+    placements = body_placements(links)
+    _, origin = frame_placement(links, frame, placements)
+    columns = []
+    for i, joint in enumerate(joints):
+        if i >= frame.body:
+            columns.append(ca.SX.zeros(6))
+            continue
+        rotation, position = placements[i + 1]
+        spin, slide = motion_subspace(joint)
+        axis = rotation @ spin
+        columns.append(ca.vertcat(axis, rotation @ slide + ca.cross(axis, origin - position)))
+    return ca.horzcat(*columns)
 
 
-def jacobian(links, frame, reference, dtheta):
-    """J = ∂t_f/∂θ̇ (6 × n): t_f = J θ̇ is linear in θ̇."""
-    return ca.jacobian(twist(links, frame, reference), dtheta)
-
-
-def jacobian_dot_dtheta(links, frame, reference, theta, dtheta):
+def jacobian_dot_dtheta(joints, links, frame, reference, theta, dtheta):
     """J̇ θ̇, the acceleration of the frame at θ̈ = 0 (the classical acceleration bias):
 
         [ω̇; a] = J θ̈ + J̇ θ̇,   J̇ θ̇ = ∂(J_world θ̇)/∂θ · θ̇
 
-    with a = d/dt of the world velocity of the frame's origin. "local" gives the same
-    accelerations on the frame's axes, R_0fᵀ (J̇ θ̇), so that R_0fᵀ [ω̇; a] = J_local θ̈ + it.
+    with a = d/dt of the world velocity of the frame's origin, differentiated through
+    ``world_jacobian`` (552 operations for the Panda's hand, 700 through the body-frame
+    twist). "local" gives the same accelerations on the frame's axes, R_0fᵀ (J̇ θ̇), so that
+    R_0fᵀ [ω̇; a] = J_local θ̈ + it.
     """
-    bias = ca.jtimes(world_twist(links, frame), theta, dtheta)
+    bias = ca.jtimes(world_jacobian(joints, links, frame) @ dtheta, theta, dtheta)
     if checked_reference(reference) == "world":
         return bias
     rotation, _ = frame_placement(links, frame)

@@ -233,8 +233,9 @@ class EulerLagrange:
         chosen = self.chain.frame(frame)
         key = (kind, frame, frames.checked_reference(reference))
         if key not in cache:
-            cache[key] = (frames.jacobian(self.links, chosen, reference, self.dtheta) if kind == "jacobian" else
-                          frames.jacobian_dot_dtheta(self.links, chosen, reference, self.theta, self.dtheta))
+            cache[key] = (frames.jacobian(self.chain.joints, self.links, chosen, reference) if kind == "jacobian" else
+                          frames.jacobian_dot_dtheta(self.chain.joints, self.links, chosen, reference, self.theta,
+                                                   self.dtheta))
         return cache[key]
 
     # The registry's view of the terms
