@@ -305,18 +305,11 @@ class Unit:
     def export_pose_jacobian(self, frame, identifier):
         """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
         one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
-        n, cname = self.eom.n, f"{self.name}_pose_jacobian_{identifier}"
         # each term builds its own placements: cse makes them one
-        both = ca.cse(ca.vertcat(ca.vec(self.eom.pose(frame)), ca.vec(self.eom.jacobian(frame, "world"))))
-        stacked = self.add(self.straight(f"{cname}_stacked", ("theta", "params"), "out", both,
-                                         f"frame {identifier}: T (16) then J (6*NDOF), column-major", False))
-        body = [f"double both[{16 + 6 * n}];", "int k;", f"{stacked.cname}(theta, params, both);",
-                "for (k = 0; k < 16; ++k) T[k] = both[k];",
-                f"for (k = 0; k < {6 * n}; ++k) J[k] = both[16 + k];", "return 0;"]
-        args = ["const double *theta", "const double *params", "double *T", "double *J"]
-        return self.add(CFunction(cname, args, body, f"frame {identifier}: {FRAME_FUNCTIONS['pose'][2]}, and "
-                                  f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass", stacked.operations,
-                                  16 + 6 * n, 16 + 6 * n + stacked.work))
+        both = ca.cse([self.eom.pose(frame), self.eom.jacobian(frame, "world")])
+        note = f"frame {identifier}: {FRAME_FUNCTIONS['pose'][2]}, and {FRAME_FUNCTIONS['jacobian'][2]}, in one pass"
+        return self.add(self.straight(f"{self.name}_pose_jacobian_{identifier}", ("theta", "params"), ("T", "J"),
+                                      both, note))
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
@@ -327,16 +320,19 @@ class Unit:
         return self.functions[cname]
 
     def straight(self, cname, inputs, output, expression, note, exported=True, attribute=""):
-        """Straight-line C of one SX expression: one statement per operation."""
+        """Straight-line C of one SX expression: one statement per operation (or of several,
+        a tuple of output names for a list of expressions)."""
+        outputs, expressions = ((output,), [expression]) if isinstance(output, str) else (output, expression)
         # CasADi's name rules are not C's (they refuse "__"); only the instructions are read.
-        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(expression)])
-        code = Statements(function, inputs, output, self.joints, self.params)
-        args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
+        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(e) for e in expressions])
+        code = Statements(function, inputs, outputs, self.joints, self.params)
+        args = [f"const double *{x}" for x in inputs] + [f"double *{x}" for x in outputs]
+        size = sum(e.numel() for e in expressions)
         if len(code.statements) <= CHUNK:
             return CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations,
-                             expression.numel(), exported=exported, attribute=attribute)
+                             size, exported=exported, attribute=attribute)
         parts, body, work = code.chunked(cname, args, attribute)
-        return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(),
+        return CFunction(cname, args, body + ["return 0;"], note, code.operations, size,
                          work, exported, parts, attribute)
 
     def forward_dynamics(self, cname, note):

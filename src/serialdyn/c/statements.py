@@ -26,7 +26,8 @@ class Statements:
     """
 
     def __init__(self, function, inputs, output, joints, params):
-        self.inputs, self.output, self.joints, self.params = inputs, output, joints, params
+        self.inputs, self.joints, self.params = inputs, joints, params
+        self.outputs = (output,) if isinstance(output, str) else tuple(output)   # one per output of function
         self.sources = {}       # local -> (C expression, the input it reads, where it is declared)
         self.statements = []    # (text, names of the inputs and locals it reads, slot written, slots read)
         value, angle, reads = {}, {}, {}
@@ -42,7 +43,7 @@ class Statements:
             elif op == ca.OP_CONST:
                 value[out[0]] = literal(function.instruction_constant(k))
             elif op == ca.OP_OUTPUT:
-                self._emit(f"{output}[{out[1]}] = {operands[0]};", operands, reads, None)
+                self._emit(f"{self.outputs[out[0]]}[{out[1]}] = {operands[0]};", operands, reads, None)
             elif op == ca.OP_NEG and operands[0] in angle:
                 joint, sign = angle[operands[0]]
                 value[out[0]] = f"(-{operands[0]})"
@@ -100,7 +101,7 @@ class Statements:
         lines += self._computed([x for x in used if x not in table])
         lines += ["double " + ", ".join(f"w{x}" for x in slots[k:k + 16]) + ";" for k in range(0, len(slots), 16)]
         read |= {self.sources[local][1] for local in used if local not in table}
-        lines += [f"(void){x};" for x in self.inputs + (self.output,) if x not in read]
+        lines += [f"(void){x};" for x in self.inputs + self.outputs if x not in read]
         lines += [f"w{x} = w[{x}];" for x in sorted(live_in)]
         return lines + texts + [f"w[{x}] = w{x};" for x in sorted(written & live_out)]
 
@@ -140,8 +141,7 @@ class Statements:
         for text, names, _, _ in statements:
             used.update(name for name in names if name in self.sources)
             read.update(name for name in names if name in self.inputs)
-            if text.startswith(f"{self.output}["):
-                read.add(self.output)
+            read.update(x for x in self.outputs if text.startswith(f"{x}["))
         return [s[0] for s in statements], sorted(used, key=lambda x: self.sources[x][2]), read
 
     def _emit(self, text, operands, reads, slot):
