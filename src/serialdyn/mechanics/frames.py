@@ -81,17 +81,27 @@ def world_jacobian(joints, links, frame):
     return ca.horzcat(*columns)
 
 
-def jacobian_dot_dtheta(joints, links, frame, reference, theta, dtheta):
+def jacobian_dot_dtheta(joints, links, frame, reference, dtheta):
     """J̇ θ̇, the acceleration of the frame at θ̈ = 0 (the classical acceleration bias):
 
-        [ω̇; a] = J θ̈ + J̇ θ̇,   J̇ θ̇ = ∂(J_world θ̇)/∂θ · θ̇
+        [ω̇; a] = J θ̈ + J̇ θ̇,   J̇ θ̇ = Σ_k [ω_{k-1} × u_k; (ω_{k-1} + ω_k) × w_k]
 
-    with a = d/dt of the world velocity of the frame's origin, differentiated through
-    ``world_jacobian`` (552 operations for the Panda's hand, 700 through the body-frame
-    twist). "local" gives the same accelerations on the frame's axes, R_0fᵀ (J̇ θ̇), so that
-    R_0fᵀ [ω̇; a] = J_local θ̈ + it.
+    with a = d/dt of the world velocity of the frame's origin, [u_k; w_k] = J_k θ̇_k the
+    columns of ``world_jacobian`` times the rates and ω_k = u_1 + ... + u_k: each axis turns
+    with the body before its joint (ż_k = ω_{k-1} × z_k), each lever arm p_0f - p_0k
+    changes by the velocities beyond it, and the Jacobi identity gathers the two into
+    (ω_{k-1} + ω_k) × w_k (for a prismatic joint 2 ω_k × w_k, the Coriolis term). 386
+    operations for the Panda's hand, against 552 for ∂(J θ̇)/∂θ θ̇ by CasADi. "local" gives
+    the same accelerations on the frame's axes, R_0fᵀ (J̇ θ̇), so that R_0fᵀ [ω̇; a] =
+    J_local θ̈ + it.
     """
-    bias = ca.jtimes(world_jacobian(joints, links, frame) @ dtheta, theta, dtheta)
+    columns = world_jacobian(joints, links, frame)
+    omega, spin, slide = ca.SX.zeros(3), ca.SX.zeros(3), ca.SX.zeros(3)
+    for k in range(columns.size2()):
+        rates = columns[:, k] * dtheta[k]
+        before, omega = omega, omega + rates[:3]
+        spin, slide = spin + ca.cross(before, rates[:3]), slide + ca.cross(before + omega, rates[3:])
+    bias = ca.vertcat(spin, slide)
     if checked_reference(reference) == "world":
         return bias
     rotation, _ = frame_placement(links, frame)

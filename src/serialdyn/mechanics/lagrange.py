@@ -234,8 +234,7 @@ class EulerLagrange:
         key = (kind, frame, frames.checked_reference(reference))
         if key not in cache:
             cache[key] = (frames.jacobian(self.chain.joints, self.links, chosen, reference) if kind == "jacobian" else
-                          frames.jacobian_dot_dtheta(self.chain.joints, self.links, chosen, reference, self.theta,
-                                                   self.dtheta))
+                          frames.jacobian_dot_dtheta(self.chain.joints, self.links, chosen, reference, self.dtheta))
         return cache[key]
 
     # The registry's view of the terms
