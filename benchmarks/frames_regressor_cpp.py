@@ -13,7 +13,7 @@ compiled from its headers with the same gcc and flags.
 Pairs (ours / Pinocchio's):
   pose                  NAME_pose_F        / forwardKinematics(q) + updateFramePlacement
   jacobian              NAME_jacobian_F    / computeFrameJacobian(q, LOCAL_WORLD_ALIGNED)
-  pose_jacobian         both calls         / computeFrameJacobian (which leaves both in data)
+  pose_jacobian         NAME_pose_jacobian_F / computeFrameJacobian (which leaves both in data)
   jacobian_dot_dtheta   NAME_jacobian_dot_dtheta_F / forwardKinematics(q, v, 0) +
                                              getFrameClassicalAcceleration(LOCAL_WORLD_ALIGNED)
   regressor             NAME_regressor     / computeJointTorqueRegressor
@@ -191,7 +191,7 @@ def markdown(results):
         for robot, summary in per_robot.items():
             ops = results["robots"][robot]["operations"]
             for function, s in summary.items():
-                count = ops["pose"] + ops["jacobian"] if function == "pose_jacobian" else ops[function]
+                count = ops[function]
                 lines.append(f"| {robot} | {function} / {s['peer']} | {count} | {s['ours_median_ns']:.0f} "
                              f"({s['ours_min_ns']:.0f}) | {s['peer_median_ns']:.0f} ({s['peer_min_ns']:.0f}) | "
                              f"{s['ratio']:.2f} ({s['ratio_range'][0]:.2f}–{s['ratio_range'][1]:.2f}) | "
