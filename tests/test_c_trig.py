@@ -20,6 +20,12 @@ void trig(int count, const double *x, double *s, double *c)
         c[k] = sd_cos(x[k]);
     }
 }
+
+void trig2(int count, const double *x, double *s, double *c)
+{
+    int k;
+    for (k = 0; k + 1 < count; k += 2) sd_sincos2(x[k], x[k + 1], s + k, c + k, s + k + 1, c + k + 1);
+}
 """
 
 
@@ -31,10 +37,10 @@ def trig(tmp_path_factory):
                     "-o", "trig.so", "trig.c", "-lm"], cwd=folder, check=True)
     library = ctypes.CDLL(str(folder / "trig.so"))
 
-    def evaluate(x):
+    def evaluate(x, function="trig"):
         x = np.ascontiguousarray(x, dtype=float)
         s, c = np.empty_like(x), np.empty_like(x)
-        library.trig(ctypes.c_int(x.size), *(a.ctypes.data_as(ctypes.c_void_p) for a in (x, s, c)))
+        library[function](ctypes.c_int(x.size), *(a.ctypes.data_as(ctypes.c_void_p) for a in (x, s, c)))
         return s, c
 
     return evaluate
@@ -65,3 +71,13 @@ def test_nan_and_infinity_fall_back_to_libm(trig):
     assert trig([-0.0])[1][0] == 1.0
     s, c = trig([np.nan, np.inf, -np.inf])
     assert np.all(np.isnan(s)) and np.all(np.isnan(c))
+
+
+def test_two_at_a_time_is_one_at_a_time_bit_for_bit(trig):
+    """sd_sincos2 (the generated code's pairs of joints, one vector of two angles where the
+    compiler has one) gives sd_sincos's values, also beside NaN, infinities and |x| >= 1e6."""
+    x = angles()
+    x = np.concatenate([x, [np.nan, 0.5, 1.25, np.inf, -np.inf, -2.0, 3e7, 0.1]])
+    x = x[: x.size // 2 * 2]
+    for one, two in zip(trig(x), trig(x, "trig2")):
+        np.testing.assert_array_equal(one.view(np.uint64), two.view(np.uint64))

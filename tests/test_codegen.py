@@ -246,14 +246,18 @@ def test_code_is_readable_and_says_where_it_comes_from(build):
         assert re.search(rf"\* +panda_{suffix} +\d+\n", source), suffix
     assert TRIG_SOURCE in source
     for function in re.split(r"\n(?=int |static )", source.replace(TRIG_SOURCE, "")):
-        # sin and cos only of joint angles, one call per angle and function (sd_sincos when
-        # both are read), into locals named after the joint (or, in a function split into
-        # parts, into its work array for the parts)
-        calls = re.findall(r"\b(sd_sincos|sd_sin|sd_cos|sin|cos)\(([^,)]*)", function)
-        assert all(re.fullmatch(r"theta\[\d\]", x) for _, x in calls) and len({x for _, x in calls}) == len(calls), calls
+        # sin and cos only of joint angles, one call per angle and function (sd_sincos2 or
+        # sd_sincos when both are read), into locals named after the joint (or, in a function
+        # split into parts, into its work array for the parts)
+        calls = re.findall(r"\b(sd_sincos2|sd_sincos|sd_sin|sd_cos|sin|cos)\(([^)]*)\)", function)
+        angles = [x for name, args in calls for x in args.split(", ")[:2 if name == "sd_sincos2" else 1]]
+        assert all(re.fullmatch(r"theta\[\d\]", x) for x in angles) and len(set(angles)) == len(angles), calls
         named = re.findall(r"const double ([cs])_panda_joint(\d) = sd_(sin|cos)\(theta\[(\d)\]\);", function)
         assert all(kind == f[0] and int(joint) == int(k) + 1 for kind, joint, f, k in named), named
         pairs = re.findall(r"sd_sincos\(theta\[(\d)\], &s_panda_joint(\d), &c_panda_joint(\d)\);", function)
+        for k0, k1, *names in re.findall(r"sd_sincos2\(theta\[(\d)\], theta\[(\d)\], &s_panda_joint(\d), "
+                                         r"&c_panda_joint(\d), &s_panda_joint(\d), &c_panda_joint(\d)\);", function):
+            pairs += [(k0, *names[:2]), (k1, *names[2:])]
         assert all(int(k) + 1 == int(s) == int(c) for k, s, c in pairs), pairs
         if calls:
             assert re.search(r"\b[cs]_panda_joint\d\b", function)

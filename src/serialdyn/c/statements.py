@@ -107,21 +107,23 @@ class Statements:
 
     def _computed(self, computed, into=None):
         """The lines that compute the locals ``computed`` (parameters, sines and cosines): as
-        const locals, or with ``into`` ({local: slot}) into w. A joint whose cosine and sine
-        are both read gets them from one sd_sincos call: GCC at -march=native inlined sd_cos
-        and sd_sin of one angle without sharing their work (the Panda's pose 84 ns against 56)."""
+        const locals, or with ``into`` ({local: slot}) into w. The joints whose cosine and
+        sine are both read get them two by two from sd_sincos2 (one pass of the kernel in a
+        vector; the Panda's pose 64 -> 40 ns at -O2, 56 -> 30 at -O3 -march=native), an odd
+        one from sd_sincos: GCC at -march=native inlined sd_cos and sd_sin of one angle
+        without sharing their work."""
         place = (lambda local: local) if into is None else (lambda local: f"w[{into[local]}]")
-        note = (lambda *names: "") if into is None else (lambda *names: f"  /* {', '.join(names)} */")
-        lines = []
-        for local in computed:
-            sine = "s" + local[1:]
-            if local[:2] == "c_" and sine in computed:
-                lines += [f"double {local}, {sine};"] if into is None else []
-                lines.append(f"sd_sincos(theta[{self.sources[local][2][0]}], &{place(sine)}, &{place(local)});"
-                             + note(local, sine))
-            elif not (local[:2] == "s_" and "c" + local[1:] in computed):
-                lines.append(("const double " if into is None else "") + f"{place(local)} = {self.sources[local][0]};"
-                             + note(local))
+        note = (lambda names: "") if into is None else (lambda names: f"  /* {', '.join(names)} */")
+        both = [local for local in computed if local[:2] == "c_" and "s" + local[1:] in computed]
+        paired = set(both) | {"s" + cosine[1:] for cosine in both}
+        lines = [("const double " if into is None else "") + f"{place(local)} = {self.sources[local][0]};"
+                 + note([local]) for local in computed if local not in paired]
+        for group in (both[k:k + 2] for k in range(0, len(both), 2)):
+            names = [name for cosine in group for name in (cosine, "s" + cosine[1:])]
+            angles = ", ".join(f"theta[{self.sources[cosine][2][0]}]" for cosine in group)
+            pointers = ", ".join(f"&{place(name)}" for cosine in group for name in ("s" + cosine[1:], cosine))
+            lines += [f"double {', '.join(names)};"] if into is None else []
+            lines.append(f"sd_sincos{len(group) if len(group) > 1 else ''}({angles}, {pointers});" + note(names))
         return lines
 
     @staticmethod
@@ -221,27 +223,36 @@ def wrap(opening, args, closing):
 # of the reduction from them (GCC when it reassociates, clang always; tests/test_c_flags.py),
 # and other compilers refuse -ffast-math with #error. It is empty under GCC's exact flags;
 # where it is on, it costs about 5 % of the Panda's I (measured with GCC -O2: it keeps GCC
-# from pairing two joints' reductions in one vector). A joint whose sine and cosine are both
-# read gets them from one sd_sincos call (Statements._computed). Within 2 ulp of glibc, and within 2 ulp of 1 near the
-# zeros of sin at large angles (tests/test_c_trig.py). On x87 (-mfpmath=387, -mno-sse2,
-# 32-bit x86) the sum carries excess precision, is no integer, and GCC's default
-# -fexcess-precision=fast kept it in a register for k while the quadrant came from the
-# rounded bits (a 2R arm's tau came out 7.5e-3 for -7.98). Wherever FLT_EVAL_METHOD != 0,
-# SD_OPAQUE is a volatile double, which rounds to double and no optimizer sees through, and
-# libm's sin and cos are called through pointers: GCC's -funsafe-math-optimizations made
+# from pairing two joints' reductions in one vector). Joints whose sine and cosine are both
+# read get them two at a time from sd_sincos2, one pass of the kernel on a vector of two
+# angles where GCC's vector types allow (Statements._computed). Within 2 ulp of glibc, and
+# within 2 ulp of 1 near the zeros of sin at large angles (tests/test_c_trig.py). On x87
+# (-mfpmath=387, -mno-sse2, 32-bit x86) the sum carries excess precision, is no integer, and
+# GCC's default -fexcess-precision=fast kept it in a register for k while the quadrant came
+# from the rounded bits (a 2R arm's tau came out 7.5e-3 for -7.98). Wherever doubles may
+# carry excess precision (SD_EXCESS), SD_OPAQUE is a volatile double, which rounds to double
+# and no optimizer sees through, and libm's sin and cos are called through pointers: GCC's -funsafe-math-optimizations made
 # them the fsin and fcos instructions, 1e-14 off at 3e7 and returning 1e300 for sin(1e300).
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 #include <float.h>
-typedef union { double d; uint64_t u; } sd_bits;
+
+/* Whether doubles may carry excess precision (x87: FLT_EVAL_METHOD 2, or -1). 16 is GCC's
+ * value where the machine has AVX512-FP16 (-march=native here), which widens no double:
+ * taken as excess, it had put every reduction through memory and libm behind pointers. */
+#if FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != 16
+#define SD_EXCESS 1
+#else
+#define SD_EXCESS 0
+#endif
 
 /* A value the optimizer cannot see through (no instruction in a register), so that
  * value-changing optimizations keep the reduction: they would fold (y + shifter) - shifter
  * into y and merge its steps. GCC says when it may reassociate (-ffast-math, -Ofast,
  * -fassociative-math); clang does not (-funsafe-math-optimizations), so there it is always on.
- * Where doubles may carry excess precision (x87: FLT_EVAL_METHOD 2, or -1), the value goes
- * through memory as a double, so that adding shifter rounds to an integer and k is the
- * quadrant's k under any flags. */
-#if FLT_EVAL_METHOD != 0
+ * Where doubles may carry excess precision (SD_EXCESS), the value goes through memory as a
+ * double, so that adding shifter rounds to an integer and k is the quadrant's k under any
+ * flags. */
+#if SD_EXCESS
 #define SD_OPAQUE(v) do { volatile double sd_rounded = (v); (v) = sd_rounded; } while (0)
 #elif defined(__GNUC__) && (defined(__clang__) || defined(__ASSOCIATIVE_MATH__))
 #if defined(__x86_64__)
@@ -260,7 +271,7 @@ typedef union { double d; uint64_t u; } sd_bits;
 /* libm for |x| >= 1e6. An x87 compiler may make sin and cos its fsin and fcos instructions
  * (GCC under -funsafe-math-optimizations), which lose bits there and return x beyond 2^63;
  * through a pointer it cannot see, they stay libm's. */
-#if FLT_EVAL_METHOD != 0
+#if SD_EXCESS
 static double (*const volatile sd_libm_sin)(double) = sin;
 static double (*const volatile sd_libm_cos)(double) = cos;
 #define SD_LIBM(f) (*sd_libm_##f)
@@ -268,21 +279,37 @@ static double (*const volatile sd_libm_cos)(double) = cos;
 #define SD_LIBM(f) f
 #endif
 
-/* Inlined into each caller. */
-#if defined(__GNUC__)
-__attribute__((always_inline))
+/* Two angles at once in one vector register where GCC's vector types map onto the machine's
+ * (SSE2, NEON) and doubles carry no excess precision: sd_kernel then runs on SD_LANES = 2
+ * angles for the instructions of one (elsewhere on one, and sd_sincos2 is two calls). */
+#if defined(__GNUC__) && !SD_EXCESS && (defined(__SSE2__) || defined(__ARM_NEON))
+#define SD_LANES 2
+typedef double sd_vec __attribute__((vector_size(16)));
+typedef uint64_t sd_uvec __attribute__((vector_size(16)));
+#else
+#define SD_LANES 1
+typedef double sd_vec;
+typedef uint64_t sd_uvec;
 #endif
-static inline void sd_sincos(double x, double *s, double *c)
+typedef union { sd_vec d; sd_uvec u; } sd_bits;
+
+/* Inlined into each caller. A NAME.c need not call each of them, and clang warns of an
+ * unused static function. */
+#if defined(__GNUC__)
+#define SD_INLINE __attribute__((always_inline)) static inline
+#define SD_MAYBE_UNUSED __attribute__((unused))
+#else
+#define SD_INLINE static inline
+#define SD_MAYBE_UNUSED
+#endif
+
+/* sin and cos of |x| < 1e6, lane by lane, the same instructions for every angle. */
+SD_INLINE void sd_kernel(sd_vec x, sd_vec *s, sd_vec *c)
 {
     const double shifter = 6755399441055744.0;   /* 1.5 * 2^52: adding it rounds to an integer */
     sd_bits t, sn, cs, out;
-    double k, r, z, ps, pc, hz, w;
-    uint64_t odd;
-    if (!(fabs(x) < 1e6)) {
-        *s = SD_LIBM(sin)(x);
-        *c = SD_LIBM(cos)(x);
-        return;
-    }
+    sd_vec k, r, z, ps, pc, hz, w;
+    sd_uvec odd;
     t.d = x * 0.63661977236758134308 + shifter;   /* the low bits of t hold k mod 4 */
     SD_OPAQUE(t.d);
     k = t.d - shifter;
@@ -305,13 +332,47 @@ static inline void sd_sincos(double x, double *s, double *c)
     *c = out.d;
 }
 
-/* For a function that reads only one of an angle's sine and cosine: a NAME.c may call
- * neither, and clang warns of an unused static function. */
-#if defined(__GNUC__)
-#define SD_MAYBE_UNUSED __attribute__((unused))
+/* libm's where the kernel does not reach. */
+SD_INLINE void sd_beyond(double x, double *s, double *c)
+{
+    if (!(fabs(x) < 1e6)) {
+        *s = SD_LIBM(sin)(x);
+        *c = SD_LIBM(cos)(x);
+    }
+}
+
+SD_INLINE SD_MAYBE_UNUSED void sd_sincos(double x, double *s, double *c)
+{
+#if SD_LANES == 2
+    sd_vec vs, vc;
+    sd_kernel((sd_vec){x, x}, &vs, &vc);
+    *s = vs[0];
+    *c = vc[0];
 #else
-#define SD_MAYBE_UNUSED
+    sd_kernel(x, s, c);
 #endif
+    sd_beyond(x, s, c);
+}
+
+/* Two joints' sines and cosines in one pass of the kernel. */
+SD_INLINE SD_MAYBE_UNUSED void sd_sincos2(double x0, double x1, double *s0, double *c0, double *s1, double *c1)
+{
+#if SD_LANES == 2
+    sd_vec vs, vc;
+    sd_kernel((sd_vec){x0, x1}, &vs, &vc);
+    *s0 = vs[0];
+    *c0 = vc[0];
+    *s1 = vs[1];
+    *c1 = vc[1];
+#else
+    sd_kernel(x0, s0, c0);
+    sd_kernel(x1, s1, c1);
+#endif
+    sd_beyond(x0, s0, c0);
+    sd_beyond(x1, s1, c1);
+}
+
+/* For a function that reads only one of an angle's sine and cosine. */
 static inline SD_MAYBE_UNUSED double sd_sin(double x) { double s, c; sd_sincos(x, &s, &c); return s; }
 static inline SD_MAYBE_UNUSED double sd_cos(double x) { double s, c; sd_sincos(x, &s, &c); return c; }
 """
