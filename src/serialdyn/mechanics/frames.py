@@ -48,9 +48,13 @@ def pose(links, frame):
 
 
 def jacobian(joints, links, frame, reference):
-    """J = ∂t_f/∂θ̇ (6 × n), t_f = J θ̇: ``world_jacobian``, for "local" on the frame's axes,
-    blockdiag(R_0fᵀ, R_0fᵀ) J_world."""
-    world = world_jacobian(joints, links, frame)
+    """J = ∂t_f/∂θ̇ (6 × n), t_f = J θ̇: ``world_jacobian`` on the axes ``reference`` names."""
+    return on_axes(links, frame, reference, world_jacobian(joints, links, frame))
+
+
+def on_axes(links, frame, reference, world):
+    """Rows [ω; v] given on the world's axes, on those ``reference`` names: as they are for
+    "world", blockdiag(R_0fᵀ, R_0fᵀ) times them for "local"."""
     if checked_reference(reference) == "world":
         return world
     rotation, _ = frame_placement(links, frame)
@@ -69,16 +73,15 @@ def world_jacobian(joints, links, frame):
     """
     placements = body_placements(links)
     _, origin = frame_placement(links, frame, placements)
-    columns = []
-    for i, joint in enumerate(joints):
-        if i >= frame.body:
-            columns.append(ca.SX.zeros(6))
-            continue
-        rotation, position = placements[i + 1]
-        spin, slide = motion_subspace(joint)
-        axis = rotation @ spin
-        columns.append(ca.vertcat(axis, rotation @ slide + ca.cross(axis, origin - position)))
-    return ca.horzcat(*columns)
+    columns = [jacobian_column(joint, *placements[i + 1], origin) for i, joint in enumerate(joints[:frame.body])]
+    return ca.horzcat(*columns, ca.SX.zeros(6, len(joints) - frame.body))
+
+
+def jacobian_column(joint, rotation, position, origin):
+    """J_i = [z_i; R_0i s_v + z_i × (p_0f - p_0i)] of joint i at (R_0i, p_0i), for the point p_0f."""
+    spin, slide = motion_subspace(joint)
+    axis = rotation @ spin
+    return ca.vertcat(axis, rotation @ slide + ca.cross(axis, origin - position))
 
 
 def jacobian_dot_dtheta(joints, links, frame, reference, dtheta):
@@ -101,11 +104,7 @@ def jacobian_dot_dtheta(joints, links, frame, reference, dtheta):
         rates = columns[:, k] * dtheta[k]
         before, omega = omega, omega + rates[:3]
         spin, slide = spin + ca.cross(before, rates[:3]), slide + ca.cross(before + omega, rates[3:])
-    bias = ca.vertcat(spin, slide)
-    if checked_reference(reference) == "world":
-        return bias
-    rotation, _ = frame_placement(links, frame)
-    return ca.vertcat(rotation.T @ bias[:3], rotation.T @ bias[3:])
+    return on_axes(links, frame, reference, ca.vertcat(spin, slide))
 
 
 def checked_reference(reference):
