@@ -10,24 +10,20 @@ code's, so the values are its own wherever the compiler contracts both alike (te
 
 Only the arithmetic of CasADi's SX (+, -, *, /, negation, squares) is paired, and sign (Coulomb
 friction) lane by lane; a function with anything else (comparisons, calls) keeps its scalar
-batch. Where doubles are not evaluated as doubles (x87: FLT_EVAL_METHOD neither 0 nor 16,
-which GCC gives with AVX512-FP16), or the vector type has no registers of its own, or
-without GCC's extensions, SD_PAIRS is 0 and the batches run one state at a time.
+batch. Where sd_sincos2 has no vectors (SD_LANES 1: doubles with excess precision on x87, no
+SSE2 or NEON, a compiler without GCC's extensions), SD_PAIRS is 0 and the batches run one
+state at a time.
 """
 
 import re
 
 from .statements import CHUNK
 
-LANES_SOURCE = r"""/* Two states at once in the _batch functions (see serialdyn's c/lanes.py): GCC's and
- * clang's vectors of two doubles, where they are SSE2 or NEON registers and doubles are
- * evaluated as doubles. -DSD_NO_PAIRS turns them off. */
-#if defined(__GNUC__) && (FLT_EVAL_METHOD == 0 || FLT_EVAL_METHOD == 16) \
-    && (defined(__SSE2__) || defined(__aarch64__)) \
-    && !defined(SD_NO_PAIRS)
+LANES_SOURCE = r"""/* Two states at once in the _batch functions (see serialdyn's c/lanes.py), on the
+ * vectors of two doubles of sd_sincos2 (SD_LANES 2); -DSD_NO_PAIRS turns them off. */
+#if SD_LANES == 2 && !defined(SD_NO_PAIRS)
 #define SD_PAIRS 1
-typedef double sd_pair __attribute__((vector_size(16)));
-#define SD_PAIR(a, b) ((sd_pair){(a), (b)})
+#define SD_PAIR(a, b) ((sd_vec){(a), (b)})
 #define SD_SIGN(x) ((double)(((x) > 0) - ((x) < 0)))
 #else
 #define SD_PAIRS 0
@@ -44,6 +40,9 @@ _PAIRED = re.compile(r"\b(?:w\d+|[cs]_\w+)\b")
 # Anything but arithmetic on operands: a call, a cast, a comparison, a choice.
 _UNPAIRED = re.compile(r"[A-Za-z_]\w*\s*\(|\(double\)|[?<>=!&|]")
 _STATEMENT = re.compile(r"^(w\d+) = (.*);$")
+# Statements' sines and cosines of one or two joints into locals or w: sd_sincos(theta[i], &s, &c)
+# and sd_sincos2(theta[i], theta[j], &s_i, &c_i, &s_j, &c_j).
+_SINCOS = re.compile(r"^sd_sincos2?\((?P<angles>\w+\[\d+\](?:, \w+\[\d+\])?), (?P<targets>&[^)]*)\);(?P<comment>.*)$")
 # sign(x), Coulomb friction's (Statements' OP_SIGN): taken lane by lane.
 _SIGN = re.compile(r"^\(double\)\(\((\S+) > 0\) - \(\1 < 0\)\)$")
 
@@ -54,14 +53,15 @@ def lanes_code(function, n):
     one after the other (n values each), and out receives two outputs one after the other;
     the parts of chunked code are named after ``cname``."""
     code = function.code
-    if code is None or code.operations < LANES_FROM or any(_unpaired(text) for text, _, _, _ in code.statements):
+    if (code is None or len(code.outputs) != 1 or code.operations < LANES_FROM
+            or any(_unpaired(text) for text, _, _, _ in code.statements)):
         return None
-    pair = _Pairing([x for x in code.inputs if x != "params"], code.output, n, function.size)
+    pair = _Pairing([x for x in code.inputs if x != "params"], code.outputs[0], n, function.size)
     if len(code.statements) <= CHUNK:
-        return "", [pair.line(line) for line in code.local_body()]
+        return "", pair.lines(code.local_body())
     parts, body, _ = code.chunked(lanes_name(function), function.args)
-    parts = "".join(pair.line(line) for line in parts.splitlines(keepends=True)).replace("double *w)", "sd_pair *w)")
-    return parts, [pair.line(line) for line in body]
+    parts = "".join(pair.line(line) for line in parts.splitlines(keepends=True)).replace("double *w)", "sd_vec *w)")
+    return parts, pair.lines(body)
 
 
 def lanes_name(function):
@@ -82,19 +82,31 @@ class _Pairing:
         self.output, self.n, self.size = output, n, size
         self.input = re.compile(rf"\b({'|'.join(arrays)})\[(\d+)\]") if arrays else None
 
+    def lines(self, body):
+        """The body lines of a function, rewritten (one line may become several)."""
+        return [x for line in body for x in self.line(line).split("\n")]
+
     def line(self, line):
         stripped, indent = line.strip(), line[:len(line) - len(line.lstrip())]
         end = "\n" if line.endswith("\n") else ""
-        return indent + self.rewrite(stripped) + end if stripped else line
+        return indent + self.rewrite(stripped).strip().replace("\n", "\n" + indent) + end if stripped else line
 
     def rewrite(self, text):
         if text.startswith("double w["):                      # the work array of chunked parts
-            return "sd_pair" + text[len("double"):]
+            return "sd_vec" + text[len("double"):]
         if text.startswith("double w"):                       # declarations of slots
-            return "sd_pair" + text[len("double"):]
+            return "sd_vec" + text[len("double"):]
+        if text.startswith(("double c_", "double s_")):       # locals that sd_sincos2 fills
+            return "sd_vec" + text[len("double"):]
+        sincos = _SINCOS.match(text)
+        if sincos:
+            angles, targets = sincos["angles"].split(", "), sincos["targets"].split(", ")
+            return sincos["comment"].strip() + "".join(
+                "\n" + self.sincos(angle, *(x.lstrip("&") for x in targets[2 * k:2 * k + 2]))
+                for k, angle in enumerate(angles))
         if text.startswith(("const double c_", "const double s_")):
             name, value = text[len("const double "):-1].split(" = ")
-            return f"const sd_pair {name} = {self.trig(value)};"
+            return f"const sd_vec {name} = {self.trig(value)};"
         if text.startswith("w[") and " = sd_" in text:        # a part table's cosine or sine
             statement, comment = text.split(";", 1)
             slot, value = statement.split(" = ")
@@ -104,7 +116,7 @@ class _Pairing:
             index = target[len(self.output) + 1:-1]
             lanes = f"{self.output}[{self.size} + {index}]"
             if _PAIRED.search(value) or (self.input and self.input.search(value)):
-                return f"{{ const sd_pair o = {self.paired(value)}; {target} = o[0]; {lanes} = o[1]; }}"
+                return f"{{ const sd_vec o = {self.paired(value)}; {target} = o[0]; {lanes} = o[1]; }}"
             return f"{target} = {value}; {lanes} = {value};"
         match = _STATEMENT.match(text)
         if match and not match.group(2).startswith("w["):     # not a part's load from w
@@ -132,6 +144,12 @@ class _Pairing:
         if self.input is None:
             return value
         return self.input.sub(lambda m: f"SD_PAIR({m[1]}[{m[2]}], {m[1]}[{self.n} + {m[2]}])", value)
+
+    def sincos(self, angle, sine, cosine):
+        """A joint's sine and cosine at both states, from one sd_sincos2 of its two angles."""
+        other = self.input.sub(lambda m: f"{m[1]}[{self.n} + {m[2]}]", angle)
+        return (f"{{ double s0, c0, s1, c1; sd_sincos2({angle}, {other}, &s0, &c0, &s1, &c1); "
+                f"{sine} = SD_PAIR(s0, s1); {cosine} = SD_PAIR(c0, c1); }}")
 
     def trig(self, value):
         """sd_cos(theta[j]) of both states, or a part's pair from w, as it is."""
