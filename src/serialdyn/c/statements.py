@@ -109,9 +109,8 @@ class Statements:
         """The lines that compute the locals ``computed`` (parameters, sines and cosines): as
         const locals, or with ``into`` ({local: slot}) into w. The joints whose cosine and
         sine are both read get them two by two from sd_sincos2 (one pass of the kernel in a
-        vector; the Panda's pose 64 -> 40 ns at -O2, 56 -> 30 at -O3 -march=native), an odd
-        one from sd_sincos: GCC at -march=native inlined sd_cos and sd_sin of one angle
-        without sharing their work."""
+        vector; the Panda's pose 64 -> 48 ns at -O2), an odd one from sd_sincos: GCC at
+        -march=native inlined sd_cos and sd_sin of one angle without sharing their work."""
         place = (lambda local: local) if into is None else (lambda local: f"w[{into[local]}]")
         note = (lambda names: "") if into is None else (lambda names: f"  /* {', '.join(names)} */")
         both = [local for local in computed if local[:2] == "c_" and "s" + local[1:] in computed]
@@ -231,8 +230,9 @@ def wrap(opening, args, closing):
 # GCC's default -fexcess-precision=fast kept it in a register for k while the quadrant came
 # from the rounded bits (a 2R arm's tau came out 7.5e-3 for -7.98). Wherever doubles may
 # carry excess precision (SD_EXCESS), SD_OPAQUE is a volatile double, which rounds to double
-# and no optimizer sees through, and libm's sin and cos are called through pointers: GCC's -funsafe-math-optimizations made
-# them the fsin and fcos instructions, 1e-14 off at 3e7 and returning 1e300 for sin(1e300).
+# and no optimizer sees through, and libm's sin and cos are called through pointers: GCC's
+# -funsafe-math-optimizations made them the fsin and fcos instructions, 1e-14 off at 3e7 and
+# returning 1e300 for sin(1e300).
 TRIG_SOURCE = r"""/* Joint sines and cosines without branches (see serialdyn's c_statements.py). */
 #include <float.h>
 
