@@ -81,3 +81,18 @@ def test_two_at_a_time_is_one_at_a_time_bit_for_bit(trig):
     x = x[: x.size // 2 * 2]
     for one, two in zip(trig(x), trig(x, "trig2")):
         np.testing.assert_array_equal(one.view(np.uint64), two.view(np.uint64))
+
+
+def test_avx512_fp16_is_no_excess_precision(tmp_path):
+    """GCC gives FLT_EVAL_METHOD 16 where the machine has AVX512-FP16 (-march=native on it),
+    which widens no double: the kernel stays in registers and pairs its joints (SD_EXCESS 0,
+    SD_LANES 2), where taking it for x87 had put every reduction through memory."""
+    source = tmp_path / "fp16.c"
+    source.write_text("#include <math.h>\n#include <stdint.h>\n" + TRIG_SOURCE
+                      + "#if FLT_EVAL_METHOD != 16 || SD_EXCESS || SD_LANES != 2\n#error not paired\n#endif\n")
+    accepted = subprocess.run(["gcc", "-mavx512fp16", "-E", "-x", "c", "/dev/null"], capture_output=True)
+    if accepted.returncode != 0:
+        pytest.skip("gcc without -mavx512fp16")
+    # GCC's default dialect, as -march=native is used; ISO C (-std=c99) says 0 there
+    subprocess.run(["gcc", "-O2", "-mavx512fp16", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", str(source)],
+                   check=True)
