@@ -95,6 +95,8 @@ def _run(command, **kw):
 
 def libm_trig(source):
     """The generated C with each joint's sin and cos from libm instead of its branch-free sd_sincos."""
+    source = re.sub(r"\bsd_sincos2\((theta\[\d+\]), (theta\[\d+\]), &([^,]+), &([^,]+), &([^,]+), &([^)]+)\);",
+                    r"\3 = sin(\1); \4 = cos(\1); \5 = sin(\2); \6 = cos(\2);", source)
     source = re.sub(r"\bsd_sincos\((theta\[\d+\]), &([^,]+), &([^)]+)\);", r"\2 = sin(\1); \3 = cos(\1);", source)
     return re.sub(r"\bsd_(sin|cos)\(theta\[", r"\1(theta[", source)
 
