@@ -152,6 +152,19 @@ def test_bad_names(arm3):
         arm3.latex("I[4,1]")
 
 
+def test_every_term_the_errors_list_has_entries_that_print_and_check():
+    """The derivatives' names hold underscores (tau_wrt_dtheta): each listed term is a name
+    that latex, show and sd.check take, with its entries."""
+    eom = sd.derive(sd.planar(2))
+    for term in entries.TERMS:
+        assert entries.entry_names(eom, term)
+    # Spong's 2R with mass centres at mid-link: ∂τ/∂θ̇ = 2C, C12 = -½ m2 a1 a2 s2 (θ̇1 + θ̇2)
+    twice_c12 = "-m2 a1 a2 s2 dtheta1 - m2 a1 a2 s2 dtheta2"
+    assert sd.check(eom, {"tau_wrt_dtheta[1,2]": twice_c12, "tau_wrt_dtheta12": twice_c12}).wrong == []
+    assert sd.check(eom, {"tau_wrt_dtheta[1,2]": twice_c12 + " + 1"}).wrong == ["tau_wrt_dtheta[1,2]"]
+    assert "s_{2}" in eom.latex("tau_wrt_theta[1,2]")
+
+
 # What `serialdyn show` prints is text that sd.check reads back: exact, no round-off terms.
 PUMA = ("examples/puma560_standard.toml", "examples/puma560_modified.toml")
 

@@ -17,7 +17,7 @@ ALIASES = {"dVdtheta": "gravity", "M": "I"}
 # The terms that have entries to print and check: forward dynamics, θ̈ = I⁻¹(τ - …), is a
 # numeric function of τ (eom.forward_dynamics), not a formula of the book's.
 TERMS = tuple(t for t in ALL_TERMS if t != "forward_dynamics")
-_PATTERN = re.compile(r"^(?P<term>[A-Za-z]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
+_PATTERN = re.compile(r"^(?P<term>[A-Za-z_]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
 _FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\((?P<frame>[^,()]+?)\s*(?:,\s*(?P<reference>\w+)\s*)?\)"
                             r"(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\])?$")
 _FRAME_KINDS = {"J": "jacobian", "pose": "pose", "Jdot": "jacobian_dot_dtheta"}
