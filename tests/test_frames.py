@@ -148,11 +148,29 @@ def test_tool_frames_given_by_the_user():
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=-1), r"damping: -1; expected"),
     (lambda e: e.chain.with_frame("x", "tool", np.diag([2.0, 1, 1, 1])), r"transform: rotation .* is not orthonormal"),
     (lambda e: e.inverse_dynamics([0, 0], [0, 0], [0, 0], wrenches=[1]), r"wrenches: \[1\] is not a dict"),
+    (lambda e: e.wrench_torques("tool", np.zeros((3, 2)), np.ones((4, 6))),
+     r"wrench: 4 states where theta has 3; expected 3 \(or one wrench\)"),
+    (lambda e: e.inverse_dynamics(np.zeros((3, 2)), [0, 0], [0, 0], wrenches={"tool": np.ones((2, 6))}),
+     r"wrench: 2 states where theta has 3"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=np.float64("nan")),
+     r"damping: nan; expected a number from 0 to 1e\+50"),
 ])
 def test_bad_frame_input_is_an_error(call, message):
     eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
     with pytest.raises(sd.SerialdynError, match=message):
         call(eom)
+
+
+def test_numpy_numbers_are_numbers_for_damping_and_one_wrench_serves_every_state():
+    eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
+    theta = [0.1, 0.2]
+    damped = eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=0.25)
+    for damping in (np.float32(0.25), np.float64(0.25)):
+        np.testing.assert_allclose(eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=damping),
+                                   damped, rtol=1e-6)
+    thetas, wrench = np.array([theta, theta]), np.arange(6.0)
+    np.testing.assert_array_equal(eom.wrench_torques("tool", thetas, wrench),
+                                  [eom.wrench_torques("tool", theta, wrench)] * 2)
 
 
 def test_a_payload_at_the_tool_is_a_point_mass_there():

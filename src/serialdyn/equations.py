@@ -1,6 +1,8 @@
 """sd.EquationsOfMotion: the mechanics' terms, with numeric evaluation, printing and C
 attached by composition (the mechanics import none of them)."""
 
+import numbers
+
 import casadi as ca
 import numpy as np
 
@@ -73,7 +75,10 @@ class EquationsOfMotion(EulerLagrange):
     def wrench_torques(self, frame, theta, wrench, reference="world", params=None):
         """Jᵀ w: the joint torques that balance a wrench w = [n; f] at the frame's origin."""
         jacobian = self.frame_jacobian(frame, theta, reference, params)
-        w, _ = as_states(wrench, 6, "wrench")
+        w, batch = as_states(wrench, 6, "wrench")
+        states = len(jacobian) if jacobian.ndim == 3 else None
+        if None not in (batch, states) and batch != states:
+            raise SerialdynError(f"wrench: {batch} states where theta has {states}; expected {states} (or one wrench)")
         return (np.swapaxes(jacobian, -1, -2) @ w[..., None])[..., 0]
 
     def operational_space_inertia(self, frame, theta, reference="world", rows=None, damping=0.0, params=None):
@@ -162,7 +167,7 @@ def _wrenches(wrenches):
 
 def _damping(damping):
     """λ of the damped Λ: a number from 0 to MAGNITUDE, so that λ² stays finite."""
-    if isinstance(damping, bool) or not isinstance(damping, (int, float)) or not 0 <= damping <= MAGNITUDE:
+    if isinstance(damping, (bool, np.bool_)) or not isinstance(damping, numbers.Real) or not 0 <= damping <= MAGNITUDE:
         raise SerialdynError(f"damping: {describe(damping)}; expected a number from 0 to {MAGNITUDE:g}")
     return float(damping)
 
