@@ -8,6 +8,10 @@ from ..errors import SerialdynError, describe
 from ..mechanics.terms import GROUPS, kind, outputs
 
 
+# The terms solved with the Cholesky factor of I, which CasADi leaves NaN at a pivot <= 0.
+FACTORED = ("forward_dynamics", "ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
+
+
 class Evaluator:
     """numpy evaluation of one state or of N states at once, of the terms of one
     equations of motion (held, not inherited: the mechanics know nothing of numpy)."""
@@ -22,8 +26,9 @@ class Evaluator:
         kinds = tuple(kind(t) for t in outputs(name))
         values = self.call(self.eom.function(name), kinds, theta=theta, dtheta=dtheta, ddtheta=ddtheta, tau=tau,
                            params=params)
-        if name == "forward_dynamics" and not np.all(np.isfinite(values[0])):
-            raise not_positive_definite(theta, len(values[0]) if np.ndim(values[0]) == 2 else 0)
+        if any(term in FACTORED for term in outputs(name)) and not all(np.all(np.isfinite(v)) for v in values):
+            single = {"vector": 1, "matrix": 2}[kinds[0]]
+            raise not_positive_definite(theta, len(values[0]) if np.ndim(values[0]) > single else 0)
         return values if name in GROUPS else values[0]
 
     def call(self, function, kinds, params=None, **given):
