@@ -196,6 +196,18 @@ def test_symbolic_parameters_and_not_positive_definite(library):
     assert status == 1 and all(np.all(o == 7.0) for o in outs)
 
 
+def test_casadi_s_forward_derivatives_refuse_an_inertia_that_is_not_positive_definite():
+    """As eom.forward_dynamics and the compiled method do, rather than return NaN."""
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[3.0, 0.0], inertias=[0.3, 0.0]))   # massless tip
+    zero = np.zeros(2)
+    for theta, where in ((zero, r"at theta=\[0.0, 0.0\]"), (np.zeros((3, 2)), "at one of the 3 states")):
+        with pytest.raises(sd.SerialdynError, match=f"forward_dynamics: I\\(theta\\) is not positive definite {where}"):
+            eom.forward_dynamics_derivatives(theta, zero, zero)
+    for term in ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau"):
+        with pytest.raises(sd.SerialdynError, match="is not positive definite"):
+            eom.evaluate(term, theta=zero, dtheta=zero, tau=zero)
+
+
 def test_threads_calling_at_once_get_identical_results(arms, library):
     """ctypes releases the GIL: four threads run the C at the same time, on shared inputs."""
     dll, _ = library
@@ -321,6 +333,14 @@ def test_compiled_validation(arms, compiled):
         compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(np.empty((n, n)), np.empty((n, n + 1))))
     with pytest.raises(sd.SerialdynError, match="tau: "):
         compiled.forward_dynamics_derivatives(zero, zero, [np.nan] * n)
+    one, other = np.full((n, n), 7.0), np.full((n, n), 7.0)
+    with pytest.raises(sd.SerialdynError, match=r"out: out\[0\] and out\[1\] share memory"):
+        compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(one, one))
+    with pytest.raises(sd.SerialdynError, match=r"out: out\[0\] and out\[2\] share memory"):
+        compiled.forward_dynamics_derivatives(zero, zero, zero, out=(one, other, one))
+    with pytest.raises(sd.SerialdynError, match="out: "):   # checked before any is written
+        compiled.inverse_dynamics_derivatives(zero, zero, zero, out=(one, np.empty((n, n + 1))))
+    assert np.all(one == 7.0) and np.all(other == 7.0)
     buffer = np.zeros(n * n * n)   # n states of theta, inside the first output
     with pytest.raises(sd.SerialdynError, match="out: shares memory"):
         compiled.inverse_dynamics_derivatives(buffer[:n * n].reshape(n, n), zero, zero,

@@ -176,8 +176,15 @@ class Compiled:
         parts = [np.swapaxes(columns[..., k, :, :], -1, -2) for k in range(count)]
         if out is None:
             return tuple(np.ascontiguousarray(part) for part in parts)
-        for target, part in zip(out, parts):
-            _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
+        arrays = [x for x in inputs if isinstance(x, np.ndarray)]
+        for k, (target, part) in enumerate(zip(out, parts)):
+            _checked_out(target, part.shape, arrays)
+            shared = [j for j in range(k) if np.may_share_memory(target, out[j])]
+            if shared:
+                raise SerialdynError(f"out: out[{shared[0]}] and out[{k}] share memory; expected a separate "
+                                     "array for each output")
+        for target, part in zip(out, parts):   # all checked first: an error writes none of them
+            target[...] = part
         return out
 
     def frame_pose(self, frame, theta, params=None):
