@@ -186,6 +186,10 @@ def test_symbolic_geometry_regresses_and_needs_numbers_for_the_base():
     geometry = {k: params[k] for k in ("a1", "a2", "g")}
     base = reg.base_at(geometry)
     assert base.b == 9
+    for value, message in (("0.5", "is not numeric"), (None, "is not numeric"), (np.nan, "holds NaN"),
+                           (1e60, "a1 = 1e\\+60 is beyond")):
+        with pytest.raises(sd.SerialdynError, match=f"params: .*{message}"):
+            reg.base_at({**geometry, "a1": value})
     assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.parameter_values(params),
                     W @ reg.parameter_values(params)) < 1e-12
 
@@ -264,6 +268,9 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
         sd.identify(base, theta, dtheta, ddtheta, tau[:29])
     with pytest.raises(sd.SerialdynError, match="noise: .* expected None, \"joints\" or 4 positive"):
         sd.identify(base, theta, dtheta, ddtheta, tau, noise=[1.0, 0.0, 1.0, 1.0])
+    for noise in ([1e300] * 4, [1e-300, 1.0, 1.0, 1.0]):   # weights or covariance would overflow
+        with pytest.raises(sd.SerialdynError, match="noise: .* 4 positive standard deviations from 1e-50 to 1e\\+50"):
+            sd.identify(base, theta, dtheta, ddtheta, tau, noise=noise)
     with pytest.raises(sd.SerialdynError, match="3 samples of 4 joints"):
         sd.identify(base, theta[:3], dtheta[:3], ddtheta[:3], tau[:3])
     still = np.zeros_like(theta)
@@ -390,3 +397,9 @@ def test_physical_parameters_are_rigid_bodies_that_reproduce_the_estimate(random
     assert np.abs((physical.beta - base.values) / estimate.std).max() < 4.5
     with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
         sd.physical_parameters(estimate, base, prior=[1.0])
+    with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
+        sd.physical_parameters(estimate, base, prior=["x"] * 52)
+    with pytest.raises(sd.SerialdynError, match="estimate: 3 is not an estimate of these base parameters"):
+        sd.physical_parameters(3, base)
+    with pytest.raises(sd.SerialdynError, match="base: 'base' is not base parameters"):
+        sd.physical_parameters(estimate, "base")

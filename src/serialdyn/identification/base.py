@@ -248,7 +248,7 @@ def geometry_fixed(reg, params):
         if unknown or missing:
             raise SerialdynError(f"params: unknown names {unknown}, missing {missing}; expected values for {used}")
         symbols = [eom.chain.params[eom.param_names.index(k)] for k in params]
-        Y = ca.substitute(reg.Y, ca.vertcat(*symbols), ca.DM([float(params[k]) for k in params]))
+        Y = ca.substitute(reg.Y, ca.vertcat(*symbols), ca.DM(as_params(params, tuple(params))))
         return Y, None
     values = as_params(params, eom.param_names)
     return ca.substitute(reg.Y, eom.params, ca.DM(values)), reg.parameter_values(values)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..descriptions.symbols import MAGNITUDE
 from ..errors import SerialdynError, describe
 from ..evaluation.numeric import as_states
 
@@ -73,9 +74,10 @@ def joint_noise(noise, n):
         sigma = np.asarray(noise, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         sigma = None
-    if sigma is None or sigma.shape != (n,) or not np.all(np.isfinite(sigma)) or not np.all(sigma > 0):
+    # Bounded as a description's numbers, so that the weights 1/σ_j and the covariance stay finite.
+    if sigma is None or sigma.shape != (n,) or not np.all((1 / MAGNITUDE <= sigma) & (sigma <= MAGNITUDE)):
         raise SerialdynError(f"noise: {describe(noise)} is not a noise model; expected None, \"joints\" or "
-                             f"{n} positive standard deviations")
+                             f"{n} positive standard deviations from {1 / MAGNITUDE:g} to {MAGNITUDE:g}")
     return sigma
 
 

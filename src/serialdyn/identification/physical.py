@@ -26,6 +26,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SerialdynError, describe
+from .base import BaseParameters
+from .estimation import Estimate
 
 JOINT_KEYS = ("FV", "FC", "IA")
 
@@ -84,9 +86,17 @@ def physical_parameters(estimate, base, prior=None, weight=1e-6, iterations=500)
 
     prior: standard parameters to pull the unidentifiable directions towards (default: the
     chain's own, reg.values); weight: that pull's weight against the data's."""
+    if not isinstance(base, BaseParameters):
+        raise SerialdynError(f"base: {describe(base)} is not base parameters; expected reg.base")
+    if not isinstance(estimate, Estimate) or estimate.names != base.names:
+        raise SerialdynError(f"estimate: {describe(estimate)} is not an estimate of these base parameters; "
+                             "expected sd.identify(base, ...) of the same base")
     reg = base.regressor
     n, p = reg.n, reg.p
-    prior = reg.values if prior is None else np.asarray(prior, dtype=float).reshape(-1)
+    try:
+        prior = reg.values if prior is None else np.asarray(prior, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        prior = np.asarray(None)
     if prior.shape != (p,) or not np.all(np.isfinite(prior)):
         raise SerialdynError(f"prior: {describe(prior)} is not a set of standard parameters; expected {p} finite numbers")
     if not (isinstance(weight, (int, float)) and np.isfinite(weight) and weight > 0):
