@@ -124,6 +124,49 @@ def test_potential_energy_against_pinocchio_up_to_a_constant(robot):
     np.testing.assert_allclose(offsets, offsets[0], atol=1e-10 * scale)
 
 
+def dh_frames(data, q):
+    """Frames 1..n of a DH file's table at q: the products of the rows' 4x4 transforms."""
+    frames, T = [], np.eye(4)
+    for k, link in enumerate(data["links"]):
+        a, alpha, d, theta = (number(link[key]) for key in ("a", "alpha", "d", "theta"))
+        d, theta = (d + q[k], theta) if link.get("joint", "revolute") == "prismatic" else (d, theta + q[k])
+        A = np.eye(4)
+        if data["convention"] == "standard":    # Rz(theta) Tz(d) Tx(a) Rx(alpha)
+            A[:3, :3], A[:3, 3] = Rz(theta) @ Rx(alpha), Rz(theta) @ np.array([a, 0, d])
+        else:                                   # Rx(alpha) Tx(a) Rz(theta) Tz(d)
+            A[:3, :3], A[:3, 3] = Rx(alpha) @ Rz(theta), np.array([a, 0, 0]) + Rx(alpha) @ np.array([0, 0, d])
+        T = T @ A
+        frames.append(T)
+    return frames
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_link_frames_are_the_convention_s_frames_and_the_tool_its_last(name):
+    """kinematics.md: link i is frame i of the convention (in the standard one at the far end
+    of link i, not on joint i's axis), and the tool is frame n."""
+    data = tomllib.loads((EXAMPLES / name).read_text())
+    eom = sd.derive(sd.load(EXAMPLES / name))
+    q = np.random.default_rng(14).uniform(-1.5, 1.5, eom.n)
+    expected = dh_frames(data, q)
+    for k, T in enumerate(expected):
+        np.testing.assert_allclose(eom.frame_pose(f"link{k + 1}", q), T, atol=1e-12)
+    np.testing.assert_allclose(eom.frame_pose("tool", q), expected[-1], atol=1e-12)
+
+
+def test_the_tool_of_a_standard_planar_table_is_at_the_tip():
+    rows = [{"a": 1.0, "alpha": 0, "d": 0, "theta": 0}, {"a": 0.8, "alpha": 0, "d": 0, "theta": 0}]
+    bodies = [sd.Body(1.0, [-0.5, 0, 0], np.eye(3) * 0.01), sd.Body(1.0, [-0.4, 0, 0], np.eye(3) * 0.01)]
+    eom = sd.derive(sd.dh(rows, bodies=bodies))
+    assert eom.frames == ("base", "link1", "link2", "tool")
+    q = [0.3, 0.4]
+    tip = [np.cos(0.3) + 0.8 * np.cos(0.7), np.sin(0.3) + 0.8 * np.sin(0.7), 0]
+    np.testing.assert_allclose(eom.frame_pose("tool", q)[:3, 3], tip, atol=1e-15)
+    np.testing.assert_allclose(eom.frame_pose("link1", q)[:3, 3], [np.cos(0.3), np.sin(0.3), 0], atol=1e-15)
+    # The Jacobian is that of the tip: v = d(tip)/dq
+    J = eom.frame_jacobian("tool", q)
+    np.testing.assert_allclose(J[3:5], [[-tip[1], -0.8 * np.sin(0.7)], [tip[0], 0.8 * np.cos(0.7)]], atol=1e-15)
+
+
 def test_standard_and_modified_puma_are_the_same_robot():
     standard = sd.derive(sd.load(EXAMPLES / "puma560_standard.toml"))
     modified = sd.derive(sd.load(EXAMPLES / "puma560_modified.toml"))

@@ -23,7 +23,7 @@ import casadi as ca
 
 from ..errors import SerialdynError, describe
 from ..geometry.rotations import rot_x, rot_z
-from .chain import Body, Joint, joint_kind, joint_name, make_chain, nonnegative, rigid_transform, validated_body
+from .chain import Body, Frame, Joint, joint_kind, joint_name, make_chain, nonnegative, rigid_transform, validated_body
 from .symbols import Symbols
 
 CONVENTIONS = ("standard", "modified")
@@ -62,7 +62,7 @@ def dh_chain(rows, convention, bodies, gravity, base, name, strict, rows_field="
     base_rotation, base_translation = rigid_transform(base, symbols, "base")
     g = symbols.vector(gravity, 3, "gravity")
 
-    joints, links = [], []
+    joints, links, frames = [], [], []
     placement = (base_rotation, base_translation)
     for k, row in enumerate(table):
         kind, a, alpha, d, theta = row["joint"], row["a"], row["alpha"], row["d"], row["theta"]
@@ -79,8 +79,11 @@ def dh_chain(rows, convention, bodies, gravity, base, name, strict, rows_field="
                             row["viscous"], row["coulomb"], row["armature"]))
         body = validated_body(bodies[k], symbols, f"{bodies_field}[{k}]", strict)
         links.append(_in_joint_frame(body, *body_frame))
+        frames.append(Frame(f"link{k + 1}", k + 1, *body_frame))
         placement = after
-    return make_chain(name, joints, links, g, symbols, source=f"serialdyn.dh({convention})")
+    # Link i is DH frame i, the last one the tool; in the standard convention not the joint's frame.
+    frames.append(Frame("tool", len(table), *body_frame))
+    return make_chain(name, joints, links, g, symbols, source=f"serialdyn.dh({convention})", frames=frames)
 
 
 def _row(row, field, k, symbols):
