@@ -289,6 +289,17 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
         fast.frame_jacobian("tool", [0.0, 0.0], params)
 
 
+def test_the_compiled_jacobian_of_one_joint_is_6_by_1(tmp_path):
+    """As eom's, and not the (6,) of J̇θ̇: J of a 1R arm's tip is [0, 0, 1, -a s1, a c1, 0]ᵀ."""
+    eom = sd.derive(sd.planar(lengths=[0.7], masses=[1.0], inertias=[0.1]))
+    fast = eom.compile(cache=tmp_path, frames=["tool"])
+    column = [0, 0, 1, -0.7 * np.sin(0.3), 0.7 * np.cos(0.3), 0]
+    np.testing.assert_allclose(fast.frame_jacobian("tool", [0.3]), np.reshape(column, (6, 1)), atol=1e-15)
+    np.testing.assert_allclose(fast.frame_jacobian("tool", [[0.3], [0.3]]), [np.reshape(column, (6, 1))] * 2,
+                               atol=1e-15)
+    assert fast.frame_jacobian_dot_dtheta("tool", [0.3], [1.0]).shape == (6,)
+
+
 def test_the_seed_3r_jacobian_entries_check_against_the_book_s_closed_forms():
     """sd.check reads a frame's entries: v_x = -(a1 s1 + a2 s12 + a3 s123) θ̇..., ω_z = 1."""
     eom = sd.derive(sd.planar(3))

@@ -213,7 +213,7 @@ class Compiled:
         raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
         self._functions[kind, frame](max(count, 1), *(a.ctypes.data for a in arrays),
                                      None if params is None else params.ctypes.data, raw.ctypes.data)
-        return raw[..., 0, :].copy() if cols == 1 else np.swapaxes(raw, -1, -2).copy()
+        return raw[..., 0, :].copy() if kind == "jacobian_dot_dtheta" else np.swapaxes(raw, -1, -2).copy()
 
     def _params(self, params):
         """The parameter column for the C, or None for a chain without symbols."""
