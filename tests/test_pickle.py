@@ -109,6 +109,29 @@ def test_without_a_compiler_the_casadi_backed_object_pickles(monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
+def test_regressors_base_parameters_and_a_compiled_object_with_them_pickle(monkeypatch):
+    """Their Y are SX of the equations' symbols: the other side builds them again (the base
+    parameters by the same seeded decision, also those of base_at)."""
+    from serialdyn.evaluation import cache, compiled as module
+
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[3.0, 2.0], inertias=[0.3, 0.2]))
+    reg = sd.regressor(eom, friction=True)
+    symbolic = sd.regressor(sd.derive(sd.planar(3))).base_at({"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81})
+    theta, dtheta, ddtheta = np.random.default_rng(8).uniform(-1, 1, (3, 4, 2))
+    for base in (reg.base, symbolic):
+        back = pickle.loads(pickle.dumps(base))
+        assert back.names == base.names and np.array_equal(back.K, base.K)
+    back = pickle.loads(pickle.dumps(reg))
+    np.testing.assert_array_equal(back.evaluate(theta, dtheta, ddtheta), reg.evaluate(theta, dtheta, ddtheta))
+    monkeypatch.setattr(module, "compiler_command", lambda compiler=None: None)
+    monkeypatch.setattr(cache, "_WARNED", set())
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        slow = eom.compile(frames=["tool"], base=reg.base)
+    back = pickle.loads(pickle.dumps(slow))
+    np.testing.assert_array_equal(back.base_regressor(theta, dtheta, ddtheta), slow.base_regressor(theta, dtheta, ddtheta))
+    np.testing.assert_array_equal(back.frame_pose("tool", theta), slow.frame_pose("tool", theta))
+
+
 def in_a_worker(model, seed):
     """What a multiprocessing worker does with a model it was sent: evaluate it."""
     return values(model if not isinstance(model, sd.Chain) else sd.derive(model), seed)

@@ -65,6 +65,7 @@ class BaseParameters:
     Y: ca.SX
     indices: tuple
     values_at: np.ndarray = None
+    params: object = None   # the values of the chain's symbols given to base_at, if any
 
     @property
     def b(self):
@@ -107,6 +108,11 @@ class BaseParameters:
 
     def __str__(self):
         return "\n".join(self.combinations)
+
+    def __reduce__(self):
+        """Pickled as its regressor and params: found again on the other side (the same
+        numbers, its random states being seeded), since Y holds the chain's SX."""
+        return base_parameters, (self.regressor, self.params)
 
     def __repr__(self):
         return f"<serialdyn.BaseParameters: {self.b} of {self.regressor.p}>"
@@ -200,7 +206,7 @@ def base_parameters(reg, params=None):
     verify(sample, K, kept, rng, eom.n, count)
     names = tuple(reg.names[k] + ("R" if np.count_nonzero(row) > 1 else "") for k, row in zip(kept, K))
     base_values = K @ values if values is not None else None
-    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values)
+    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, params)
 
 
 def combinations_matrix(scaled, norms, kept, dependent, p):

@@ -37,6 +37,10 @@ class Regressor:
     of the chain's symbols; values: π as numbers (numeric chains); base: sd.BaseParameters.
     """
 
+    def __reduce__(self):
+        """Pickled as its equations of motion and flags (Y, SX of their symbols, is built again)."""
+        return Regressor, (self.eom, self.friction, self.armature)
+
     def __init__(self, eom, friction=False, armature=False):
         self.eom, self.n = eom, eom.n
         self.friction, self.armature = friction, armature
