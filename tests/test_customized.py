@@ -65,6 +65,23 @@ def test_every_printout_reads_back_to_the_derived_term(eom, term):
     assert np.abs(got - expected).max() <= 1e-12 * scale
 
 
+@pytest.mark.parametrize("term", ["J(tool)", "J(tool, local)", "Jdot(tool)", "pose(tool)"])
+def test_a_frame_s_terms_print_and_read_back(eom, term):
+    """A frame's terms have the customized form too (serialdyn show --form customized, and
+    the auto form of a large entry), J_{41} in LaTeX."""
+    theta, dtheta, ddtheta, params = states(eom)
+    form = eom.customized(term)
+    values = np.array([params[k] for k in eom.param_names]) if params else None
+    kind = {"J": "frame_jacobian", "Jdot": "frame_jacobian_dot_dtheta", "pose": "frame_pose"}[term.split("(")[0]]
+    extra = {"reference": "local"} if "local" in term else {}
+    inputs = (theta, dtheta) if kind == "frame_jacobian_dot_dtheta" else (theta,)
+    expected = getattr(eom, kind)("tool", *inputs, params=values, **extra)
+    got = printed(eom, form, theta, dtheta, ddtheta, params).reshape(expected.shape)
+    assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())
+    symbol = {"J": "J_{41}", "Jdot": r"(\dot{J} \dot{\theta})_{4}", "pose": "T_{14}"}[term.split("(")[0]]
+    assert f"{symbol} &= " in form.latex
+
+
 def test_one_entry_prints_only_what_it_reads(eom):
     theta, dtheta, ddtheta, params = states(eom, seed=8)
     whole, one = eom.customized("tau"), eom.customized(f"tau{eom.n}")

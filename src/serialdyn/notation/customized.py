@@ -63,6 +63,8 @@ _VECTORS = {
 _TERM_TEX = {"tau": r"\tau", "gamma": r"\gamma", "gravity": r"\frac{\partial V}{\partial \theta}",
              "Idot": r"\dot{I}", "Iprime": r"I'", "coriolis": r"(C \dot{\theta})", "bias": "b",
              "friction": r"\tau^{f}"}
+# a frame's terms (entries.FrameTerm.kind) -> their symbol; the frame is named by the form's summary
+_FRAME_TEX = {"pose": "T", "jacobian": "J", "jacobian_dot_dtheta": r"(\dot{J} \dot{\theta})"}
 _JOINT_SYMBOL = re.compile(r"(dd|d)?theta(\d+)$")
 _SUM, _PRODUCT, _POWER, _ATOM = range(4)
 
@@ -182,12 +184,14 @@ def _derived(eom, term, recorder):
 
 
 def _entry_tex(eom, term, label):
-    """tau2 -> \\tau_{2}, I[1,2] -> I_{12} (I_{1,2} past nine joints)."""
-    symbol_tex = _TERM_TEX.get(term, term)
+    """tau2 -> \\tau_{2}, I[1,2] -> I_{12} (I_{1,2} past nine joints), J(tool)[4,1] -> J_{41}."""
+    frame = isinstance(term, entries.FrameTerm)
+    symbol_tex = _FRAME_TEX[term.kind] if frame else _TERM_TEX.get(term, term)
     _, row, col = entries.parse(eom, label)
     if row is None:
         return symbol_tex
-    indices = [row + 1] + ([col + 1] if term in MATRICES else [])
+    matrix = term.kind != "jacobian_dot_dtheta" if frame else term in MATRICES
+    indices = [row + 1] + ([col + 1] if matrix else [])
     sep = "," if eom.n > 9 else ""
     wrapped = rf"\left({symbol_tex}\right)" if symbol_tex.startswith(r"\frac") else symbol_tex
     return f"{wrapped}_{{{sep.join(map(str, indices))}}}"
