@@ -250,6 +250,17 @@ def test_noisy_data_give_beta_within_the_reported_deviations(random_arm, noise):
         assert np.abs(estimate.noise / sigma - 1).max() < 0.1
 
 
+def test_joint_noise_of_data_fitted_exactly_is_round_off(random_arm):
+    """noise="joints" on zero torques (every residual exactly 0) and on noise-free ones:
+    β̂ is the exact one, no overflow of the weights 1/σ_j."""
+    eom, base = random_arm
+    theta, dtheta, ddtheta = excited(np.random.default_rng(5), eom.n, 100)
+    zero = sd.identify(base, theta, dtheta, ddtheta, np.zeros_like(theta), noise="joints")
+    assert np.all(zero.values == 0) and np.all(np.isfinite(zero.std))
+    exact = sd.identify(base, theta, dtheta, ddtheta, eom.inverse_dynamics(theta, dtheta, ddtheta), noise="joints")
+    assert np.abs(exact.values - base.values).max() <= 1e-8 * np.abs(base.values).max()
+
+
 def test_weighting_by_joint_noise_beats_ordinary_least_squares(random_arm):
     eom, base = random_arm
     rng = np.random.default_rng(3)

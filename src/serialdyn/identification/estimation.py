@@ -56,7 +56,10 @@ def identify(base, theta, dtheta, ddtheta, tau, noise=None):
     if isinstance(sigma, str):
         first = weighted_fit(W, y, np.ones(n), n)
         sigma = np.sqrt(np.sum(first[2].reshape(count, n) ** 2, axis=0) / (count - b / n))
-        sigma = np.where(sigma > 0, sigma, np.finfo(float).tiny)
+        # A joint fitted exactly (noise-free or zero torques) weighs as round-off, not 1/tiny,
+        # which overflowed W / σ
+        floor = np.finfo(float).eps * max(sigma.max(), np.abs(y).max())
+        sigma = np.maximum(sigma, floor) if floor > 0 else np.ones(n)
     known = sigma is not None
     beta, covariance, residual, condition = weighted_fit(W, y, np.ones(n) if sigma is None else sigma, n)
     if not known:
