@@ -118,6 +118,11 @@ def test_strict_refuses_what_otherwise_loads_with_a_one_line_warning(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_description_s_name_too_long_for_the_file_system_is_one_error_line(tmp_path):
+    for suffix in (".toml", ".urdf", ".xml"):
+        assert_one_error_line(run("show", tmp_path / ("a" * 5000 + suffix)), "cannot be read (File name too long)")
+
+
 def test_bad_out_or_name_is_refused_before_anything_is_written(tmp_path):
     import os
 
@@ -128,7 +133,8 @@ def test_bad_out_or_name_is_refused_before_anything_is_written(tmp_path):
              (("--out", tmp_path / "out", "--name", "../evil"), "--name"),
              (("--out", tmp_path / "out", "--name", "/abs"), "--name"),
              (("--out", tmp_path / "out", "--name", ""), "--name"),
-             (("--out", tmp_path / "out", "--name", "a" * 300), "at most 64 ASCII letters")]
+             (("--out", tmp_path / "out", "--name", "a" * 300), "at most 64 ASCII letters"),
+             (("--out", tmp_path / ("o" * 5000)), "(File name too long)")]
     if sys.platform.startswith("linux"):    # a place nobody may write, root included
         cases.append((("--out", "/proc/serialdyn/out"), "--out"))
     if os.geteuid() != 0:

@@ -17,7 +17,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from . import __version__
-from .errors import SerialdynError
+from .errors import SerialdynError, describe
 from .notation.entries import TERMS as SHOWABLE
 
 SHOWN = ("I", "h", "gamma", "gravity", "friction", "tau", "T", "V")
@@ -165,7 +165,11 @@ def _derive(args):
 def _targets(out, name):
     """OUT/NAME.h and OUT/NAME.c, if they can be written: OUT a writable directory or a path
     one can be made at, the names short enough, and neither a directory already."""
-    existing = next(p for p in (out, *out.parents) if p.exists())
+    try:
+        existing = next(p for p in (out, *out.parents) if p.exists())
+    except OSError as error:   # a name too long for the file system, say
+        raise SerialdynError(f"--out: {describe(str(out))} cannot be a directory ({error.strerror}); expected a "
+                             "directory (or a path where one can be made)") from None
     if not existing.is_dir():
         raise SerialdynError(f"--out: {str(existing)!r} is not a directory; expected a directory "
                              "(or a path where one can be made)")

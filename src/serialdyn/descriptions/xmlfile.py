@@ -30,7 +30,12 @@ def file_path(path, kind):
 def regular_file(path, kind):
     """``path`` if it is not something other than a regular file: a FIFO or a device would
     block or never end a read."""
-    if path.exists() and not path.is_file():
+    try:
+        special = path.exists() and not path.is_file()
+    except OSError as error:   # a name too long for the file system, say
+        raise SerialdynError(f"path: {describe(str(path))} cannot be read ({error.strerror}); expected {kind} "
+                             "that can be read") from None
+    if special:
         raise SerialdynError(f"path: {str(path)!r} is not a regular file; expected {kind}")
     return path
 
