@@ -138,6 +138,18 @@ def test_names_that_cannot_be_the_c_name_are_refused(tmp_path, name):
     assert not list(tmp_path.iterdir())
 
 
+def test_a_directory_that_cannot_take_the_files_is_an_error_naming_it(tmp_path):
+    eom = sd.derive(sd.planar(lengths=[1.0], masses=[1.0], inertias=[0.1]))
+    a_file = tmp_path / "a_file"
+    a_file.write_text("kept")
+    for directory, why in ((3, "is not a path"), (b"out", "is not a path"), (None, "is not a path"),
+                           (a_file, r"cannot take the files \(File exists\)"),
+                           (tmp_path / ("d" * 5000), r"cannot take the files \(File name too long\)")):
+        with pytest.raises(sd.SerialdynError, match=f"^directory: .*{why}"):
+            sd.generate_c(eom, directory, "arm")
+    assert a_file.read_text() == "kept"
+
+
 def test_every_name_the_rule_accepts_generates_valid_code(tmp_path):
     """Names that CasADi's function names refuse (a digit after _, one letter, the longest)."""
     eom = sd.derive(sd.planar(lengths=[1.0, 0.5], masses=[1.0, 1.0], inertias=[0.1, 0.1]))

@@ -191,6 +191,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     """
     if not isinstance(eom, EulerLagrange):
         raise SerialdynError(f"eom: {describe(eom)} is not an EquationsOfMotion; expected sd.derive(chain)")
+    if isinstance(directory, bytes) or not isinstance(directory, (str, os.PathLike)):
+        raise SerialdynError(f"directory: {describe(directory)} is not a path; expected a str or pathlib.Path")
     c_name(name)
     if formulation not in FORMULATIONS:
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
@@ -217,12 +219,16 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
             unit.add(batch_function(name, eom.n, function))
     distinct_identifiers(unit)
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     stamp = provenance(unit)
     header, source = directory / f"{name}.h", directory / f"{name}.c"
-    header.write_text(header_text(unit, stamp))
-    source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        header.write_text(header_text(unit, stamp))
+        source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
+                          + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
+    except OSError as error:
+        raise SerialdynError(f"directory: {describe(str(directory))} cannot take the files "
+                             f"({error.strerror or error}); expected a directory that can be written") from None
     return [str(header), str(source)]
 
 
