@@ -374,6 +374,9 @@ def test_excitation_improves_the_condition_number_within_the_limits():
         sd.excitation(base, -1.0, 1.0, [1.0, 0.0, 1.0])
     with pytest.raises(sd.SerialdynError, match="harmonics: 0 is not a count"):
         sd.excitation(base, -1.0, 1.0, 1.0, harmonics=0)
+    for t in ([], "x", None, [0.0, np.nan], np.inf):   # no NaN samples, no numpy error
+        with pytest.raises(sd.SerialdynError, match="t: .* is not times; expected a finite number"):
+            trajectory.sample(t)
 
 
 def test_the_worked_example_identifies_the_panda(tmp_path):

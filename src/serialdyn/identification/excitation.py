@@ -34,8 +34,14 @@ class FourierTrajectory:
     period: float
 
     def sample(self, t):
-        """(θ, θ̇, θ̈) at the times t, each (len(t), n)."""
-        return _series(np.asarray(t, dtype=float).reshape(-1), self.a, self.b, self.offset, self.period, np)
+        """(θ, θ̇, θ̈) at the times t (a number or finite numbers), each (len(t), n)."""
+        try:
+            times = np.asarray(t, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            times = None
+        if times is None or not times.size or not np.all(np.isfinite(times)):
+            raise SerialdynError(f"t: {describe(t)} is not times; expected a finite number or a list of them")
+        return _series(times, self.a, self.b, self.offset, self.period, np)
 
 
 def _series(t, a, b, offset, period, lib):
