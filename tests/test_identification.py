@@ -413,6 +413,11 @@ def test_physical_parameters_are_rigid_bodies_that_reproduce_the_estimate(random
         sd.physical_parameters(estimate, base, prior=[1.0])
     with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
         sd.physical_parameters(estimate, base, prior=["x"] * 52)
+    with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers of magnitude at most 1e\\+50"):
+        sd.physical_parameters(estimate, base, prior=[1e300] * 52)   # its distance overflowed
+    for iterations in (-1, "x", 2.5):   # CasADi's RuntimeError
+        with pytest.raises(sd.SerialdynError, match="iterations: .* is not a count; expected an integer >= 1"):
+            sd.physical_parameters(estimate, base, iterations=iterations)
     with pytest.raises(sd.SerialdynError, match="estimate: 3 is not an estimate of these base parameters"):
         sd.physical_parameters(3, base)
     with pytest.raises(sd.SerialdynError, match="base: 'base' is not base parameters"):

@@ -70,8 +70,7 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
         raise SerialdynError(f"upper: {describe(upper.tolist())} is not above lower {describe(lower.tolist())}; "
                              "expected upper > lower for every joint")
     for field, value, low in (("harmonics", harmonics, 1), ("samples", samples, 2), ("iterations", iterations, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer >= {low}")
+        checked_count(value, field, low)
     if not (isinstance(period, (int, float)) and np.isfinite(period) and period > 0):
         raise SerialdynError(f"period: {describe(period)} is not a period; expected a positive number of seconds")
     a, b, q = ca.SX.sym("a", n, harmonics), ca.SX.sym("b", n, harmonics), ca.SX.sym("q", n)
@@ -96,6 +95,13 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
     trajectory = FourierTrajectory(result[:split].reshape(harmonics, n).T, result[split:2 * split].reshape(harmonics, n).T,
                                    result[2 * split:], float(period))
     return trajectory, before, after
+
+
+def checked_count(value, field, low):
+    """``value`` if it is an integer >= ``low``, else an error naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer >= {low}")
+    return value
 
 
 def _log_det(A):

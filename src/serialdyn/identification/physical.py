@@ -25,9 +25,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..descriptions.symbols import MAGNITUDE
 from ..errors import SerialdynError, describe
 from .base import BaseParameters
 from .estimation import Estimate
+from .excitation import checked_count
 
 JOINT_KEYS = ("FV", "FC", "IA")
 
@@ -97,8 +99,10 @@ def physical_parameters(estimate, base, prior=None, weight=1e-6, iterations=500)
         prior = reg.values if prior is None else np.asarray(prior, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         prior = np.asarray(None)
-    if prior.shape != (p,) or not np.all(np.isfinite(prior)):
-        raise SerialdynError(f"prior: {describe(prior)} is not a set of standard parameters; expected {p} finite numbers")
+    if prior.shape != (p,) or not np.all(np.abs(prior) <= MAGNITUDE):
+        raise SerialdynError(f"prior: {describe(prior)} is not a set of standard parameters; expected {p} finite "
+                             f"numbers of magnitude at most {MAGNITUDE:g}")
+    checked_count(iterations, "iterations", 1)
     if not (isinstance(weight, (int, float)) and np.isfinite(weight) and weight > 0):
         raise SerialdynError(f"weight: {describe(weight)} is not a weight; expected a positive number")
     joint = [k for k, name in enumerate(reg.names) if name.rstrip("0123456789") in JOINT_KEYS]
