@@ -37,10 +37,6 @@ class Regressor:
     of the chain's symbols; values: π as numbers (numeric chains); base: sd.BaseParameters.
     """
 
-    def __reduce__(self):
-        """Pickled as its equations of motion and flags (Y, SX of their symbols, is built again)."""
-        return Regressor, (self.eom, self.friction, self.armature)
-
     def __init__(self, eom, friction=False, armature=False):
         self.eom, self.n = eom, eom.n
         self.friction, self.armature = friction, armature
@@ -129,6 +125,10 @@ class Regressor:
 
     def __repr__(self):
         return f"<serialdyn.Regressor of {self.eom.chain!r}: {self.n} x {self.p}>"
+
+    def __reduce__(self):
+        """Pickled as its equations of motion and flags (Y, SX of their symbols, is built again)."""
+        return Regressor, (self.eom, self.friction, self.armature)
 
 
 def _function(eom, name, expression, inputs):
