@@ -152,6 +152,9 @@ def test_tool_frames_given_by_the_user():
      r"wrench: 4 states where theta has 3; expected 3 \(or one wrench\)"),
     (lambda e: e.inverse_dynamics(np.zeros((3, 2)), [0, 0], [0, 0], wrenches={"tool": np.ones((2, 6))}),
      r"wrench: 2 states where theta has 3"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=np.array([3.0, 4.0])),
+     r"rows: array\(\[3., 4.\]\); expected distinct row indices"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[True, 4]), r"rows: \[True, 4\]; expected"),
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=np.float64("nan")),
      r"damping: nan; expected a number from 0 to 1e\+50"),
 ])
@@ -161,13 +164,15 @@ def test_bad_frame_input_is_an_error(call, message):
         call(eom)
 
 
-def test_numpy_numbers_are_numbers_for_damping_and_one_wrench_serves_every_state():
+def test_numpy_numbers_are_numbers_for_damping_and_rows_and_one_wrench_serves_every_state():
     eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
     theta = [0.1, 0.2]
     damped = eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=0.25)
     for damping in (np.float32(0.25), np.float64(0.25)):
         np.testing.assert_allclose(eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=damping),
                                    damped, rtol=1e-6)
+    for rows in (np.array([3, 4]), [np.int64(3), 4], range(3, 5)):
+        np.testing.assert_array_equal(eom.operational_space_inertia("tool", theta, rows=rows, damping=0.25), damped)
     thetas, wrench = np.array([theta, theta]), np.arange(6.0)
     np.testing.assert_array_equal(eom.wrench_torques("tool", thetas, wrench),
                                   [eom.wrench_torques("tool", theta, wrench)] * 2)

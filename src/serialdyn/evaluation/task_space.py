@@ -1,6 +1,8 @@
 """Operational-space quantities from numbers: Λ = (J I⁻¹ Jᵀ)⁻¹ and its bias, for one state
 or a stack of states (numpy's batched linear algebra), refusing where J loses rank."""
 
+import numbers
+
 import numpy as np
 
 from ..errors import SerialdynError, describe
@@ -13,11 +15,11 @@ def task_rows(rows, field="rows"):
     """The rows of [ω; v] a task uses (all six by default), as an index list."""
     if rows is None:
         return list(range(6))
-    chosen = list(rows) if isinstance(rows, (list, tuple, range)) else None
-    if not chosen or any(not isinstance(r, int) or isinstance(r, bool) or not 0 <= r < 6 for r in chosen) \
-            or len(set(chosen)) != len(chosen):
+    chosen = list(rows) if isinstance(rows, (list, tuple, range, np.ndarray)) else None
+    if not chosen or any(not isinstance(r, numbers.Integral) or isinstance(r, (bool, np.bool_)) or not 0 <= r < 6
+                         for r in chosen) or len(set(chosen)) != len(chosen):
         raise SerialdynError(f"{field}: {describe(rows)}; expected distinct row indices 0..5 of [ω; v]")
-    return chosen
+    return [int(r) for r in chosen]
 
 
 def inverse_inertia_times(inertia, matrix):
