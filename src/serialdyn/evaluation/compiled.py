@@ -178,8 +178,15 @@ class Compiled:
         parts = tuple(_planes(blocks, count, self.n))
         if out is None:
             return parts
-        for target, part in zip(out, parts):
-            _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
+        arrays = [x for x in inputs if isinstance(x, np.ndarray)]
+        for k, (target, part) in enumerate(zip(out, parts)):
+            _checked_out(target, part.shape, arrays)
+            shared = [j for j in range(k) if np.may_share_memory(target, out[j])]
+            if shared:
+                raise SerialdynError(f"out: out[{shared[0]}] and out[{k}] share memory; expected a separate "
+                                     "array for each output")
+        for target, part in zip(out, parts):   # all checked first: an error writes none of them
+            target[...] = part
         return out
 
     def frame_pose(self, frame, theta, params=None):
@@ -211,7 +218,7 @@ class Compiled:
         raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
         self._functions[kind, frame](max(count, 1), *(a.ctypes.data for a in arrays),
                                      None if params is None else params.ctypes.data, raw.ctypes.data)
-        return raw[..., 0, :].copy() if cols == 1 else np.swapaxes(raw, -1, -2).copy()
+        return raw[..., 0, :].copy() if kind == "jacobian_dot_dtheta" else np.swapaxes(raw, -1, -2).copy()
 
     def _params(self, params):
         """The parameter column for the C, or None for a chain without symbols."""
