@@ -11,6 +11,13 @@ def run(*args):
     return subprocess.run([sys.executable, "-m", "serialdyn.cli", *map(str, args)], capture_output=True, text=True)
 
 
+def test_python_dash_m_serialdyn_is_the_command():
+    result = subprocess.run([sys.executable, "-m", "serialdyn", "--version"], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.startswith("serialdyn ")
+    result = subprocess.run([sys.executable, "-m", "serialdyn", "show"], capture_output=True, text=True)
+    assert result.returncode == 2 and "required: DESCRIPTION" in result.stderr
+
+
 def test_show_prints_every_term():
     result = run("show", EXAMPLES / "planar3r.toml")
     assert result.returncode == 0, result.stderr

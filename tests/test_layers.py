@@ -1,7 +1,7 @@
 """The layout's rule, read from the imports: a stage imports only the stages below it.
 
     {errors, progress} < geometry < descriptions < mechanics < {c, notation} < evaluation < the surface
-    (serialdyn/__init__, equations, cli)
+    (serialdyn/__init__, equations, cli, __main__)
 
 c and notation stand side by side and do not import each other. Function-level imports
 count: deferring an import does not make it allowed.
@@ -14,7 +14,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "serialdyn"
 RANK = {"errors": 0, "progress": 0, "geometry": 1, "descriptions": 2, "mechanics": 3, "c": 4, "notation": 4,
-        "evaluation": 5, "identification": 6, "__init__": 7, "equations": 7, "cli": 7}
+        "evaluation": 5, "identification": 6, "__init__": 7, "equations": 7, "cli": 7, "__main__": 7}
 
 
 def module_of(path):
