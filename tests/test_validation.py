@@ -365,6 +365,22 @@ def test_oversized_files(tmp_path, monkeypatch):
         sd.load(path)
 
 
+def test_oversized_robot_files_and_includes(tmp_path, monkeypatch):
+    """At most MAX_XML_BYTES for a URDF, and for an MJCF with its includes together."""
+    monkeypatch.setattr(sys.modules["serialdyn.descriptions.xmlfile"], "MAX_XML_BYTES", 300)
+    urdf = tmp_path / "big.urdf"
+    urdf.write_text('<robot name="r"><link name="a"/></robot>' + "<!--" + "x" * 300 + "-->")
+    with raises(r"big\.urdf: larger than 300 bytes \(with the files that include it: at most 300 together\)"):
+        sd.load(urdf)
+    part = '<mujoco><worldbody><body name="b{0}"><joint name="j{0}"/><geom size="0.1"/></body></worldbody></mujoco>'
+    for k in range(3):
+        (tmp_path / f"part{k}.xml").write_text(part.format(k))
+    (tmp_path / "model.xml").write_text("<mujoco>" + "".join(f'<include file="part{k}.xml"/>' for k in range(3))
+                                        + "</mujoco>")
+    with raises(r"part2\.xml: larger than \d+ bytes \(with the files that include it: at most 300 together\)"):
+        sd.load(tmp_path / "model.xml")
+
+
 @pytest.mark.parametrize("path", [None, 3, b"arm.toml", ["arm.toml"]])
 def test_load_needs_a_path(path):
     with raises(r"path: .* is not a path; expected a str or pathlib\.Path"):

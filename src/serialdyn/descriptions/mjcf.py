@@ -36,6 +36,7 @@ from ..geometry.rotations import axis_rotation, constant_matrix, rot_x, rot_y, r
 from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
 from .symbols import Symbols
 from .urdf import Inertial, _exact, _numbers, _rotated, lumped
+from . import xmlfile
 from .xmlfile import MAX_NESTING, file_path, read_xml
 
 KIND = "an MJCF file"
@@ -361,13 +362,14 @@ def _label(attributes):
 def read_model(path):
     """An MJCF file's bodies, joints and inertias, with its includes, defaults and settings."""
     path = file_path(path, KIND)
-    root = read_xml(path, KIND)
+    root, size = read_xml(path, KIND)
     if root.tag != "mujoco":
         raise SerialdynError(
             f"{path.name}: the top element is <{root.tag}>; expected <mujoco> (an MJCF file"
             + ("; a URDF is read by sd.from_urdf)" if root.tag == "robot" else ")")
         )
-    _expand_includes(root, _resolved(path.parent, "path"), {_resolved(path, "path")}, 1)
+    _expand_includes(root, _resolved(path.parent, "path"), {_resolved(path, "path")}, 1,
+                     [xmlfile.MAX_XML_BYTES - size])
     _check_nesting(root, path.name)
     reader = _Reader(_compiler(root.findall("compiler")), _defaults(root.findall("default")))
     for worldbody in root.findall("worldbody"):
@@ -377,12 +379,13 @@ def read_model(path):
                  equalities, _tendons(root), reader.sites)
 
 
-def _expand_includes(root, directory, seen, depth):
+def _expand_includes(root, directory, seen, depth, left):
     """Every <include file> replaced by the children of the included file's <mujoco>.
 
     As MuJoCo does, the file is relative to the main model's directory; serialdyn also
     confines it there (no absolute path, no .., no link out of it), includes each file
-    once, and nests includes at most MAX_INCLUDE_DEPTH deep.
+    once, nests includes at most MAX_INCLUDE_DEPTH deep, and reads at most MAX_XML_BYTES
+    in all (``left``: [the bytes still allowed], shared by every include).
     """
     stack = [root]
     while stack:
@@ -390,7 +393,7 @@ def _expand_includes(root, directory, seen, depth):
         children = []
         for child in list(element):
             if child.tag == "include":
-                children.extend(_included(child, directory, seen, depth))
+                children.extend(_included(child, directory, seen, depth, left))
             else:
                 stack.append(child)
                 children.append(child)
@@ -408,7 +411,7 @@ def _check_nesting(root, field):
         stack.extend((child, depth + 1) for child in element)
 
 
-def _included(element, directory, seen, depth):
+def _included(element, directory, seen, depth, left):
     name = element.get("file")
     field = f"<include file={describe(name)}>"
     if not name:
@@ -426,10 +429,11 @@ def _included(element, directory, seen, depth):
     if len(seen) >= MAX_FILES:
         raise SerialdynError(f"{field}: more than {MAX_FILES} files; expected at most {MAX_FILES}")
     seen.add(path)
-    root = read_xml(path, "an MJCF file to include")
+    root, size = read_xml(path, "an MJCF file to include", left[0])
+    left[0] -= size
     if root.tag != "mujoco":
         raise SerialdynError(f"{field}: the top element is <{root.tag}>; expected <mujoco>")
-    _expand_includes(root, directory, seen, depth + 1)
+    _expand_includes(root, directory, seen, depth + 1, left)
     return list(root)
 
 

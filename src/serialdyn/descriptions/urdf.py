@@ -158,7 +158,7 @@ def _tolerance(snap):
 def read_tree(path, tol=EXACT):
     """The links and joints of a URDF file, checked to form one tree."""
     path = file_path(path, "a URDF file")
-    root = read_xml(path, "a URDF file")
+    root, _ = read_xml(path, "a URDF file")
     if root.tag != "robot":
         raise SerialdynError(f"{path.name}: the top element is <{root.tag}>; expected <robot>")
     links = _unique(root, "link", lambda e, name: _inertial(e, name, tol))

@@ -18,6 +18,10 @@ from ..errors import SerialdynError, describe
 # Deeper than any robot file (a chain of n MJCF bodies nests about n + 3 elements), and far
 # inside Python's stack for a reader that recurses once per level.
 MAX_NESTING = 128
+# Twenty times the largest published robot file at hand (example-robot-data's tiago_dual.urdf,
+# 206 KiB), for a file and its includes together: reading is linear, but an MJCF of nothing
+# but sites costs about 12 µs a byte (its frames), so that this bounds a read to about a minute.
+MAX_XML_BYTES = 4 * 2**20
 
 
 def file_path(path, kind):
@@ -40,9 +44,11 @@ def regular_file(path, kind):
     return path
 
 
-def read_xml(path, kind):
-    """The root element of the XML file ``path``, which should be ``kind`` (for messages)."""
+def read_xml(path, kind, budget=None):
+    """The root element of the XML file ``path``, which should be ``kind`` (for messages), and
+    its size; at most ``budget`` bytes (what its includer left of MAX_XML_BYTES, else all)."""
     regular_file(path, kind)
+    budget = MAX_XML_BYTES if budget is None else budget
     builder = ET.TreeBuilder()
     parser = expat.ParserCreate()
     depth = [0]
@@ -64,11 +70,15 @@ def read_xml(path, kind):
     parser.EntityDeclHandler = entity
     try:
         with open(path, "rb") as file:
-            parser.ParseFile(file)
+            data = file.read(budget + 1)
+        if len(data) > budget:
+            raise SerialdynError(f"{path.name}: larger than {budget} bytes (with the files that include it: at most "
+                                 f"{MAX_XML_BYTES} together); expected {kind} of robot size")
+        parser.Parse(data, True)
     except OSError as error:
         raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected {kind} that can be read") from None
     except SerialdynError:
         raise
     except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding
         raise SerialdynError(f"{path.name}: not valid XML ({error}); expected {kind}") from None
-    return builder.close()
+    return builder.close(), len(data)
