@@ -9,8 +9,10 @@ library that eom.compile() loads no longer runs anything. Parameter names cannot
 """
 
 import dataclasses
+import os
 import re
 import subprocess
+from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import casadi as ca
@@ -136,6 +138,23 @@ def test_names_that_cannot_be_the_c_name_are_refused(tmp_path, name):
     with pytest.raises(sd.SerialdynError, match="^name: "):
         sd.generate_c(eom, tmp_path, name)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_link_in_the_way_is_replaced_not_written_through(tmp_path):
+    mine = tmp_path / "mine.txt"
+    mine.write_text("the user's own file\n")
+    (tmp_path / "arm.h").symlink_to(mine)
+    header, source = sd.generate_c(sd.derive(sd.planar(2)), tmp_path, "arm", functions=["gravity"])
+    assert mine.read_text() == "the user's own file\n"
+    assert not Path(header).is_symlink() and "arm_gravity" in Path(header).read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.c", "arm.h", "mine.txt"]   # no temporary left
+    assert oct(Path(source).stat().st_mode & 0o777) == oct(0o666 & ~current_umask())
+
+
+def current_umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def test_a_directory_that_cannot_take_the_files_is_an_error_naming_it(tmp_path):

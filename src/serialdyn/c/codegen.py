@@ -22,6 +22,7 @@ import datetime
 import itertools
 import os
 import re
+import secrets
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -227,14 +228,29 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        header.write_text(header_text(unit, stamp))
-        source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                          + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
-                          + "\n".join(f.text() for f in unit.functions.values()))
+        replace(header, header_text(unit, stamp))
+        replace(source, stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
+                + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
+                + "\n".join(f.text() for f in unit.functions.values()))
     except OSError as error:
         raise SerialdynError(f"directory: {describe(str(directory))} cannot take the files "
                              f"({error.strerror or error}); expected a directory that can be written") from None
     return [str(header), str(source)]
+
+
+def replace(path, text):
+    """``text`` into a new file moved onto ``path``: a link there is replaced, not written
+    through (it might lead to any file of the user's), and a reader never sees half a file."""
+    temporary = path.with_name(f".{path.name}.{secrets.token_hex(8)}")
+    # O_EXCL: never an existing file or link; 0o666: the user's umask decides, as for open()
+    handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
 
 
 @dataclass
