@@ -240,6 +240,7 @@ def arm():
 @pytest.mark.parametrize("call, message", [
     (lambda e: e.mass_matrix([0, 0, 0]), r"theta: shape \(3,\); expected \(2,\) or \(N, 2\)"),
     (lambda e: e.mass_matrix([[0, 0, 0]]), r"theta: shape \(1, 3\); expected \(2,\) or \(N, 2\)"),
+    (lambda e: e.mass_matrix(np.zeros((0, 2))), r"theta: shape \(0, 2\); expected \(2,\) or \(N, 2\) with N >= 1"),
     (lambda e: e.mass_matrix(["a", "b"]), r"theta: \['a', 'b'\] is not numeric"),
     (lambda e: e.mass_matrix([0, np.nan]), r"theta: .* holds NaN or infinity"),
     (lambda e: e.mass_matrix([0, 1j]), r"theta: \[0, 1j\] is not numeric; expected an array of 2 floats"),

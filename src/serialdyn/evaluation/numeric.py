@@ -91,7 +91,7 @@ def as_states(value, n, field):
     elif array.ndim == 2 and array.shape[1] == n and array.shape[0] > 0:
         batch = array.shape[0]
     else:
-        raise SerialdynError(f"{field}: shape {array.shape}; expected ({n},) or (N, {n})")
+        raise SerialdynError(f"{field}: shape {array.shape}; expected ({n},) or (N, {n}) with N >= 1")
     if not np.isfinite(array).all():
         raise SerialdynError(f"{field}: {describe(value)} holds NaN or infinity; expected finite values")
     if array.size and np.abs(array).max() > MAGNITUDE:
