@@ -282,22 +282,31 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
     for frame in ("tool", "link2"):
         np.testing.assert_allclose(fast.frame_pose(frame, thetas[0], params), eom.frame_pose(frame, thetas[0], params=params),
                                    atol=1e-14)
-        np.testing.assert_allclose(fast.frame_jacobian(frame, thetas, params), eom.frame_jacobian(frame, thetas, params=params),
-                                   atol=1e-14)
-        np.testing.assert_allclose(fast.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params),
-                                   eom.frame_jacobian_dot_dtheta(frame, thetas, dthetas, params=params), atol=1e-13)
+        for reference in ("world", "local"):
+            for state in (thetas, thetas[2]):
+                np.testing.assert_allclose(fast.frame_jacobian(frame, state, reference, params),
+                                           eom.frame_jacobian(frame, state, reference, params=params), atol=1e-14)
+            np.testing.assert_allclose(fast.frame_jacobian_dot_dtheta(frame, thetas, dthetas, reference, params=params),
+                                       eom.frame_jacobian_dot_dtheta(frame, thetas, dthetas, reference, params=params),
+                                       atol=1e-13)
+            np.testing.assert_allclose(fast.frame_jacobian_dot_dtheta(frame, thetas[1], dthetas[1], reference, params),
+                                       eom.frame_jacobian_dot_dtheta(frame, thetas[1], dthetas[1], reference, params),
+                                       atol=1e-13)
         vector = np.array([params[name] for name in eom.param_names])   # taken as given, by the caller
         for method, inputs in (("frame_pose", (thetas,)), ("frame_jacobian", (thetas,)),
                                ("frame_jacobian_dot_dtheta", (thetas, dthetas))):
-            batch = getattr(fast, method)(frame, *inputs, vector)
-            assert batch.flags.c_contiguous and np.array_equal(batch, getattr(fast, method)(frame, *inputs, params))
-            assert np.array_equal(getattr(fast, method)(frame, *(x[3] for x in inputs), vector), batch[3])
+            batch = getattr(fast, method)(frame, *inputs, params=vector)
+            assert batch.flags.c_contiguous and np.array_equal(batch, getattr(fast, method)(frame, *inputs, params=params))
+            assert np.array_equal(getattr(fast, method)(frame, *(x[3] for x in inputs), params=vector), batch[3])
     again = pickle.loads(pickle.dumps(fast))
-    np.testing.assert_allclose(again.frame_jacobian("tool", thetas[1], params), fast.frame_jacobian("tool", thetas[1], params))
+    np.testing.assert_allclose(again.frame_jacobian("tool", thetas[1], params=params),
+                               fast.frame_jacobian("tool", thetas[1], params=params))
     with pytest.raises(sd.SerialdynError, match=r"frame: 'link1' was not compiled; expected one of \['tool', 'link2'\]"):
         fast.frame_pose("link1", thetas[0], params)
     with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(3,\)"):
-        fast.frame_jacobian("tool", [0.0, 0.0], params)
+        fast.frame_jacobian("tool", [0.0, 0.0], params=params)
+    with pytest.raises(sd.SerialdynError, match=r"reference: \{'a1'.*; expected 'world' or 'local' \(params come after it"):
+        fast.frame_jacobian("tool", thetas[0], params)
 
 
 def test_the_compiled_jacobian_of_one_joint_is_6_by_1(tmp_path):

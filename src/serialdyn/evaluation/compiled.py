@@ -193,13 +193,36 @@ class Compiled:
         """T_0f: (4, 4), or (N, 4, 4), of a frame compiled with compile(frames=[...])."""
         return self._frame("pose", frame, params, theta)
 
-    def frame_jacobian(self, frame, theta, params=None):
-        """J (6, n), or (N, 6, n): rows [ω; v] on the world's axes at the frame's origin."""
-        return self._frame("jacobian", frame, params, theta)
+    def frame_jacobian(self, frame, theta, reference="world", params=None):
+        """J (6, n), or (N, 6, n): rows [ω; v] at the frame's origin on the world's axes
+        ("world", the C's) or the frame's ("local"), as eom.frame_jacobian."""
+        local = self._local(reference)
+        J = self._frame("jacobian", frame, params, theta)
+        if local:      # each column's two halves turned by R_0fᵀ
+            halves = J.reshape(J.shape[:-2] + (2, 3, J.shape[-1]))
+            J = np.einsum("...ji,...kjc->...kic", self._rotation(frame, theta, params), halves).reshape(J.shape)
+        return J
 
-    def frame_jacobian_dot_dtheta(self, frame, theta, dtheta, params=None):
-        """J̇ θ̇ (6,), or (N, 6): the frame's classical acceleration at θ̈ = 0."""
-        return self._frame("jacobian_dot_dtheta", frame, params, theta, dtheta)
+    def frame_jacobian_dot_dtheta(self, frame, theta, dtheta, reference="world", params=None):
+        """J̇ θ̇ (6,), or (N, 6): the frame's classical acceleration at θ̈ = 0, on the world's
+        axes or the frame's, as eom.frame_jacobian_dot_dtheta."""
+        local = self._local(reference)
+        a = self._frame("jacobian_dot_dtheta", frame, params, theta, dtheta)
+        if local:      # its two halves turned by R_0fᵀ
+            halves = a.reshape(a.shape[:-1] + (2, 3))
+            a = np.einsum("...ji,...kj->...ki", self._rotation(frame, theta, params), halves).reshape(a.shape)
+        return a
+
+    @staticmethod
+    def _local(reference):
+        if reference not in ("world", "local"):
+            raise SerialdynError(f"reference: {describe(reference)}; expected 'world' or 'local' "
+                                 "(params come after it, or as params=)")
+        return reference == "local"
+
+    def _rotation(self, frame, theta, params):
+        """R_0f, (3, 3) or (N, 3, 3), from the frame's compiled pose."""
+        return self.frame_pose(frame, theta, params)[..., :3, :3]
 
     def _frame(self, kind, frame, params, *inputs):
         if frame not in self.frames:
