@@ -84,9 +84,16 @@ def test_energy_regressors_give_t_and_v(regressed):
     assert np.ptp(offsets) < 1e-12 * np.abs(eom.evaluate("V", theta=theta)).max()
 
 
+def assert_groups_exactly(reg, base, rng, params=None):
+    """W = W_B K at states other than base's own, to 1e-12 of W's largest entry (base.VERIFIED)."""
+    W = reg.evaluate(*states(rng, reg.n, 30), params=params)
+    assert relative(W[:, list(base.indices)] @ base.K, W) < 1e-12
+
+
 def test_base_regressor_times_beta_is_tau(regressed):
     eom, reg = regressed
     base = reg.base
+    assert_groups_exactly(reg, base, np.random.default_rng(8))
     theta, dtheta, ddtheta = states(np.random.default_rng(7), eom.n)
     tau = eom.inverse_dynamics(theta, dtheta, ddtheta).reshape(-1)
     assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.values, tau) < 1e-12
@@ -139,7 +146,27 @@ def test_base_count_is_the_rank_of_pinocchio_s_stacked_regressor(path, tip):
     W = np.vstack([pinocchio_regressor(oracle, *s) for s in zip(*states(rng, eom.n, 60))])
     W = W[:, np.linalg.norm(W, axis=0) > 1e-10 * np.linalg.norm(W, axis=0).max()]
     singular = np.linalg.svd(W / np.linalg.norm(W, axis=0), compute_uv=False)
-    assert sd.regressor(eom).base.b == np.sum(singular > 1e-8 * singular[0])
+    reg = sd.regressor(eom)
+    assert reg.base.b == np.sum(singular > 1e-8 * singular[0])
+    assert_groups_exactly(reg, reg.base, rng)
+
+
+def test_the_base_is_refused_when_its_grouping_is_off_by_5e_12(monkeypatch):
+    """The fresh-state check's bound is 1e-12 of W's largest entry: K off by 5e-12 in the
+    coefficient of a dependent column on the largest column (an error of ~5e-12 of W in
+    that column of W_B K, which the former bound 1e-11 let through) is caught."""
+    from serialdyn.identification import base as base_module
+
+    exact = base_module.combinations_matrix
+
+    def off(scaled, norms, kept, dependent, p):
+        K = exact(scaled, norms, kept, dependent, p)
+        K[kept[int(np.argmax(norms[kept]))], dependent[0]] += 5e-12
+        return K
+
+    monkeypatch.setattr(base_module, "combinations_matrix", off)
+    with pytest.raises(sd.SerialdynError, match=r"W - W_B K is .* of W at fresh states; expected at most 1e-12"):
+        sd.regressor(sd.derive(sd.from_urdf(EXAMPLE_ROBOTS / "ur_description/urdf/ur5_robot.urdf"))).base
 
 
 def test_planar_3r_base_parameters_are_the_classic_grouped_ones():

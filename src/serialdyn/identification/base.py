@@ -17,7 +17,7 @@ unit norm first, so the decision does not depend on the parameters' units). The 
 keeps, of each body, XX, XY, XZ, YZ, ZZ, MX, MY before YY, MZ, M, and the bodies from the
 base outwards, so that the parameters grouped away are the distal ones, as in Khalil's
 grouping rules (ZZ1R = ZZ1 + a1² (M2 + M3) ...). X is solved by least squares on those
-samples and verified at fresh states.
+samples and verified at fresh states: W - W_B K to ``VERIFIED`` (1e-12) of W's largest entry.
 """
 
 from dataclasses import dataclass
@@ -42,8 +42,11 @@ ZERO_COLUMN = 1e-10
 # ones are kept even when tiny: on an ill-conditioned arm (xArm7: 1.5708 for pi/2) dropping
 # 1e-11 costs 4e-12 in τ.
 ZERO_COEFFICIENT = 1e-13
-# Fresh-state check: the largest entry of W - W_B K relative to W's.
-VERIFIED = 1e-11
+# Fresh-state check: the largest entry of W - W_B K relative to W's largest entry. Every
+# test arm is at or below 1.3e-13 (docs/identification.md); a column-by-column scale (each
+# column's error relative to its own norm) cannot hold 1e-12 where a column is itself the
+# round-off-sized remainder of a cancellation (so100's MX2: 2e-6 of the largest, 1e-11 of itself).
+VERIFIED = 1e-12
 # Order of preference within a body: the parameters Khalil's rules keep, then those they group away.
 _PREFERENCE = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "M")
 
