@@ -5,8 +5,9 @@
 
 1. The Panda of example-robot-data (7 arm joints, with the URDF's viscous friction), its
    regressor with friction columns and its base parameters.
-2. An excitation trajectory (sd.excitation: a Fourier series optimised for log det WᵀW
-   within joint and speed limits), and a second, random one for validation.
+2. An excitation trajectory (sd.excitation: a Fourier series optimised for the condition
+   number of the base regressor within joint and speed limits), and a second, random one
+   for validation.
 3. The robot simulated along each by its forward dynamics (RK4, 1 ms), driven by
    computed-torque control; θ, θ̇, θ̈ and τ recorded every 10 ms, τ with Gaussian noise
    (θ̈ is the simulation's: a real robot's would come from filtered differences of θ).

@@ -553,6 +553,39 @@ def test_excitation_improves_the_condition_number_within_the_limits():
         sd.excitation(base, -1.0, 1.0, [1.0, 0.0, 1.0])
     with pytest.raises(sd.SerialdynError, match="harmonics: 0 is not a count"):
         sd.excitation(base, -1.0, 1.0, 1.0, harmonics=0)
+    with pytest.raises(sd.SerialdynError, match=r"criterion: 'cond' is not an excitation criterion; expected one "
+                                                r"of \['condition', 'log_det'\]"):
+        sd.excitation(base, -1.0, 1.0, 1.0, criterion="cond")
+
+
+def test_each_excitation_criterion_wins_on_its_own_measure():
+    """The planar 3R from the same start: criterion "condition" reaches a lower condition
+    number than "log_det" (3.6 against 13), "log_det" a larger log det WᵀW (43 against 35)."""
+    eom = sd.derive(sd.planar(lengths=[0.5, 0.4, 0.3], masses=[2.0, 1.5, 1.0], inertias=[0.1, 0.05, 0.02]))
+    base = sd.regressor(eom).base
+    reached = {}
+    for criterion in ("condition", "log_det"):
+        trajectory, before, after = sd.excitation(base, -2.5, 2.5, 3.0, harmonics=4, samples=60, criterion=criterion)
+        W = base.evaluate(*trajectory.sample(np.arange(60) * 10.0 / 60))
+        reached[criterion] = after, np.linalg.slogdet(W.T @ W)[1]
+    assert reached["condition"][0] < 0.5 * reached["log_det"][0]
+    assert reached["log_det"][1] > reached["condition"][1] + 5
+
+
+def test_the_condition_criterion_bounds_the_condition_number():
+    """exp of the smooth criterion lies between cond W and b^(1/k) cond W, on random W of
+    condition numbers from 1 to 1e6."""
+    from serialdyn.identification.excitation import SHARPNESS, _log_condition
+
+    A = ca.MX.sym("A", 6, 6)
+    criterion = ca.Function("criterion", [A], [_log_condition(A)])
+    rng = np.random.default_rng(0)
+    for spread in (0.0, 1.0, 3.0, 6.0):
+        U, _ = np.linalg.qr(rng.normal(size=(40, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        W = U * np.logspace(0, -spread, 6) @ V.T * 7.0
+        bound, condition = np.exp(float(criterion(W.T @ W / 40))), np.linalg.cond(W)
+        assert condition * (1 - 1e-9) <= bound <= 6 ** (1 / SHARPNESS) * condition * (1 + 1e-9)
 
 
 def test_the_worked_example_identifies_the_panda(tmp_path):

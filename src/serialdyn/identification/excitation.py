@@ -5,15 +5,23 @@ per joint, with θ, θ̇ and θ̈ analytic,
     θ̇_j(t) = Σ_l a_jl cos(ω l t) + b_jl sin(ω l t)
     θ̈_j(t) = Σ_l -a_jl ω l sin(ω l t) + b_jl ω l cos(ω l t),   ω = 2π / period,
 
-and the coefficients optimised, by CasADi's IPOPT, for the information the samples carry
-about β: maximise log det(Wᵀ W) of the base regressor stacked over the samples (D-optimal;
-unchanged by the parameters' units, so no scaling is chosen), within joint and velocity
-limits at the samples. The condition number of W is reported and usually falls by orders
-of magnitude from a random start; minimising it directly is not smooth.
+and the coefficients optimised, by CasADi's IPOPT, within joint and velocity limits at the
+samples, for the base regressor W stacked over the samples by one of two criteria:
 
-Cost: one SX graph of W over the samples (samples x the base regressor's instructions)
-and its b x b Gram matrix; IPOPT with a limited-memory Hessian. A 3-joint arm at 60
-samples: about a second; a 7-joint arm at 40: tens of seconds (docs/identification.md).
+- "condition" (the default): its condition number, as Gautier and Khalil (1992) and Swevers
+  et al. ask. cond W = (λ_max / λ_min)^½ of A = WᵀW / N is not smooth where eigenvalues
+  cross, so a smooth bound is minimised: (tr Aᵏ tr A⁻ᵏ)^(1/2k), between cond W and b^(1/k)
+  cond W (k = ``SHARPNESS``).
+- "log_det": maximise log det(Wᵀ W) (D-optimal; unchanged by the parameters' units but for a
+  constant, so no scaling is chosen).
+
+The condition number of W is reported before and after.
+
+Cost: one SX graph of W over the samples (samples x the base regressor's instructions); the
+criterion on its b x b matrix A (condition: as MX, A⁻¹ by a dense solve, A⁴ and A⁻⁴ by two
+squarings each; log_det: an SX Cholesky); IPOPT with a limited-memory Hessian. The planar 3R
+at 60 samples: 0.5 s by condition, 0.2 s by log_det; the Panda at 30 samples and 30
+iterations: 0.5 s and 1.6 s (docs/identification.md).
 """
 
 from dataclasses import dataclass
@@ -22,6 +30,11 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SerialdynError, describe
+
+# The power k of the condition number's smooth bound (_log_condition), at most b^(1/k) times
+# cond W: 1.66 for the Panda's 57 base parameters at k = 8. Larger k bound more tightly but
+# reached no better a condition number on the Panda (k = 32: 53 against 53 at k = 8, 60 at k = 2).
+SHARPNESS = 8
 
 
 @dataclass(frozen=True)
@@ -53,10 +66,13 @@ def _series(t, a, b, offset, period, lib):
     return tuple(ca.horzcat(*rows).T for rows in (theta, dtheta, ddtheta))
 
 
-def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=60, seed=0, iterations=100):
-    """A Fourier trajectory for ``base`` (reg.base) that maximises log det(Wᵀ W) within
-    lower <= θ <= upper and |θ̇| <= velocity at ``samples`` times over one period.
-    Returns (trajectory, condition number of W at the samples before and after)."""
+def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=60, seed=0, iterations=100,
+               criterion="condition"):
+    """A Fourier trajectory for ``base`` (reg.base) that minimises the condition number of W
+    (criterion "condition", by its smooth bound) or maximises log det(Wᵀ W) ("log_det"), W the
+    base regressor at ``samples`` times over one period, within lower <= θ <= upper and
+    |θ̇| <= velocity at those times. Returns (trajectory, condition number of W at the
+    samples before and after)."""
     n = base.regressor.n
     lower, upper, velocity = (_limits(x, n, field) for x, field in
                               ((lower, "lower"), (upper, "upper"), (velocity, "velocity")))
@@ -66,6 +82,9 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
     for field, value, low in (("harmonics", harmonics, 1), ("samples", samples, 2), ("iterations", iterations, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer >= {low}")
+    if not (isinstance(criterion, str) and criterion in CRITERIA):
+        raise SerialdynError(f"criterion: {describe(criterion)} is not an excitation criterion; expected one of "
+                             f"{sorted(CRITERIA)}")
     if not (isinstance(period, (int, float)) and np.isfinite(period) and period > 0):
         raise SerialdynError(f"period: {describe(period)} is not a period; expected a positive number of seconds")
     a, b, q = ca.SX.sym("a", n, harmonics), ca.SX.sym("b", n, harmonics), ca.SX.sym("q", n)
@@ -74,16 +93,17 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
     f = base.function()
     W = ca.vertcat(*(f(theta[k, :].T, dtheta[k, :].T, ddtheta[k, :].T) for k in range(samples)))
     x = ca.vertcat(ca.vec(a), ca.vec(b), q)
-    gram = W.T @ W
-    objective = -_log_det(gram / samples)
-    constraints = ca.vertcat(ca.vec(theta), ca.vec(dtheta))
+    W_of = ca.Function("W", [x], [W])
+    constraints = ca.Function("g", [x], [ca.vertcat(ca.vec(theta), ca.vec(dtheta))])
     lbg = np.concatenate([np.repeat(lower, samples), np.repeat(-velocity, samples)])
     ubg = np.concatenate([np.repeat(upper, samples), np.repeat(velocity, samples)])
     start = _start(np.random.default_rng(seed), n, harmonics, period, lower, upper, velocity)
-    solver = ca.nlpsol("excitation", "ipopt", {"x": x, "f": objective, "g": constraints},
+    X = ca.MX.sym("x", x.numel())
+    W_X = W_of(X)
+    objective = CRITERIA[criterion](W_X.T @ W_X / samples)
+    solver = ca.nlpsol("excitation", "ipopt", {"x": X, "f": objective, "g": constraints(X)},
                        {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": iterations,
                         "ipopt.hessian_approximation": "limited-memory", "ipopt.sb": "yes"})
-    W_of = ca.Function("W", [x], [W])
     result = np.array(solver(x0=start, lbg=lbg, ubg=ubg)["x"]).reshape(-1)
     before, after = (np.linalg.cond(np.array(W_of(v))) for v in (start, result))
     split = n * harmonics
@@ -93,7 +113,7 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
 
 
 def _log_det(A):
-    """log det A = 2 Σ log L_jj for A = L Lᵀ (symmetric positive definite)."""
+    """log det A = 2 Σ log L_jj for A = L Lᵀ (symmetric positive definite), as SX."""
     n = A.shape[0]
     L = [[None] * n for _ in range(n)]
     total = ca.SX(0)
@@ -104,6 +124,30 @@ def _log_det(A):
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
     return total
+
+
+def _log_condition(A):
+    """(log tr Aᵏ + log tr A⁻ᵏ) / 2k, k = ``SHARPNESS``, for A = WᵀW / N: the log of a smooth
+    bound on cond W. (tr Aᵏ)^(1/k) tends to λ_max from above and (tr A⁻ᵏ)^(-1/k) to λ_min from
+    below, each within a factor b^(1/k), so cond W ≤ exp(this) ≤ b^(1/k) cond W."""
+    inverse = ca.solve(A, ca.MX.eye(A.shape[0]))
+    return (ca.log(_trace_power(A, SHARPNESS)) + ca.log(_trace_power(inverse, SHARPNESS))) / (2 * SHARPNESS)
+
+
+def _trace_power(A, k):
+    """tr Aᵏ of a symmetric A, k a power of 2: A squared until A^(k/2), then ‖A^(k/2)‖_F²."""
+    while k > 2:
+        A, k = A @ A, k // 2
+    return ca.sumsqr(A)
+
+
+def _negative_log_det(A):
+    """-log det A for an MX A, by the SX Cholesky of a b x b symbol (_log_det)."""
+    symbol = ca.SX.sym("A", A.shape)
+    return -ca.Function("log_det", [symbol], [_log_det(symbol)])(A)
+
+
+CRITERIA = {"condition": _log_condition, "log_det": _negative_log_det}
 
 
 def _start(rng, n, harmonics, period, lower, upper, velocity):
