@@ -35,9 +35,10 @@ def panda():
     return sd.from_urdf(robots / "panda_description/urdf/panda.urdf", tip="panda_link7")
 
 
-def simulate(eom, trajectory, seconds, rng, step=1e-3, every=10):
+def simulate(eom, trajectory, seconds, rng, noise=NOISE, step=1e-3, every=10):
     """The robot driven along ``trajectory`` by computed torque, integrated by RK4 from the
-    desired start; (θ, θ̇, θ̈, τ measured) every ``every`` steps."""
+    desired start; (θ, θ̇, θ̈, τ measured: with Gaussian noise of the σ_j ``noise``) every
+    ``every`` steps."""
     forward, inverse = eom.function("forward_dynamics"), eom.function("tau")
     kp, kd = GAINS
     theta, dtheta = (x[0] for x in trajectory.sample([0.0])[:2])
@@ -56,7 +57,7 @@ def simulate(eom, trajectory, seconds, rng, step=1e-3, every=10):
         tau = torque(t, theta, dtheta)        # held over the step, as a controller does
         if k % every == 0:
             ddtheta = np.array(forward(theta, dtheta, tau)).reshape(-1)
-            records.append((theta.copy(), dtheta.copy(), ddtheta, tau + rng.normal(size=eom.n) * NOISE))
+            records.append((theta.copy(), dtheta.copy(), ddtheta, tau + rng.normal(size=eom.n) * noise))
         k1 = derivative(t, theta, dtheta, tau)
         k2 = derivative(t, theta + step / 2 * k1[0], dtheta + step / 2 * k1[1], tau)
         k3 = derivative(t, theta + step / 2 * k2[0], dtheta + step / 2 * k2[1], tau)

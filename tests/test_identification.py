@@ -20,6 +20,7 @@ from test_urdf_robots import CASES as URDF_ROBOTS
 import serialdyn as sd
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
+EXAMPLE = Path(__file__).parents[1] / "examples" / "identify_panda.py"
 # (URDF, tip or None for serialdyn's own choice)
 ARMS = [(ODD_ARM, "fingertip")] + [(EXAMPLE_ROBOTS / path, tip) for path, tip in [
     ("panda_description/urdf/panda.urdf", "panda_hand"),
@@ -324,6 +325,26 @@ def test_noise_free_data_give_beta(random_arm):
     assert estimate.condition > 1 and np.isfinite(estimate.condition)
 
 
+def test_forward_simulated_noise_free_data_give_beta(random_arm):
+    """Data of a simulation, not of the inverse dynamics: the random arm (friction and
+    armature) driven along a Fourier trajectory by computed torque, integrated by RK4 at
+    1 ms by examples/identify_panda.py's simulate without noise. θ and θ̇ are the
+    integration's, θ̈ the forward dynamics' (M⁻¹ of the Euler–Lagrange terms, not the
+    regressor's recursion) at them and τ the controller's, held over each step. β̂ = β to
+    1e-8 of β's largest entry (8e-14 seen), and the motion is the trajectory's, to the
+    zero-order hold's error (2.5e-4 rad, 9.5e-3 rad/s seen)."""
+    eom, base = random_arm
+    example = runpy.run_path(str(EXAMPLE))
+    trajectory, seconds = fourier_trajectory(eom.n, seed=1), 4.0
+    theta, dtheta, ddtheta, tau = example["simulate"](eom, trajectory, seconds, np.random.default_rng(0),
+                                                      noise=np.zeros(eom.n))
+    assert theta.shape == (400, eom.n)
+    planned = trajectory.sample(np.arange(400) * 1e-2)
+    assert np.abs(theta - planned[0]).max() < 1e-3 and np.abs(dtheta - planned[1]).max() < 3e-2
+    estimate = sd.identify(base, theta, dtheta, ddtheta, tau)
+    assert np.abs(estimate.values - base.values).max() <= 1e-8 * np.abs(base.values).max()
+
+
 @pytest.mark.parametrize("noise", [None, "joints", "known"])
 def test_noisy_data_give_beta_within_the_reported_deviations(random_arm, noise):
     eom, base = random_arm
@@ -366,13 +387,17 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
 
 # Identification without accelerations: the energy theorem
 
+def fourier_trajectory(n, seed=0):
+    """A Fourier trajectory of random coefficients, period 10 s."""
+    rng = np.random.default_rng(seed)
+    return sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
+                                0.3 * rng.normal(size=n), 10.0)
+
+
 def fourier_motion(n, step, duration, seed=0):
     """(t, θ, θ̇, θ̈) of an analytic Fourier trajectory sampled every ``step``."""
-    rng = np.random.default_rng(seed)
-    trajectory = sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
-                                      0.3 * rng.normal(size=n), 10.0)
     t = np.arange(0.0, duration + step / 2, step)
-    return (t, *trajectory.sample(t))
+    return (t, *fourier_trajectory(n, seed).sample(t))
 
 
 def test_energy_regressors_of_the_base_give_energy_differences_and_dissipation(random_arm):
@@ -591,7 +616,7 @@ def test_the_condition_criterion_bounds_the_condition_number():
 def test_the_worked_example_identifies_the_panda(tmp_path):
     """examples/identify_panda.py: simulated, noisy data; β̂ within its deviations, and the
     validation run's torques predicted to the noise level."""
-    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "identify_panda.py"))
+    example = runpy.run_path(str(EXAMPLE))
     result = example["main"](["--out", str(tmp_path)])
     assert np.abs(result["scaled"]).max() < 5
     assert np.all(np.abs(result["rms"] / example["NOISE"] - 1) < 0.15)
