@@ -32,8 +32,9 @@ import numpy as np
 from ..errors import SerialdynError, describe
 
 # The power k of the condition number's smooth bound (_log_condition), at most b^(1/k) times
-# cond W: 1.66 for the Panda's 57 base parameters at k = 8. Larger k bound more tightly but
-# reached no better a condition number on the Panda (k = 32: 53 against 53 at k = 8, 60 at k = 2).
+# cond W: 1.66 for the Panda's 57 base parameters at k = 8. A larger k bounds more tightly but
+# reached no better a condition number on the Panda (100 iterations: 60, 53, 53 at k = 2, 8, 32;
+# 30 iterations: 50 to 91 for k from 2 to 32, 54 at 8): the optimiser's path matters more.
 SHARPNESS = 8
 
 
