@@ -108,6 +108,25 @@ def test_the_c_compiles_strictly_and_nothing_hostile_is_left_outside_comments(ho
     assert not [s for _, s in symbols(tmp_path / "hostile.so") if "EVIL" in s]
 
 
+def test_hostile_frame_names_are_named_in_comments_only(hostile, tmp_path):
+    """Frames keep their own names in the comments (escaped), for names that C identifiers
+    cannot spell, and the code compiles strictly with nothing of them outside comments but
+    the identifiers."""
+    _, chains, _ = hostile
+    eom = sd.derive(chains["from_urdf"])
+    frames = [f for f in eom.frames if "EVIL" in f]
+    header, source = sd.generate_c(eom, tmp_path, "arm", functions=["gravity"], frames=frames)
+    text = open(header).read()
+    assert len(frames) >= 5 and text.isascii() and "in the chain)" in text
+    assert "<U+00FC>n<U+00EF>c<U+00F8>d<U+00E9>" in text      # the unicode name, spelled out
+    result = subprocess.run([CC, *STRICT, "-trigraphs", "-Wcomment", "-O0", "-fPIC", "-shared",
+                             "-o", str(tmp_path / "arm.so"), source, "-lm"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    code = without_comments(source)
+    assert not re.search(r"#include (?!<math\.h>|<stdint\.h>|<float\.h>|\"arm\.h\")", code)
+    assert all(re.fullmatch(r"[cs]_\w+|arm_\w+", x) for x in re.findall(r"\w*EVIL\w*", code))
+
+
 def test_a_constructor_in_a_joint_name_does_not_run(tmp_path):
     marker = tmp_path / "constructor-ran"
     path = tmp_path / "robot.urdf"

@@ -333,14 +333,15 @@ class Unit:
         cname = f"{self.name}_{kind}_{identifier}"
         expression = self.eom.pose(frame) if kind == "pose" else getattr(self.eom, kind)(frame, "world")
         return self.add(self.straight(cname, inputs + ("params",), output,
-                                      expression, f"frame {identifier}: {note}"))
+                                      expression, f"{frame_label(frame, identifier)}: {note}"))
 
     def export_pose_jacobian(self, frame, identifier):
         """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
         one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
         # each term builds its own placements: cse makes them one
         both = ca.cse([self.eom.pose(frame), self.eom.jacobian(frame, "world")])
-        note = f"frame {identifier}: {FRAME_FUNCTIONS['pose'][2]}, and {FRAME_FUNCTIONS['jacobian'][2]}, in one pass"
+        note = (f"{frame_label(frame, identifier)}: {FRAME_FUNCTIONS['pose'][2]}, and "
+                f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass")
         return self.add(self.straight(f"{self.name}_pose_jacobian_{identifier}", ("theta", "params"), ("T", "J"),
                                       both, note))
 
@@ -914,6 +915,12 @@ def frame_identifiers(eom, frames):
         eom.chain.frame(frame)
     chosen = list(dict.fromkeys(frames))
     return dict(zip(chosen, identifiers(chosen)))
+
+
+def frame_label(frame, identifier):
+    """The frame as a comment names it: its identifier, and its own name where that differs
+    (a name outside C's identifiers, such as 'münchen', whose identifier is f_...), escaped."""
+    return f"frame {identifier}" if frame == identifier else comment(f"frame {identifier} ({frame!r} in the chain)")
 
 
 def parameter_identifiers(eom):
