@@ -325,7 +325,7 @@ def test_the_seed_3r_jacobian_entries_check_against_the_book_s_closed_forms():
     eom = sd.derive(sd.planar(3))
     report = sd.check(eom, {
         "J(tool)[4,1]": "-a1 s1 - a2 s12 - a3 s123", "J(tool)[4,2]": "-a2 s12 - a3 s123", "J(tool)[4,3]": "-a3 s123",
-        "J(tool)[5,1]": "a1 c1 + a2 c12 + a3 c123", "J(tool)[5,3]": "a3 c123", "J(tool)[3,2]": "1",
+        "J(tool)[5,1]": "a1 c1 + a2 c12 + a3 c123", "J(tool)[5,3]": "a3 c123", "J( tool )[3,2]": "1",   # spaces inside the parentheses are no part of the name
         "J(tool, local)[4,3]": "0", "J(tool, local)[5,3]": "a3",
         "pose(tool)[1,4]": "a1 c1 + a2 c12 + a3 c123", "pose(tool)[1,1]": "c123",
         "Jdot(tool)[4]": "-a1 c1 dtheta1^2 - a2 c12 (dtheta1 + dtheta2)^2 - a3 c123 (dtheta1 + dtheta2 + dtheta3)^2",

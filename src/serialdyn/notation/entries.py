@@ -18,7 +18,7 @@ ALIASES = {"dVdtheta": "gravity", "M": "I"}
 # numeric function of τ (eom.forward_dynamics), not a formula of the book's.
 TERMS = tuple(t for t in ALL_TERMS if t != "forward_dynamics")
 _PATTERN = re.compile(r"^(?P<term>[A-Za-z_]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
-_FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\((?P<frame>[^,()]+?)\s*(?:,\s*(?P<reference>\w+)\s*)?\)"
+_FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\(\s*(?P<frame>[^,()]+?)\s*(?:,\s*(?P<reference>\w+)\s*)?\)"
                             r"(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\])?$")
 _FRAME_KINDS = {"J": "jacobian", "pose": "pose", "Jdot": "jacobian_dot_dtheta"}
 
