@@ -18,10 +18,11 @@ from ..errors import SerialdynError, describe
 # Deeper than any robot file (a chain of n MJCF bodies nests about n + 3 elements), and far
 # inside Python's stack for a reader that recurses once per level.
 MAX_NESTING = 128
-# Twenty times the largest published robot file at hand (example-robot-data's tiago_dual.urdf,
-# 206 KiB), for a file and its includes together: reading is linear, but an MJCF of nothing
-# but sites costs about 12 µs a byte (its frames), so that this bounds a read to about a minute.
-MAX_XML_BYTES = 4 * 2**20
+# As for a chain file, for a file and its includes together: 80 times the largest published
+# robot file at hand (example-robot-data's tiago_dual.urdf, 206 KiB), room for the 32,000-link
+# rows of benchmarks/urdf_parse.py. Reading is linear; the slowest kind, an MJCF of nothing but
+# sites, costs about 12 µs a byte (its frames): about three minutes at the limit.
+MAX_XML_BYTES = 16 * 2**20
 
 
 def file_path(path, kind):
