@@ -4,8 +4,8 @@ A batch runs the same straight-line code for every state. Written on GCC's vecto
 two doubles (clang has it too), each statement works on two states in one SSE2 or NEON
 instruction, so that a batch pays one state's instructions for two. Long straight-line code
 is bound by fetching and decoding its instructions, not by arithmetic: the Panda's ∂τ/∂θ and
-∂τ/∂θ̇, about 84 KB of code at -O2, ran at 1800 ns a state one state at a time and at
-1056 ns two at a time (docs/compiled.md). The operations and their order are the scalar
+∂τ/∂θ̇, about 84 KB of code at -O2, ran at 1872 ns a state one state at a time and at
+1018 ns two at a time (docs/c-code.md). The operations and their order are the scalar
 code's, so the values are its own wherever the compiler contracts both alike (tests).
 
 Only the arithmetic of CasADi's SX (+, -, *, /, negation, squares) is paired, and sign (Coulomb
@@ -49,9 +49,9 @@ _SIGN = re.compile(r"^\(double\)\(\((\S+) > 0\) - \(\1 < 0\)\)$")
 
 def lanes_code(function, n):
     """(static parts, body) of ``function``'s code on two states, or None when it is not
-    straight-line arithmetic of LANES_FROM operations or more. Its arguments are ``function``'s: each input holds two states
-    one after the other (n values each), and out receives two outputs one after the other;
-    the parts of chunked code are named after ``cname``."""
+    straight-line arithmetic of LANES_FROM operations or more. Its arguments are
+    ``function``'s: each input holds two states one after the other (n values each), and the
+    output receives two results one after the other."""
     code = function.code
     if (code is None or len(code.outputs) != 1 or code.operations < LANES_FROM
             or any(_unpaired(text) for text, _, _, _ in code.statements)):
@@ -92,11 +92,7 @@ class _Pairing:
         return indent + self.rewrite(stripped).strip().replace("\n", "\n" + indent) + end if stripped else line
 
     def rewrite(self, text):
-        if text.startswith("double w["):                      # the work array of chunked parts
-            return "sd_vec" + text[len("double"):]
-        if text.startswith("double w"):                       # declarations of slots
-            return "sd_vec" + text[len("double"):]
-        if text.startswith(("double c_", "double s_")):       # locals that sd_sincos2 fills
+        if text.startswith(("double w", "double c_", "double s_")):   # slots, the parts' w, sd_sincos2's locals
             return "sd_vec" + text[len("double"):]
         sincos = _SINCOS.match(text)
         if sincos:
@@ -132,9 +128,8 @@ class _Pairing:
     def lanes(self, operand):
         """The two states' values of one operand: entries of an input, the halves of a pair, or
         a parameter or literal twice."""
-        entry = self.input and self.input.fullmatch(operand)
-        if entry:
-            return f"{entry[1]}[{entry[2]}]", f"{entry[1]}[{self.n} + {entry[2]}]"
+        if self.input and self.input.fullmatch(operand):
+            return operand, self.second(operand)
         if _PAIRED.fullmatch(operand):
             return f"{operand}[0]", f"{operand}[1]"
         return operand, operand
@@ -147,12 +142,13 @@ class _Pairing:
 
     def sincos(self, angle, sine, cosine):
         """A joint's sine and cosine at both states, from one sd_sincos2 of its two angles."""
-        other = self.input.sub(lambda m: f"{m[1]}[{self.n} + {m[2]}]", angle)
-        return (f"{{ double s0, c0, s1, c1; sd_sincos2({angle}, {other}, &s0, &c0, &s1, &c1); "
+        return (f"{{ double s0, c0, s1, c1; sd_sincos2({angle}, {self.second(angle)}, &s0, &c0, &s1, &c1); "
                 f"{sine} = SD_PAIR(s0, s1); {cosine} = SD_PAIR(c0, c1); }}")
 
     def trig(self, value):
         """sd_cos(theta[j]) of both states, or a part's pair from w, as it is."""
-        if value.startswith("w["):
-            return value
-        return f"SD_PAIR({value}, {self.input.sub(lambda m: f'{m[1]}[{self.n} + {m[2]}]', value)})"
+        return value if value.startswith("w[") else f"SD_PAIR({value}, {self.second(value)})"
+
+    def second(self, text):
+        """``text`` with its input entries the second state's."""
+        return self.input.sub(lambda m: f"{m[1]}[{self.n} + {m[2]}]", text)
