@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 
 import serialdyn as sd
+from serialdyn.c import codegen
 from cbuild import SANITIZE, compile_c
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
 
@@ -45,13 +46,24 @@ def arms():
 
 @pytest.fixture(scope="module")
 def library(arms, tmp_path_factory):
-    """The two derivative functions of every arm, of the odd arm also with loops, and of the
-    symbolic planar 3R, in one shared object (-O0: the test is of correctness)."""
+    """The two derivative functions of every arm (the Panda's and the xArm's by tangent
+    sweeps, the others straight-line), of the odd arm also with loops and by tangent sweeps,
+    and of the symbolic planar 3R, also by tangent sweeps, in one shared object (-O0: the
+    test is of correctness)."""
     directory = tmp_path_factory.mktemp("derivatives")
-    units = dict(arms, odd_loops=arms["odd"], planar=sd.derive(sd.planar(3)))
-    sources = [sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=name == "odd_loops")[1]
-               for name, eom in units.items()]
+    planar = sd.derive(sd.planar(3))
+    units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar)
+    sources = [generated(eom, directory, name, loops=name == "odd_loops") for name, eom in units.items()]
     return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O0", "-fPIC", "-shared"]))), units
+
+
+def generated(eom, directory, name, loops=False):
+    """NAME.c of the two derivative functions; by tangent sweeps whatever their size when the
+    name ends in _sweeps."""
+    with pytest.MonkeyPatch.context() as patch:
+        if name.endswith("_sweeps"):
+            patch.setattr(codegen, "SWEEPS_FROM", 0)
+        return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops)[1]
 
 
 def c_call(dll, name, function, n, *inputs, params=None, outputs=2, fill=0.0):
@@ -179,6 +191,24 @@ def test_loops_equal_straight_line_code(arms, library):
             assert_close(looped, straight, function, 1e-13)
 
 
+def test_tangent_sweeps_equal_straight_line_code(arms, library, monkeypatch):
+    """The tangent sweeps of the odd arm (a prismatic joint, unaligned axes) and of the
+    symbolic planar 3R equal their straight-line code; the Panda's and the xArm's are checked
+    against Pinocchio above."""
+    dll, units = library
+    unit = lambda: codegen.Unit(arms["odd"], "odd", "recursive", False).tau_derivatives().cname
+    assert unit() == "odd_tau_derivatives"
+    monkeypatch.setattr(codegen, "SWEEPS_FROM", 0)
+    assert unit() == "odd_tau_sweeps"
+    for name in ("odd", "planar"):
+        eom, params = units[name], np.linspace(0.5, 2.0, len(units[name].param_names)) if name == "planar" else None
+        for theta, dtheta, ddtheta, tau in states(eom.n, seed=6):
+            for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
+                straight = c_call(dll, name, function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
+                swept = c_call(dll, f"{name}_sweeps", function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
+                assert_close(swept, straight, f"{name} {function}", 1e-13)
+
+
 def test_symbolic_parameters_and_not_positive_definite(library):
     """With params (planar 3R): the C equals CasADi; with every mass and inertia 0, I is not
     positive definite and the forward one returns 1 and writes nothing."""
@@ -216,8 +246,18 @@ def test_threads_calling_at_once_get_identical_results(arms, library):
 SANITIZED_DRIVER = r"""
 #include <stdio.h>
 #include "odd.h"
+#include "odd_sweeps.h"
 
-/* Reads theta, dtheta, ddtheta, tau (odd_NDOF values each) per line; prints the five matrices. */
+/* Reads theta, dtheta, ddtheta, tau (odd_NDOF values each) per line; prints the five matrices
+ * of the straight-line code, then those of the tangent sweeps. */
+#define CALL(NAME)                                                                                        \
+    if (NAME##_inverse_dynamics_derivatives(x, x + odd_NDOF, x + 2 * odd_NDOF, NULL, out,                 \
+                                            out + odd_NDOF * odd_NDOF) != 0) return 2;                    \
+    if (NAME##_forward_dynamics_derivatives(x, x + odd_NDOF, x + 3 * odd_NDOF, NULL,                      \
+                                            out + 2 * odd_NDOF * odd_NDOF, out + 3 * odd_NDOF * odd_NDOF, \
+                                            out + 4 * odd_NDOF * odd_NDOF) != 0) return 3;                \
+    for (k = 0; k < 5 * odd_NDOF * odd_NDOF; ++k) printf("%.17g\n", out[k]);
+
 int main(void)
 {
     double x[4 * odd_NDOF], out[5 * odd_NDOF * odd_NDOF];
@@ -225,33 +265,32 @@ int main(void)
     for (;;) {
         for (k = 0; k < 4 * odd_NDOF; ++k)
             if (scanf("%lf", &x[k]) != 1) return 0;
-        if (odd_inverse_dynamics_derivatives(x, x + odd_NDOF, x + 2 * odd_NDOF, NULL, out,
-                                             out + odd_NDOF * odd_NDOF) != 0) return 2;
-        if (odd_forward_dynamics_derivatives(x, x + odd_NDOF, x + 3 * odd_NDOF, NULL, out + 2 * odd_NDOF * odd_NDOF,
-                                             out + 3 * odd_NDOF * odd_NDOF, out + 4 * odd_NDOF * odd_NDOF) != 0) return 3;
-        for (k = 0; k < 5 * odd_NDOF * odd_NDOF; ++k) printf("%.17g\n", out[k]);
+        CALL(odd)
+        CALL(odd_sweeps)
     }
 }
 """
 
 
 def test_under_the_sanitizers(arms, tmp_path):
-    """The odd arm's C, built with -fsanitize=address,undefined, equals CasADi."""
+    """The odd arm's C, straight-line and by tangent sweeps, built with
+    -fsanitize=address,undefined, equals CasADi."""
     import subprocess
 
     eom = arms["odd"]
-    header, source = sd.generate_c(eom, tmp_path, "odd", functions=[INVERSE, FORWARD])
+    sources = [generated(eom, tmp_path, name) for name in ("odd", "odd_sweeps")]
     (tmp_path / "driver.c").write_text(SANITIZED_DRIVER)
-    program = compile_c([tmp_path / "driver.c", source], tmp_path / "driver", [f"-I{tmp_path}", *SANITIZE])
+    program = compile_c([tmp_path / "driver.c", *sources], tmp_path / "driver", [f"-I{tmp_path}", *SANITIZE])
     given = states(eom.n, seed=9)
     text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate(s)) for s in given) + "\n"
     result = subprocess.run([str(program)], input=text, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
-    values = np.array(result.stdout.split(), dtype=float).reshape(len(given), 5, eom.n, eom.n)
+    values = np.array(result.stdout.split(), dtype=float).reshape(len(given), 2, 5, eom.n, eom.n)
     for (theta, dtheta, ddtheta, tau), got in zip(given, values):
         expected = (eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
                     + eom.forward_dynamics_derivatives(theta, dtheta, tau))
-        assert_close(np.swapaxes(got, -1, -2), expected, "sanitized", 1e-12)
+        for formulation, matrices in zip(("straight-line", "tangent sweeps"), got):
+            assert_close(np.swapaxes(matrices, -1, -2), expected, f"sanitized, {formulation}", 1e-12)
 
 
 def test_functions_inputs_and_outputs_are_named_as_the_contract_says(arms):

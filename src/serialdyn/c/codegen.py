@@ -28,7 +28,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor
+from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor, tangent_sweeps
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
@@ -36,6 +36,10 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at about 13
+# bytes an operation (GCC -O2, SSE2) its object code would pass a 64 KB L1 instruction cache,
+# beyond which it ran at a third of the speed (docs/derivatives.md, "Measurements").
+SWEEPS_FROM = 5000
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
@@ -338,6 +342,20 @@ class Unit:
         return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(),
                          work, exported, parts, attribute)
 
+    def whole(self, cname, inputs, output, expression, note, offset=None):
+        """A static function of one SX expression in one body, never cut into parts (the
+        tangent sweeps' primal pass runs whole anyway, and parts would add their loads and
+        stores of w); with ``offset``, ``output`` is the last input plus ``offset``, the
+        function's last argument then that input, writable."""
+        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(expression)])
+        code = Statements(function, inputs, output, self.joints, self.params)
+        args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
+        body = code.local_body()
+        if offset is not None:
+            args[-2:] = [f"double *{inputs[-1]}"]
+            body = [f"double *const {output} = {inputs[-1]} + {offset};"] + body
+        return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(), exported=False)
+
     def forward_dynamics(self, cname, note):
         """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias, solved
         in a local array: ddtheta is written only when I is positive definite."""
@@ -456,11 +474,20 @@ class Unit:
         return function
 
     def tau_derivatives(self):
-        """[∂τ/∂θ, ∂τ/∂θ̇] into one array: straight-line, or with ``loops`` ∂τ/∂θ column by
-        column from directional derivatives of τ, and ∂τ/∂θ̇ = 2 C + diag(b) from the C of
-        NAME_coriolis_matrix (its loops compiled once for both)."""
+        """[∂τ/∂θ, ∂τ/∂θ̇] into one array: straight-line up to ``SWEEPS_FROM`` operations,
+        beyond that (formulation "recursive") as tangent sweeps (``tau_sweeps``); with
+        ``loops`` ∂τ/∂θ column by column from directional derivatives of τ, and ∂τ/∂θ̇ =
+        2 C + diag(b) from the C of NAME_coriolis_matrix (its loops compiled once for both)."""
         if not self.loops:
-            return self.helper("tau_derivatives")
+            sweeps, cname = f"{self.name}_tau_sweeps", f"{self.name}_tau_derivatives"
+            if sweeps in self.functions or cname in self.functions:
+                return self.functions.get(sweeps) or self.functions[cname]
+            inputs, note = HELPERS["tau_derivatives"]
+            straight = self.straight(cname, inputs + ("params",), "out", self.expression("tau_derivatives"), note,
+                                     False)
+            if self.formulation == "recursive" and straight.operations > SWEEPS_FROM:
+                return self.tau_sweeps(sweeps, note)
+            return self.add(straight)
         cname, n = f"{self.name}_tau_derivatives_columns", self.eom.n
         if cname not in self.functions:
             helper, coriolis, b = (self.helper("tau_wrt_theta_times"), self.export("coriolis_matrix"),
@@ -481,6 +508,35 @@ class Unit:
                                n * helper.operations + coriolis.operations + b.operations + n * n + n, 2 * n * n,
                                n + max(helper.work, coriolis.work, b.work), exported=False))
         return self.functions[cname]
+
+    def tau_sweeps(self, cname, note):
+        """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: one pass
+        writes P (the bodies' motions and wrenches, and every coefficient the kernels need),
+        then each of the 2n directions calls its kernels on the tangents T, each kernel a
+        static function emitted once; ∂friction/∂θ̇ = diag(b) added at the end."""
+        eom, n = self.eom, self.eom.n
+        plan = tangent_sweeps.tangent_sweeps(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
+        self.symbols.update(P=plan.P, T=plan.T)
+        primal = self.add(self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P", plan.primal,
+                                     "the primal quantities of the tangent sweeps"))
+        kernels = [self.add(self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
+                                       f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset))
+                   for k, kernel in enumerate(plan.kernels)]
+        b = self.helper("viscous")
+        size = tangent_sweeps.BLOCK * n
+        body = [f"double P[{plan.P.numel()}], T[{size}], b[{n}];", "int k;",
+                f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
+        for j, (calls, taus) in enumerate(plan.directions):
+            body += [f"{kernels[k].cname}(P, T);" for k in calls]
+            body += [f"out[{j * n + k}] = " + (f"T[{tangent_sweeps.BLOCK * k + 15}];" if nonzero else "0.0;")
+                     for k, nonzero in enumerate(taus)]
+        body += [f"{b.cname}(dtheta, params, b);",
+                 f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += b[k];", "return 0;"]
+        operations = (primal.operations + b.operations + n
+                      + sum(kernels[k].operations for calls, _ in plan.directions for k in calls))
+        args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
+        return self.add(CFunction(cname, args, body, note + "; tangent sweeps", operations, 2 * n * n,
+                                  plan.P.numel() + size + n + max(primal.work, b.work), exported=False))
 
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)

@@ -59,16 +59,24 @@ def motions(chain, theta, dtheta, ddtheta, base_accel, named=unnamed):
     omega, domega, accel = ca.SX.zeros(3), ca.SX.zeros(3), base_accel
     out = []
     for i, joint in enumerate(chain.joints):
-        rotation, translation = joint_placement(joint, theta[i])
-        spin, slide = joint_rate(joint, dtheta[i])
-        dspin, dslide = joint_rate(joint, ddtheta[i])
-        carried = accel + ca.cross(domega, translation) + ca.cross(omega, ca.cross(omega, translation))
-        omega_i = named("omega", i, rotation.T @ omega + spin)
-        accel = named("accel", i, rotation.T @ carried + 2 * ca.cross(omega_i, slide) + dslide)
-        domega = named("domega", i, rotation.T @ domega + ca.cross(omega_i, spin) + dspin)
-        omega = omega_i
-        out.append(Motion(rotation, translation, omega, domega, accel))
+        motion = motion_step(joint, theta[i], dtheta[i], ddtheta[i], omega, domega, accel,
+                             lambda kind, value, i=i: named(kind, i, value))
+        omega, domega, accel = motion.omega, motion.domega, motion.accel
+        out.append(motion)
     return tuple(out)
+
+
+def motion_step(joint, q, dq, ddq, omega, domega, accel, named=lambda kind, value: value):
+    """One step of ``motions``: body i's Motion from its joint's q, q̇, q̈ and the parent's
+    ω, ω̇, v̇ (``named(kind, vector)`` sees each of ω_i, v̇_i, ω̇_i as it is formed)."""
+    rotation, translation = joint_placement(joint, q)
+    spin, slide = joint_rate(joint, dq)
+    dspin, dslide = joint_rate(joint, ddq)
+    carried = accel + ca.cross(domega, translation) + ca.cross(omega, ca.cross(omega, translation))
+    omega_i = named("omega", rotation.T @ omega + spin)
+    accel_i = named("accel", rotation.T @ carried + 2 * ca.cross(omega_i, slide) + dslide)
+    domega_i = named("domega", rotation.T @ domega + ca.cross(omega_i, spin) + dspin)
+    return Motion(rotation, translation, omega_i, domega_i, accel_i)
 
 
 def body_wrench(body, motion):
