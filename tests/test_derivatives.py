@@ -9,6 +9,7 @@ hand (its algorithms have none: ∂τ/∂θ̇ += diag(b), and the ABA taken at �
 """
 
 import ctypes
+import re
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -20,7 +21,7 @@ import pytest
 
 import serialdyn as sd
 from serialdyn.c import codegen
-from cbuild import SANITIZE, compile_c
+from cbuild import CC, SANITIZE, compile_c
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
@@ -58,11 +59,12 @@ def library(arms, tmp_path_factory):
 
 
 def generated(eom, directory, name, loops=False):
-    """NAME.c of the two derivative functions; by tangent sweeps whatever their size when the
-    name ends in _sweeps."""
+    """NAME.c of the two derivative functions; by tangent sweeps whatever their size and the
+    compiler's AVX when the name ends in _sweeps."""
     with pytest.MonkeyPatch.context() as patch:
         if name.endswith("_sweeps"):
             patch.setattr(codegen, "SWEEPS_FROM", 0)
+            patch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
         return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops)[1]
 
 
@@ -199,6 +201,8 @@ def test_tangent_sweeps_equal_straight_line_code(arms, library, monkeypatch):
     unit = lambda: codegen.Unit(arms["odd"], "odd", "recursive", False).tau_derivatives().cname
     assert unit() == "odd_tau_derivatives"
     monkeypatch.setattr(codegen, "SWEEPS_FROM", 0)
+    assert unit() == "odd_tau_sweeps_or_straight"
+    monkeypatch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
     assert unit() == "odd_tau_sweeps"
     for name in ("odd", "planar"):
         eom, params = units[name], np.linspace(0.5, 2.0, len(units[name].param_names)) if name == "planar" else None
@@ -207,6 +211,32 @@ def test_tangent_sweeps_equal_straight_line_code(arms, library, monkeypatch):
                 straight = c_call(dll, name, function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
                 swept = c_call(dll, f"{name}_sweeps", function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
                 assert_close(swept, straight, f"{name} {function}", 1e-13)
+
+
+def avx_runs():
+    """Whether this machine runs AVX code (Linux's /proc/cpuinfo says so)."""
+    cpuinfo = Path("/proc/cpuinfo")
+    return cpuinfo.exists() and " avx " in f" {cpuinfo.read_text()} ".replace("\n", " ")
+
+
+@pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
+def test_with_avx_the_pandas_straight_line_code_is_compiled_and_equals_the_sweeps(arms, library, tmp_path):
+    """The Panda's C (6293 straight-line operations) holds both formulations: compiled with
+    AVX the straight-line code, without (the library) the tangent sweeps; they agree."""
+    import subprocess
+
+    dll, _ = library
+    eom = arms["panda"]
+    source = generated(eom, tmp_path, "panda")
+    defined = {flag: set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
+        [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in ((), ("-mavx",))}
+    assert "panda_tau_sweeps" in defined[()] and "panda_tau_derivatives" not in defined[()]
+    assert "panda_tau_derivatives" in defined[("-mavx",)] and "panda_tau_sweeps" not in defined[("-mavx",)]
+    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))
+    for theta, dtheta, ddtheta, tau in states(eom.n, seed=8):
+        for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
+            assert_close(c_call(avx, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1],
+                         c_call(dll, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1], function, 1e-12)
 
 
 def test_symbolic_parameters_and_not_positive_definite(library):

@@ -40,6 +40,9 @@ LOOPS_FROM = 16
 # bytes an operation (GCC -O2, SSE2) its object code would pass a 64 KB L1 instruction cache,
 # beyond which it ran at a third of the speed (docs/derivatives.md, "Measurements").
 SWEEPS_FROM = 5000
+# ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
+SWEEPS_FROM_AVX = 7000
+AVX = "defined(__AVX__)"
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
@@ -244,13 +247,15 @@ class CFunction:
     exported: bool = True
     parts: str = ""     # the static functions it calls, emitted before it
     attribute: str = ""     # a line before the definition
+    condition: str = ""     # a preprocessor condition the definition is emitted under
 
     def prototype(self):
         return wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
 
     def text(self):
-        return (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
+        text = (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
                 + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
+        return f"#if {self.condition}\n{text}#endif\n" if self.condition else text
 
 
 class Unit:
@@ -480,14 +485,17 @@ class Unit:
         2 C + diag(b) from the C of NAME_coriolis_matrix (its loops compiled once for both)."""
         if not self.loops:
             sweeps, cname = f"{self.name}_tau_sweeps", f"{self.name}_tau_derivatives"
-            if sweeps in self.functions or cname in self.functions:
-                return self.functions.get(sweeps) or self.functions[cname]
+            for chosen in (f"{sweeps}_or_straight", sweeps, cname):
+                if chosen in self.functions:
+                    return self.functions[chosen]
             inputs, note = HELPERS["tau_derivatives"]
             straight = self.straight(cname, inputs + ("params",), "out", self.expression("tau_derivatives"), note,
                                      False)
-            if self.formulation == "recursive" and straight.operations > SWEEPS_FROM:
+            if self.formulation != "recursive" or straight.operations <= SWEEPS_FROM:
+                return self.add(straight)
+            if straight.operations > SWEEPS_FROM_AVX:
                 return self.tau_sweeps(sweeps, note)
-            return self.add(straight)
+            return self.by_encoding(straight, sweeps, note)
         cname, n = f"{self.name}_tau_derivatives_columns", self.eom.n
         if cname not in self.functions:
             helper, coriolis, b = (self.helper("tau_wrt_theta_times"), self.export("coriolis_matrix"),
@@ -509,34 +517,51 @@ class Unit:
                                n + max(helper.work, coriolis.work, b.work), exported=False))
         return self.functions[cname]
 
-    def tau_sweeps(self, cname, note):
+    def tau_sweeps(self, cname, note, condition=""):
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: one pass
-        writes P (the bodies' motions and wrenches, and every coefficient the kernels need),
-        then each of the 2n directions calls its kernels on the tangents T, each kernel a
-        static function emitted once; ∂friction/∂θ̇ = diag(b) added at the end."""
+        writes P (the bodies' motions and wrenches, every coefficient the kernels need, and
+        the viscous b of ∂friction/∂θ̇ = diag(b)), then each of the 2n directions calls its
+        kernels on the tangents T, each kernel a static function emitted once. ``condition``:
+        the preprocessor condition of all of it (see ``by_encoding``)."""
         eom, n = self.eom, self.eom.n
         plan = tangent_sweeps.tangent_sweeps(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
         self.symbols.update(P=plan.P, T=plan.T)
-        primal = self.add(self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P", plan.primal,
-                                     "the primal quantities of the tangent sweeps"))
-        kernels = [self.add(self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
-                                       f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset))
+        viscous_at = plan.P.numel()
+        primal = self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P",
+                            ca.vertcat(plan.primal, viscous(eom)), "the primal quantities of the tangent sweeps")
+        kernels = [self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
+                              f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
                    for k, kernel in enumerate(plan.kernels)]
-        b = self.helper("viscous")
+        for function in [primal] + kernels:
+            function.condition = condition
+            self.add(function)
         size = tangent_sweeps.BLOCK * n
-        body = [f"double P[{plan.P.numel()}], T[{size}], b[{n}];", "int k;",
+        body = [f"double P[{viscous_at + n}], T[{size}];", "int k;",
                 f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
         for j, (calls, taus) in enumerate(plan.directions):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
             body += [f"out[{j * n + k}] = " + (f"T[{tangent_sweeps.BLOCK * k + 15}];" if nonzero else "0.0;")
                      for k, nonzero in enumerate(taus)]
-        body += [f"{b.cname}(dtheta, params, b);",
-                 f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += b[k];", "return 0;"]
-        operations = (primal.operations + b.operations + n
-                      + sum(kernels[k].operations for calls, _ in plan.directions for k in calls))
+        body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k];", "return 0;"]
+        operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
         return self.add(CFunction(cname, args, body, note + "; tangent sweeps", operations, 2 * n * n,
-                                  plan.P.numel() + size + n + max(primal.work, b.work), exported=False))
+                                  viscous_at + n + size, exported=False, condition=condition))
+
+    def by_encoding(self, straight, cname, note):
+        """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps:
+        with AVX's VEX encoding (three operands, about 9 bytes an operation) the straight-line
+        code of up to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations;
+        the definition not chosen is left out by the preprocessor."""
+        straight.condition = AVX
+        self.add(straight)
+        sweeps = self.tau_sweeps(cname, note, f"!{AVX}")
+        call = "(theta, dtheta, ddtheta, params, out);"
+        body = [f"#if {AVX}", f"return {straight.cname}{call}", "#else", f"return {sweeps.cname}{call}", "#endif"]
+        return self.add(CFunction(f"{cname}_or_straight", straight.args, body,
+                                  f"{note}; straight-line with AVX ({straight.operations} operations), else "
+                                  "tangent sweeps", sweeps.operations, 2 * self.eom.n ** 2,
+                                  max(straight.work, sweeps.work), exported=False))
 
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
