@@ -209,7 +209,8 @@ def test_tangent_sweeps_equal_straight_line_code(arms, library, monkeypatch):
         for theta, dtheta, ddtheta, tau in states(eom.n, seed=6):
             for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
                 straight = c_call(dll, name, function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
-                swept = c_call(dll, f"{name}_sweeps", function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
+                swept = c_call(dll, f"{name}_sweeps", function, eom.n, theta, dtheta, x, params=params,
+                               outputs=count)[1]
                 assert_close(swept, straight, f"{name} {function}", 1e-13)
 
 

@@ -538,10 +538,10 @@ class Unit:
         size = tangent_sweeps.BLOCK * n
         body = [f"double P[{viscous_at + n}], T[{size}];", "int k;",
                 f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
+        tau = lambda k: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]"
         for j, (calls, taus) in enumerate(plan.directions):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
-            body += [f"out[{j * n + k}] = " + (f"T[{tangent_sweeps.BLOCK * k + 15}];" if nonzero else "0.0;")
-                     for k, nonzero in enumerate(taus)]
+            body += [f"out[{j * n + k}] = {tau(k) if nonzero else '0.0'};" for k, nonzero in enumerate(taus)]
         body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k];", "return 0;"]
         operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]

@@ -32,6 +32,7 @@ from .newton_euler import Motion, body_wrench, joint_wrenches, motion_step, moti
 
 MOTION = 9      # (ω, ω̇, v̇) of a body, first in its block of T
 BLOCK = 16      # a body's block of T: its motion tangent, (n, f)' (6) and τ' (1)
+TAU = 15        # where τ' is in the block
 PRIMAL = 15     # a body's block of P: ω, ω̇, v̇, n, f
 
 
@@ -58,33 +59,36 @@ class Sweeps:
 
 
 def tangent_sweeps(chain, theta, dtheta, ddtheta):
-    """The sweeps of ∂τ/∂θ and ∂τ/∂θ̇ (friction apart: its ∂/∂θ̇ is diag(b)) of ``chain``."""
+    """The sweeps of ∂τ/∂θ and ∂τ/∂θ̇ of ``chain``, friction apart (its ∂/∂θ̇ is diag(b))."""
     n = chain.n
     P0, T = ca.SX.sym("P", PRIMAL * n), ca.SX.sym("T", BLOCK * n)
-    kernels = body_kernels(chain, theta, dtheta, ddtheta, P0, T)
-    hoist = Hoist(P0, T)
-    chosen, directions = {}, []
-    for j in range(2 * n):
-        body, nonzero, calls = j % n, set(), []
-        for kind, k in sweep(n, body, j < n):
-            values, offset = kernels[kind, k]
-            reads = [i for i, d in enumerate(ca.which_depends(values, T, 1, False)) if d]
-            key = (kind, k, tuple(i for i in reads if i in nonzero))
-            if key not in chosen:
-                chosen[key] = specialised(values, T, [i for i in reads if i not in nonzero], hoist, chain.joints[k],
-                                          kind, offset)
-            written, kernel = chosen[key]
-            nonzero -= set(range(offset, offset + (MOTION if kind in MOTION_KINDS else BLOCK - MOTION)))
-            nonzero |= {offset + r for r in written}
-            if kernel is not None:
-                calls.append(kernel)
-        directions.append((tuple(calls), tuple(BLOCK * k + 15 in nonzero for k in range(n))))
+    kernels, hoist, chosen = body_kernels(chain, theta, dtheta, ddtheta, P0, T), Hoist(P0, T), {}
+    directions = [direction(chain, kernels, sweep(n, j % n, j < n), hoist, chosen) for j in range(2 * n)]
     primal = primal_pass(chain, theta, dtheta, ddtheta)
     symbols, values = hoist.hoisted()
-    P = ca.vertcat(P0, symbols)
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
-    return Sweeps(P, T, ca.cse(ca.vertcat(primal, ca.substitute(values, P0, primal))),
+    return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(values, P0, primal))),
                   tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions))
+
+
+def direction(chain, kernels, steps, hoist, chosen):
+    """(the kernels one direction calls, whether each τ'_k is structurally nonzero): each step
+    specialised to the entries of T the direction has made nonzero so far (``chosen`` holds
+    the specialisations made, shared by all directions)."""
+    T, nonzero, calls = hoist.T, set(), []
+    for kind, k in steps:
+        values, offset = kernels[kind, k]
+        reads = [i for i, d in enumerate(ca.which_depends(values, T, 1, False)) if d]
+        key = (kind, k, tuple(i for i in reads if i in nonzero))
+        if key not in chosen:
+            chosen[key] = specialised(values, T, [i for i in reads if i not in nonzero], hoist, chain.joints[k],
+                                      kind, offset)
+        written, kernel = chosen[key]
+        nonzero -= set(range(offset, offset + (MOTION if kind in MOTION_KINDS else BLOCK - MOTION)))
+        nonzero |= {offset + r for r in written}
+        if kernel is not None:
+            calls.append(kernel)
+    return tuple(calls), tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
 
 
 MOTION_KINDS = ("seed_theta", "seed_dtheta", "motion")
@@ -164,7 +168,7 @@ class Hoist:
     def __init__(self, P, T):
         self.kept = {P[i].element_hash() for i in range(P.numel())}
         self.tangent = {T[i].element_hash() for i in range(T.numel())}
-        self.T, self.entries, self.memo, self.alive = T, {}, {}, []
+        self.P, self.T, self.entries, self.memo, self.alive = P, T, {}, {}, []
 
     def __call__(self, expression):
         out = []
@@ -181,14 +185,13 @@ class Hoist:
     def cheaper(self, values):
         """``values`` or its matrix form values(T = 0) + (∂values/∂T) T, whichever takes fewer
         operations per call once hoisted (a trial hoist, thrown away)."""
-        matrix = ca.substitute(values, self.T, ca.SX.zeros(self.T.shape)) + ca.mtimes(ca.jacobian(values, self.T), self.T)
+        T = self.T
+        matrix = ca.substitute(values, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(values, T), T)
         return min((values, matrix), key=self.cost)
 
     def cost(self, values):
-        trial = Hoist.__new__(Hoist)
-        trial.kept, trial.tangent, trial.T, trial.entries, trial.memo, trial.alive = (
-            self.kept, self.tangent, self.T, {}, {}, [])
-        hoisted = trial(values)
+        """Operations per call of ``values`` once hoisted."""
+        hoisted = Hoist(self.P, self.T)(values)
         function = ca.Function("f", ca.symvar(hoisted), [hoisted])
         return sum(1 for k in range(function.n_instructions())
                    if function.instruction_id(k) not in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
