@@ -14,8 +14,8 @@ dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
 they become C loops over O(n) straight-line code: I and C by their composite-body recursions
 over tables of link data (``crba.link_table``, ``christoffel.link_table``); in the "lagrange"
-formulation, column by column from I v and C v at unit vectors v. The ABI is described in
-docs/c-code.md.
+formulation, column by column from I v and C v at unit vectors v. The regressors (n² blocks of
+ten) likewise, over ``regressor.regressor_table``. The ABI is described in docs/c-code.md.
 """
 
 import datetime
@@ -32,6 +32,7 @@ from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor,
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
+from .lanes import LANES, LANES_SOURCE, lanes_code, lanes_name
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -88,8 +89,8 @@ DERIVATIVES = {
 # output holds, its expression from the equations of motion and the base parameters). The
 # regressor has every column sd.regressor can give (friction and armature too, so that
 # Y pi = tau of NAME_inverse_dynamics for any chain); straight-line, 10 n (n + 1) / 2 blocks,
-# it is emitted by default below LOOPS_FROM joints only. The base regressor's columns are
-# those of the base parameters given (generate_c's ``base``).
+# or with ``loops`` C loops over O(n) code (Unit.regressor_loops). The base regressor's
+# columns are those of the base parameters given (generate_c's ``base``).
 REGRESSORS = {
     "regressor": (("theta", "dtheta", "ddtheta"), "Y",
                   "Y with tau = Y pi, NDOF*NREG, column-major; pi in the order of the REG_ indices",
@@ -188,11 +189,12 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
 
     formulation: "recursive" or "lagrange" (see the module docstring). functions: a subset of
     ``FUNCTIONS`` ("mass_matrix", "inverse_dynamics", ...) and ``REGRESSORS``, all by default
-    (the regressor below LOOPS_FROM joints, the base regressor when ``base`` is given:
-    sd.regressor(eom).base); those a function calls come along. batch: also emit
+    (the base regressor when ``base`` is given: sd.regressor(eom).base); those a function
+    calls come along. batch: also emit
     NAME_<function>_batch(int count, ...), looping over
     ``count`` states stored one after the other (C-order arrays of shape (count, n)), params
-    shared. loops: I and C as C loops over O(n) code (default: from LOOPS_FROM joints on).
+    shared. loops: I, C and the regressors as C loops over O(n) code (default: from
+    LOOPS_FROM joints on).
     frames: names of frames (eom.frames) that get NAME_pose_F, NAME_jacobian_F and
     NAME_jacobian_dot_dtheta_F, F the frame's name as a C identifier.
     """
@@ -203,8 +205,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         raise SerialdynError(f"formulation: {describe(formulation)} is unknown; expected one of {FORMULATIONS}")
     checked_base(eom, base)
     known = list(FUNCTIONS) + list(DERIVATIVES) + list(REGRESSORS)
-    default = (list(FUNCTIONS) + list(DERIVATIVES) + (["regressor"] if eom.n < LOOPS_FROM else [])
-               + (["base_regressor"] if base else []))
+    default = list(FUNCTIONS) + list(DERIVATIVES) + ["regressor"] + (["base_regressor"] if base else [])
     chosen = default if functions is None else list(functions) if isinstance(functions, (list, tuple)) else None
     unknown = [f for f in chosen or [] if f not in known]
     if not chosen or unknown:
@@ -221,7 +222,10 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         unit.export_pose_jacobian(frame, identifier)
     if batch:   # of one output each: the derivatives through their _stacked form
         for function in [f for f in unit.functions.values() if f.exported and len(outputs(f)) == 1]:
-            unit.add(batch_function(name, eom.n, function))
+            unit.add(batch_function(name, eom.n, function, unit.lanes(function)))
+        for suffix in [s for s in DERIVATIVES if f"{name}_{s}_stacked" in unit.functions]:
+            stacked = unit.functions[f"{name}_{suffix}_stacked"]
+            unit.add(planes_batch_function(stacked, eom.n, len(GROUPS[DERIVATIVES[suffix][0]]), unit.lanes(stacked)))
     distinct_identifiers(unit)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -229,7 +233,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     header.write_text(header_text(unit, stamp))
     source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + "\n".join(f.text() for f in unit.functions.values()))
+                      + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
+                      + "\n".join(f.text() for f in unit.functions.values()))
     return [str(header), str(source)]
 
 
@@ -247,7 +252,9 @@ class CFunction:
     exported: bool = True
     parts: str = ""     # the static functions it calls, emitted before it
     attribute: str = ""     # a line before the definition
-    condition: str = ""     # a preprocessor condition the definition is emitted under
+    code: object = None     # its Statements, for straight-line code (lanes.py pairs them)
+    computed_by: object = None  # the CFunction that fills its output, when it only calls one
+    guard: str = ""         # a preprocessor condition it is emitted under
 
     def prototype(self):
         return wrap(("" if self.exported else "static ") + f"int {self.cname}(", self.args, ")")
@@ -255,7 +262,7 @@ class CFunction:
     def text(self):
         text = (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
                 + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
-        return f"#if {self.condition}\n{text}#endif\n" if self.condition else text
+        return f"#if {self.guard}\n{text}#endif\n" if self.guard else text
 
 
 class Unit:
@@ -288,6 +295,8 @@ class Unit:
             return self.derivatives(suffix)
         if suffix in REGRESSORS:
             inputs, output, note, build = REGRESSORS[suffix]
+            if self.loops:
+                return self.add(self.regressor_loops(cname, suffix))
             return self.add(self.straight(cname, inputs + ("params",), output, build(self.eom, self.base), note))
         term, output, note = FUNCTIONS[suffix]
         inputs = TERMS[term] + ("params",)
@@ -326,6 +335,28 @@ class Unit:
                                   f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass", stacked.operations,
                                   16 + 6 * n, 16 + 6 * n + stacked.work))
 
+    def lanes(self, function):
+        """The function on two states at once that serves ``function``'s batches, added once:
+        its straight-line code's (lanes_function), or the forward dynamics' derivatives' over
+        the pair of their ∂τ/∂x; None where there is none."""
+        owner = function.computed_by or function
+        cname = lanes_name(owner)
+        if cname not in self.functions:
+            suffix = "forward_dynamics_derivatives"
+            if owner.cname == f"{self.name}_{suffix}_stacked":
+                pair = self.lanes(self.tau_derivatives())
+                kernel = pair and CFunction(cname, owner.args[:3] + ["const double *params", "double *out"],
+                                            self.forward_derivatives_body(2, pair), "; ".join(
+                                                (DERIVATIVES[suffix][1], "two states at once, one after the other")),
+                                            2 * owner.operations, 2 * owner.size, 2 * owner.work, exported=False,
+                                            guard=LANES)
+            else:
+                kernel = lanes_function(owner, self.eom.n)
+            if kernel is None:
+                return None
+            self.add(kernel)
+        return self.functions[cname]
+
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
         cname = f"{self.name}_{term}"
@@ -342,10 +373,10 @@ class Unit:
         args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
         if len(code.statements) <= CHUNK:
             return CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations,
-                             expression.numel(), exported=exported, attribute=attribute)
+                             expression.numel(), exported=exported, attribute=attribute, code=code)
         parts, body, work = code.chunked(cname, args, attribute)
         return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(),
-                         work, exported, parts, attribute)
+                         work, exported, parts, attribute, code)
 
     def whole(self, cname, inputs, output, expression, note, offset=None):
         """A static function of one SX expression in one body, never cut into parts (the
@@ -458,6 +489,82 @@ class Unit:
                                exported=False))
         return self.functions[cname]
 
+    def regressor_loops(self, cname, suffix):
+        """Y, or Y_B (the base's columns of Y), as C loops over regressor.regressor_table:
+
+            s = S_j,  Y[j, block j] = s . A_j,  then for i = j+1 ... n-1:  s <- X_i s,  Y[j, block i] = s . A_i
+
+        and the joints' columns θ̇_j, sign θ̇_j, θ̈_j; each value is written to the output's
+        column ``at[c]`` of Y's column c (-1: not in the output)."""
+        n, size = self.eom.n, regressor.REGRESSOR_TABLE
+        full = regressor.parameter_names(n, friction=True, armature=True)
+        if suffix == "base_regressor":
+            base, at = self.base, [-1] * len(full)
+            for k, column in enumerate(base.indices):
+                at[full.index(base.regressor.names[column])] = k
+            table, width = self.regressor_table(base.fixed), base.b
+        else:
+            at, table, width = list(range(len(full))), self.regressor_table(None), len(full)
+        carry = self.carry_twist()
+        store = lambda column, value: f"if ((b = at[{column}]) >= 0) Y[b * {n} + j] = {value};"
+        dot = lambda first, last, offset: " + ".join(f"s[{r}] * a[{offset + r - first}]" for r in range(first, last))
+        rows = [", ".join(map(str, at[k:k + 20])) for k in range(0, len(at), 20)]
+        body = [f"static const int at[{len(full)}] = {{", *(f"    {row}," for row in rows), "};",
+                f"double t[{n * size}], s[6];", "const double *a;", "int b, c, i, j, k;",
+                f"{table.cname}(theta, dtheta, ddtheta, params, t);",
+                f"for (k = 0; k < {n * width}; ++k) Y[k] = 0.0;",
+                f"for (j = 0; j < {n}; ++j) {{",
+                f"    for (k = 0; k < 6; ++k) s[k] = t[{size} * j + 12 + k];",
+                f"    for (i = j; i < {n}; ++i) {{",
+                f"        if (i > j) {carry.cname}(t + {size} * i, s);",
+                f"        a = t + {size} * i + 18;",
+                f"        {store('10 * i', dot(3, 6, 0))}",
+                "        a += 3;",
+                "        for (c = 1; c < 4; ++c, a += 6) {",
+                f"            {store('10 * i + c', dot(0, 6, 0))}", "        }",
+                "        for (c = 4; c < 10; ++c, a += 3) {",
+                f"            {store('10 * i + c', dot(0, 3, 0))}", "        }",
+                "    }",
+                f"    {store(f'{10 * n} + 3 * j', 'dtheta[j]')}",
+                f"    {store(f'{10 * n} + 3 * j + 1', '(dtheta[j] > 0 ? 1.0 : dtheta[j] < 0 ? -1.0 : 0.0)')}",
+                f"    {store(f'{10 * n} + 3 * j + 2', 'ddtheta[j]')}",
+                "}", "return 0;"]
+        operations = table.operations + 45 * n * (n - 1) // 2 + 68 * n * (n + 1) // 2
+        args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *Y"]
+        return CFunction(cname, args, body, f"{REGRESSORS[suffix][2]}; body columns in loops", operations,
+                         n * width, n * size + 6 + table.work)
+
+    def regressor_table(self, fixed):
+        """NAME_regressor_table, static; NAME_base_regressor_table with the base's symbols
+        ``fixed`` (symbols, values), as its straight-line Y_B has them."""
+        cname = f"{self.name}_{'regressor' if fixed is None else 'base_regressor'}_table"
+        if cname not in self.functions:
+            eom = self.eom
+            table = regressor.regressor_table(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
+            table = table if fixed is None else ca.substitute(table, *fixed)
+            self.add(self.straight(cname, ("theta", "dtheta", "ddtheta", "params"), "out", table,
+                                   f"per link the {regressor.REGRESSOR_TABLE} numbers of regressor.regressor_table",
+                                   False))
+        return self.functions[cname]
+
+    def carry_twist(self):
+        """A twist s = (σ, u) from frame k-1 to frame k: σ <- Rᵀ σ, u <- Rᵀ (u + σ x p)."""
+        cname = f"{self.name}_carry_twist"
+        if cname not in self.functions:
+            body = ["const double w[3] = {s[0], s[1], s[2]};",
+                    "const double u[3] = {s[3] + s[1] * link[11] - s[2] * link[10],",
+                    "                     s[4] + s[2] * link[9] - s[0] * link[11],",
+                    "                     s[5] + s[0] * link[10] - s[1] * link[9]};",
+                    "int r;",
+                    "for (r = 0; r < 3; ++r) {",
+                    "    s[r] = link[3 * r] * w[0] + link[3 * r + 1] * w[1] + link[3 * r + 2] * w[2];",
+                    "    s[3 + r] = link[3 * r] * u[0] + link[3 * r + 1] * u[1] + link[3 * r + 2] * u[2];",
+                    "}", "return 0;"]
+            self.add(CFunction(cname, ["const double *link", "double *s"], body,
+                               "(w, u) <- (R^T w, R^T (u + w x p)) (link: R column-major, then p)", 45, 6,
+                               exported=False))
+        return self.functions[cname]
+
     def derivatives(self, suffix):
         """NAME_<suffix> of several outputs (see DERIVATIVES), and NAME_<suffix>_stacked."""
         group, note = DERIVATIVES[suffix]
@@ -533,7 +640,7 @@ class Unit:
                               f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
                    for k, kernel in enumerate(plan.kernels)]
         for function in [primal] + kernels:
-            function.condition = condition
+            function.guard = condition
             self.add(function)
         size = tangent_sweeps.BLOCK * n
         body = [f"double P[{viscous_at + n}], T[{size}];", "int k;",
@@ -546,14 +653,15 @@ class Unit:
         operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
         return self.add(CFunction(cname, args, body, note + "; tangent sweeps", operations, 2 * n * n,
-                                  viscous_at + n + size, exported=False, condition=condition))
+                                  viscous_at + n + size, exported=False, guard=condition))
 
     def by_encoding(self, straight, cname, note):
         """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps:
         with AVX's VEX encoding (three operands, about 9 bytes an operation) the straight-line
         code of up to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations;
-        the definition not chosen is left out by the preprocessor."""
-        straight.condition = AVX
+        the definition not chosen is left out by the preprocessor. Batches pair states on the
+        straight-line code (lanes.py) with or without AVX: two states share its instructions."""
+        straight.guard = AVX
         self.add(straight)
         sweeps = self.tau_sweeps(cname, note, f"!{AVX}")
         call = "(theta, dtheta, ddtheta, params, out);"
@@ -561,7 +669,7 @@ class Unit:
         return self.add(CFunction(f"{cname}_or_straight", straight.args, body,
                                   f"{note}; straight-line with AVX ({straight.operations} operations), else "
                                   "tangent sweeps", sweeps.operations, 2 * self.eom.n ** 2,
-                                  max(straight.work, sweeps.work), exported=False))
+                                  max(straight.work, sweeps.work), exported=False, code=straight.code))
 
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
@@ -570,34 +678,52 @@ class Unit:
         n = self.eom.n
         mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
         factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
-        body = [f"double inertia[{n * n}], ddtheta[{n}], rest[{n}], both[{2 * n * n}];", "int i, j, k;",
-                f"{mass.cname}(theta, params, inertia);",
-                f"if ({factor.cname}(inertia)) return 1;",
-                f"{inverse.cname}(inertia, ddtheta_wrt_tau);",
-                f"{bias.cname}(theta, dtheta, params, rest);",
-                f"for (k = 0; k < {n}; ++k) rest[k] = tau[k] - rest[k];",
-                f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
-                "    double s = 0.0;",
-                f"    for (k = 0; k < {n}; ++k) s += ddtheta_wrt_tau[k * {n} + i] * rest[k];",
-                "    ddtheta[i] = s;", "}",
-                f"{stacked.cname}(theta, dtheta, ddtheta, params, both);",
-                f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
-                f"    for (i = 0; i < {n}; ++i) {{",
-                f"        ddtheta_wrt_theta[j * {n} + i] = 0.0;",
-                f"        ddtheta_wrt_dtheta[j * {n} + i] = 0.0;",
-                "    }",
-                f"    for (k = 0; k < {n}; ++k) {{",
-                f"        const double x = both[j * {n} + k], v = both[{n * n} + j * {n} + k];",
-                f"        const double *column = ddtheta_wrt_tau + k * {n};",
-                f"        for (i = 0; i < {n}; ++i) {{",
-                f"            ddtheta_wrt_theta[j * {n} + i] -= column[i] * x;",
-                f"            ddtheta_wrt_dtheta[j * {n} + i] -= column[i] * v;",
-                "        }", "    }", "}",
-                "return 0;"]
+        body = self.forward_derivatives_body(1, stacked)
         operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
                       + stacked.operations + 4 * n ** 3)
         work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
+
+    def forward_derivatives_body(self, states, tau_derivatives):
+        """The lines of the forward dynamics' derivatives of ``states`` states (1, or 2 whose
+        inputs and outputs lie one after the other, the outputs stacked), with
+        ``tau_derivatives`` of as many states: all factored before anything is written."""
+        n, nn = self.eom.n, self.eom.n ** 2
+        mass, bias = self.export("mass_matrix"), self.export("bias")
+        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
+        target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
+        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{n}], both[{states * 2 * nn}];",
+                "int i, j, k;"]
+        for l in range(states):
+            body += [f"{mass.cname}({shifted('theta', l * n)}, params, {shifted('inertia', l * nn)});",
+                     f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
+        for l in range(states):
+            inverted = target(l, 2)
+            body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
+                     f"{bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, rest);",
+                     f"for (k = 0; k < {n}; ++k) rest[k] = {shifted('tau', l * n)}[k] - rest[k];",
+                     f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
+                     "    double s = 0.0;",
+                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * rest[k];",
+                     f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
+        body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
+        for l in range(states):
+            wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
+            both = shifted("both", l * 2 * nn)
+            body += [f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
+                     f"    for (i = 0; i < {n}; ++i) {{",
+                     f"        {wrt_theta}[j * {n} + i] = 0.0;",
+                     f"        {wrt_dtheta}[j * {n} + i] = 0.0;",
+                     "    }",
+                     f"    for (k = 0; k < {n}; ++k) {{",
+                     f"        const double x = {both}[j * {n} + k], v = {both}[{nn} + j * {n} + k];",
+                     f"        const double *column = {inverted} + k * {n};",
+                     f"        for (i = 0; i < {n}; ++i) {{",
+                     f"            {wrt_theta}[j * {n} + i] -= column[i] * x;",
+                     f"            {wrt_dtheta}[j * {n} + i] -= column[i] * v;",
+                     "        }", "    }", "}"]
+        return body + ["return 0;"]
 
     def cholesky_inverse(self):
         """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle:
@@ -726,6 +852,11 @@ def columns(cname, inputs, output, note, helper, n):
                      n + helper.work)
 
 
+def shifted(pointer, offset):
+    """A C pointer ``offset`` doubles on."""
+    return f"({pointer} + {offset})" if offset else pointer
+
+
 def helper_inputs(function):
     return [arg.split("*")[-1] for arg in function.args[:-1]]
 
@@ -739,20 +870,64 @@ def stacked_function(function, n, computed_by=None):
             f"{function.cname}({', '.join(inputs + [f'out + {k * n * n}' for k in range(count)])})")
     return CFunction(f"{function.cname}_stacked", function.args[:-count] + ["double *out"], [f"return {call};"],
                      f"{function.cname} with its outputs one after the other in out ({count}*NDOF*NDOF)",
-                     function.operations, count * n * n, function.work)
+                     function.operations, count * n * n, function.work, computed_by=computed_by)
 
 
-def batch_function(name, n, single):
-    """NAME_f_batch(count, ...): ``single`` for ``count`` states stored one after the other."""
+def batch_function(name, n, single, lanes=None):
+    """NAME_f_batch(count, ...): ``single`` for ``count`` states stored one after the other,
+    two at a time by ``lanes`` (lanes_function) where the C has lanes."""
     inputs, output = helper_inputs(single), single.args[-1].split("*")[-1]
     args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
-    body = ["int k, status;",
-            "for (k = 0; k < count; ++k) {",
-            f"    status = {single.cname}({args}, {output} + (long)k * {single.size});",
-            "    if (status != 0) return status;", "}", "return 0;"]
+    body = ["int k = 0, status;"]
+    if lanes is not None:   # a pair that fails leaves k there: the states run one by one, as without lanes
+        body += [f"#if {LANES}", f"while (k + 1 < count && {lanes.cname}({args}, {output} + (long)k * {single.size}) == 0)",
+                 "    k += 2;", "#endif"]
+    body += ["for (; k < count; ++k) {",
+             f"    status = {single.cname}({args}, {output} + (long)k * {single.size});",
+             "    if (status != 0) return status;", "}", "return 0;"]
     return CFunction(f"{single.cname}_batch", ["int count"] + single.args, body,
                      f"{single.cname} for count states, params shared", single.operations,
                      single.size, single.work)
+
+
+def lanes_function(function, n):
+    """NAME_f_lanes: ``function`` on two states at once (see lanes.py), or None where it is
+    not straight-line arithmetic."""
+    code = lanes_code(function, n)
+    if code is None:
+        return None
+    parts, body = code
+    return CFunction(lanes_name(function), function.args, body + ["return 0;"],
+                     f"{function.cname} on two states at once, one after the other in each array",
+                     function.operations, 2 * function.size, 2 * function.work, exported=False, parts=parts,
+                     guard=LANES)
+
+
+def planes_batch_function(stacked, n, count, lanes=None):
+    """NAME_<f>_planes_batch(states, inputs..., params, out): ``stacked``'s ``count`` matrices
+    for each state, in numpy's layout: out holds matrix j of every state, then matrix j + 1,
+    each row-major, so that each is one C-order (states, n, n) array (eom.compile()'s). Two
+    states at a time by ``lanes`` where the C has lanes."""
+    inputs, size = helper_inputs(stacked), count * n * n
+    args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
+    body = [f"double m[{2 * size}];", "int k, got, l, j, r, c, status;",
+            "for (k = 0; k < states; k += got) {", "    got = 1;"]
+    if lanes is not None:
+        body += [f"#if {LANES}", f"    if (k + 1 < states && {lanes.cname}({args}, m) == 0)", "        got = 2;",
+                 "    else", "#endif"]
+    body += ["    {", f"        status = {stacked.cname}({args}, m);", "        if (status != 0) return status;",
+             "    }",
+             "    for (l = 0; l < got; ++l)",
+             f"        for (j = 0; j < {count}; ++j)",
+             f"            for (r = 0; r < {n}; ++r)",
+             f"                for (c = 0; c < {n}; ++c)",
+             f"                    out[((long)j * states + k + l) * {n * n} + r * {n} + c] = "
+             f"m[l * {size} + j * {n * n} + c * {n} + r];",
+             "}", "return 0;"]
+    return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch", ["int states"] + stacked.args, body,
+                     f"{stacked.cname} for states states, params shared, as {count} arrays (states, NDOF, NDOF) "
+                     "one after the other, each row-major", stacked.operations, size,
+                     2 * size + max(stacked.work, 2 * stacked.work if lanes else 0))
 
 
 def joint_identifiers(chain):
@@ -875,9 +1050,16 @@ def regressor_macros(name, n):
 
 def base_macros(name, base):
     """NAME_NBASE and NAME_BASE_<name>, each base parameter's index, with its combination of
-    standard parameters in a comment (names and numbers only)."""
+    standard parameters in a comment (names, numbers and, for exact ones, powers written a1^2)."""
     return [f"#define {name}_NBASE {base.b}"] + [
-        f"#define {name}_BASE_{b} {k}   /* {comment(text)} */" for k, (b, text) in enumerate(zip(base.names, base.combinations))]
+        f"#define {name}_BASE_{b} {k}   /* {comment(ascii_powers(text))} */"
+        for k, (b, text) in enumerate(zip(base.names, base.combinations))]
+
+
+def ascii_powers(text):
+    """"a1² M2" as "a1^2 M2"."""
+    superscripts = "⁰¹²³⁴⁵⁶⁷⁸⁹"
+    return re.sub(f"[{superscripts}]+", lambda m: "^" + "".join(str(superscripts.index(c)) for c in m.group()), text)
 
 
 def checked_base(eom, base):

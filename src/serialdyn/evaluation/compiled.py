@@ -29,7 +29,8 @@ from .numeric import as_params, as_states, not_positive_definite
 
 NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
-# Every compiled function: one output each, the derivatives' outputs side by side (_stacked).
+# Every compiled function: one output each; the derivatives' k matrices as k blocks of one
+# array (_planes_batch), each block a row-major (N, n, n).
 SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 
 
@@ -61,12 +62,12 @@ def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=Non
 def _bound(eom, path, directory, command, frames, base=None):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
-    functions = {s: _batch(library, f"{NAME}_{s}{'_stacked' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
+    functions = {s: _batch(library, f"{NAME}_{s}{'_planes' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
                  for s in SUFFIXES}
     functions.update({(kind, frame): _batch(library, f"{NAME}_{kind}_{identifier}_batch", len(inputs))
                       for frame, identifier in frames.items() for kind, (inputs, _, _) in FRAME_FUNCTIONS.items()})
     functions.update({s: _batch(library, f"{NAME}_{s}_batch", len(inputs)) for s, (inputs, _, _, _) in REGRESSORS.items()
-                      if hasattr(library, f"{NAME}_{s}_batch")})   # the regressor is not emitted for long chains
+                      if hasattr(library, f"{NAME}_{s}_batch")})   # the base regressor only with base=
     caller = load_caller(directory, command)
     return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base)
 
@@ -104,9 +105,11 @@ class Compiled:
         self.frames = tuple(frames or ())
         self._functions = functions
         self._sizes = {s: _size(s, self.n) for s in SUFFIXES}
+        self._sizes.update({(kind, frame): size for kind, size in _frame_sizes(self.n).items() for frame in self.frames})
+        self._sizes.update({s: (self.n, self._columns(s), 2) for s in REGRESSORS if s in functions})
         p = len(eom.param_names)
         self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
-                                  *self._sizes[s]) if caller else _not_accepted) for s in SUFFIXES}
+                                  *self._sizes[s]) if caller else _not_accepted) for s in self._sizes}
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, out=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -166,16 +169,15 @@ class Compiled:
         return self._split("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
 
     def _split(self, suffix, params, out, *inputs):
-        """The C's k column-major matrices, one after the other, as k arrays (..., n, n): new
-        ones, or ``out``'s, filled."""
+        """The C's k matrices, written as k blocks of one array (see _planes), as k arrays
+        (..., n, n): new ones, views of that array, or ``out``'s, filled."""
         count = len(GROUPS[DERIVATIVES[suffix][0]])
         if out is not None and not (isinstance(out, tuple) and len(out) == count):
             raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
-        stacked = self._call(suffix, params, None, *inputs)
-        columns = stacked.reshape(stacked.shape[:-1] + (count, self.n, self.n))
-        parts = [np.swapaxes(columns[..., k, :, :], -1, -2) for k in range(count)]
+        blocks = self._call(suffix, params, None, *inputs)
+        parts = tuple(_planes(blocks, count, self.n))
         if out is None:
-            return tuple(np.ascontiguousarray(part) for part in parts)
+            return parts
         for target, part in zip(out, parts):
             _checked_out(target, part.shape, [x for x in inputs if isinstance(x, np.ndarray)])[...] = part
         return out
@@ -200,9 +202,12 @@ class Compiled:
             method = {"pose": "frame_pose", "jacobian": "frame_jacobian",
                       "jacobian_dot_dtheta": "frame_jacobian_dot_dtheta"}[kind]
             return getattr(self.eom, method)(frame, *inputs, params=params)
+        result = self._fast[kind, frame](params, None, *inputs)
+        if result is not None:     # the caller took the arrays as given (frame functions cannot fail)
+            return result
         arrays, count = self._states(FRAME_FUNCTIONS[kind][0], inputs)
         params = self._params(params)
-        rows, cols = {"pose": (4, 4), "jacobian": (6, self.n), "jacobian_dot_dtheta": (6, 1)}[kind]
+        rows, cols, _ = self._sizes[kind, frame]
         raw = np.empty(((count,) if count else ()) + (cols, rows))   # C's column-major, as numpy sees it
         self._functions[kind, frame](max(count, 1), *(a.ctypes.data for a in arrays),
                                      None if params is None else params.ctypes.data, raw.ctypes.data)
@@ -218,22 +223,31 @@ class Compiled:
 
     def regressor(self, theta, dtheta, ddtheta, params=None):
         """Y of sd.regressor(eom, friction=True, armature=True) (τ = Y π) at one state, (n, p),
-        or at N states stacked, (N·n, p), by NAME_regressor_batch (through ctypes; by CasADi
-        for chains of codegen.LOOPS_FROM joints or more, whose C has no regressor)."""
-        return self._stacked("regressor", len(parameter_names(self.n, True, True)), params, theta, dtheta, ddtheta)
+        or at N states stacked, (N·n, p), by NAME_regressor_batch (by CasADi without a C
+        compiler)."""
+        return self._stacked("regressor", params, theta, dtheta, ddtheta)
 
     def base_regressor(self, theta, dtheta, ddtheta, params=None):
         """Y_B of the base parameters given to eom.compile(base=...): (n, b) or (N·n, b)."""
         if self.base is None:
             raise SerialdynError("base: not given to eom.compile(); expected eom.compile(base=sd.regressor(eom).base)")
-        return self._stacked("base_regressor", self.base.b, params, theta, dtheta, ddtheta)
+        return self._stacked("base_regressor", params, theta, dtheta, ddtheta)
 
-    def _stacked(self, suffix, columns, params, *inputs):
-        """An n x ``columns`` function of REGRESSORS at one state or N stacked."""
+    def _columns(self, suffix):
+        """The columns of a function of REGRESSORS: π's entries, or β's."""
+        return len(parameter_names(self.n, True, True)) if suffix == "regressor" else self.base.b
+
+    def _stacked(self, suffix, params, *inputs):
+        """An n x columns function of REGRESSORS at one state, or at N stacked into (N·n, columns)."""
+        columns = self._sizes[suffix][1] if suffix in self._sizes else self._columns(suffix)
+        if suffix in self._fast:
+            result = self._fast[suffix](params, None, *inputs)
+            if result is not None:
+                return result.reshape(-1, columns)
         arrays, count = self._states(TERMS["tau"], inputs)     # τ's inputs: θ, θ̇, θ̈
         params = self._params(params)
         build, states = REGRESSORS[suffix][3], max(count, 1)
-        if suffix not in self._functions:
+        if suffix not in self._functions:      # the "casadi" backend: no C compiler
             eom, given = self.eom, [a.reshape(-1, self.n) for a in arrays]
             f = ca.Function(suffix, [eom.theta, eom.dtheta, eom.ddtheta, eom.params], [build(eom, self.base)])
             Y = np.stack([np.array(f(*(x[k] for x in given), [] if params is None else params)) for k in range(states)])
@@ -293,8 +307,7 @@ class Compiled:
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
         term = DERIVATIVES[suffix][0] if suffix in DERIVATIVES else FUNCTIONS[suffix][0]
         value = self.eom.evaluate(term, **dict(zip(_inputs(suffix), arrays)), params=params)
-        out[...] = (np.swapaxes(np.stack(value, axis=-3), -1, -2).reshape(out.shape) if suffix in DERIVATIVES
-                    else value)
+        out[...] = np.stack(value).reshape(out.shape) if suffix in DERIVATIVES else value
         return int(suffix.startswith("forward_dynamics") and not np.all(np.isfinite(out)))
 
     def __repr__(self):
@@ -324,11 +337,23 @@ def _not_accepted(*args):
 
 def _size(suffix, n):
     """(rows, cols) of a function's output in C, and the rank of its numpy value; the
-    derivatives' k matrices as one vector, one column-major matrix after the other."""
+    derivatives' k matrices as one vector a state (the caller's shape; the C writes them as
+    blocks, see _planes)."""
     if suffix in DERIVATIVES:
         return len(GROUPS[DERIVATIVES[suffix][0]]) * n * n, 1, 1
     term = FUNCTIONS[suffix][0]
     return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
+
+
+def _planes(blocks, count, n):
+    """The ``count`` C-order arrays (N, n, n), or (n, n), that NAME_<f>_planes_batch writes one
+    after the other into ``blocks`` (shaped (N, count n²) or (count n²,) by the caller)."""
+    return blocks.reshape((count,) + blocks.shape[:-1] + (n, n))
+
+
+def _frame_sizes(n):
+    """(rows, cols, rank) of each frame function's numpy value, as _size."""
+    return {"pose": (4, 4, 2), "jacobian": (6, n, 2), "jacobian_dot_dtheta": (6, 1, 1)}
 
 
 def _inputs(suffix):
