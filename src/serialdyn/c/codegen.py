@@ -9,7 +9,9 @@ symbols start with NAME, the rest is static.
 Formulations: "recursive" (the default) takes each term from the cheapest verified algorithm
 (Newton–Euler for τ and h - ½γ, composite rigid bodies for I, ∂V/∂θ and C); "lagrange" from
 the Euler–Lagrange expressions of the core (eom.tau, eom.I, ...). Both solve the forward
-dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops.
+dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops. In the
+recursive one, [∂τ/∂θ, ∂τ/∂θ̇] of more than ``SWEEPS_FROM`` straight-line operations are
+tangent sweeps (mechanics.tangent_sweeps), whose code fits the instruction cache.
 
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
 they become C loops over O(n) straight-line code: I and C by their composite-body recursions
