@@ -148,11 +148,34 @@ def test_tool_frames_given_by_the_user():
     (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=-1), r"damping: -1; expected"),
     (lambda e: e.chain.with_frame("x", "tool", np.diag([2.0, 1, 1, 1])), r"transform: rotation .* is not orthonormal"),
     (lambda e: e.inverse_dynamics([0, 0], [0, 0], [0, 0], wrenches=[1]), r"wrenches: \[1\] is not a dict"),
+    (lambda e: e.wrench_torques("tool", np.zeros((3, 2)), np.ones((4, 6))),
+     r"wrench: 4 states where theta has 3; expected 3 \(or one wrench\)"),
+    (lambda e: e.inverse_dynamics(np.zeros((3, 2)), [0, 0], [0, 0], wrenches={"tool": np.ones((2, 6))}),
+     r"wrench: 2 states where theta has 3"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=np.array([3.0, 4.0])),
+     r"rows: array\(\[3., 4.\]\); expected distinct row indices"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[True, 4]), r"rows: \[True, 4\]; expected"),
+    (lambda e: e.operational_space_inertia("tool", [0.1, 0.2], rows=[3, 4], damping=np.float64("nan")),
+     r"damping: nan; expected a number from 0 to 1e\+50"),
 ])
 def test_bad_frame_input_is_an_error(call, message):
     eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
     with pytest.raises(sd.SerialdynError, match=message):
         call(eom)
+
+
+def test_numpy_numbers_are_numbers_for_damping_and_rows_and_one_wrench_serves_every_state():
+    eom = sd.derive(sd.planar(lengths=[1, 1], masses=[1, 1], inertias=[0.1, 0.1]))
+    theta = [0.1, 0.2]
+    damped = eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=0.25)
+    for damping in (np.float32(0.25), np.float64(0.25)):
+        np.testing.assert_allclose(eom.operational_space_inertia("tool", theta, rows=[3, 4], damping=damping),
+                                   damped, rtol=1e-6)
+    for rows in (np.array([3, 4]), [np.int64(3), 4], range(3, 5)):
+        np.testing.assert_array_equal(eom.operational_space_inertia("tool", theta, rows=rows, damping=0.25), damped)
+    thetas, wrench = np.array([theta, theta]), np.arange(6.0)
+    np.testing.assert_array_equal(eom.wrench_torques("tool", thetas, wrench),
+                                  [eom.wrench_torques("tool", theta, wrench)] * 2)
 
 
 def test_a_payload_at_the_tool_is_a_point_mass_there():
@@ -275,6 +298,17 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
         fast.frame_pose("link1", thetas[0], params)
     with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(3,\)"):
         fast.frame_jacobian("tool", [0.0, 0.0], params)
+
+
+def test_the_compiled_jacobian_of_one_joint_is_6_by_1(tmp_path):
+    """As eom's, and not the (6,) of J̇θ̇: J of a 1R arm's tip is [0, 0, 1, -a s1, a c1, 0]ᵀ."""
+    eom = sd.derive(sd.planar(lengths=[0.7], masses=[1.0], inertias=[0.1]))
+    fast = eom.compile(cache=tmp_path, frames=["tool"])
+    column = [0, 0, 1, -0.7 * np.sin(0.3), 0.7 * np.cos(0.3), 0]
+    np.testing.assert_allclose(fast.frame_jacobian("tool", [0.3]), np.reshape(column, (6, 1)), atol=1e-15)
+    np.testing.assert_allclose(fast.frame_jacobian("tool", [[0.3], [0.3]]), [np.reshape(column, (6, 1))] * 2,
+                               atol=1e-15)
+    assert fast.frame_jacobian_dot_dtheta("tool", [0.3], [1.0]).shape == (6,)
 
 
 def test_the_seed_3r_jacobian_entries_check_against_the_book_s_closed_forms():

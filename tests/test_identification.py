@@ -186,6 +186,10 @@ def test_symbolic_geometry_regresses_and_needs_numbers_for_the_base():
     geometry = {k: params[k] for k in ("a1", "a2", "g")}
     base = reg.base_at(geometry)
     assert base.b == 9
+    for value, message in (("0.5", "is not numeric"), (None, "is not numeric"), (np.nan, "holds NaN"),
+                           (1e60, "a1 = 1e\\+60 is beyond")):
+        with pytest.raises(sd.SerialdynError, match=f"params: .*{message}"):
+            reg.base_at({**geometry, "a1": value})
     assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.parameter_values(params),
                     W @ reg.parameter_values(params)) < 1e-12
 
@@ -312,6 +316,17 @@ def test_noisy_data_give_beta_within_the_reported_deviations(random_arm, noise):
         assert np.abs(estimate.noise / sigma - 1).max() < 0.1
 
 
+def test_joint_noise_of_data_fitted_exactly_is_round_off(random_arm):
+    """noise="joints" on zero torques (every residual exactly 0) and on noise-free ones:
+    β̂ is the exact one, no overflow of the weights 1/σ_j."""
+    eom, base = random_arm
+    theta, dtheta, ddtheta = excited(np.random.default_rng(5), eom.n, 100)
+    zero = sd.identify(base, theta, dtheta, ddtheta, np.zeros_like(theta), noise="joints")
+    assert np.all(zero.values == 0) and np.all(np.isfinite(zero.std))
+    exact = sd.identify(base, theta, dtheta, ddtheta, eom.inverse_dynamics(theta, dtheta, ddtheta), noise="joints")
+    assert np.abs(exact.values - base.values).max() <= 1e-8 * np.abs(base.values).max()
+
+
 def test_weighting_by_joint_noise_beats_ordinary_least_squares(random_arm):
     eom, base = random_arm
     rng = np.random.default_rng(3)
@@ -330,6 +345,9 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
         sd.identify(base, theta, dtheta, ddtheta, tau[:29])
     with pytest.raises(sd.SerialdynError, match="noise: .* expected None, \"joints\" or 4 positive"):
         sd.identify(base, theta, dtheta, ddtheta, tau, noise=[1.0, 0.0, 1.0, 1.0])
+    for noise in ([1e300] * 4, [1e-300, 1.0, 1.0, 1.0]):   # weights or covariance would overflow
+        with pytest.raises(sd.SerialdynError, match="noise: .* 4 positive standard deviations from 1e-50 to 1e\\+50"):
+            sd.identify(base, theta, dtheta, ddtheta, tau, noise=noise)
     with pytest.raises(sd.SerialdynError, match="3 samples of 4 joints"):
         sd.identify(base, theta[:3], dtheta[:3], ddtheta[:3], tau[:3])
     still = np.zeros_like(theta)
@@ -526,6 +544,9 @@ def test_excitation_improves_the_condition_number_within_the_limits():
         sd.excitation(base, -1.0, 1.0, [1.0, 0.0, 1.0])
     with pytest.raises(sd.SerialdynError, match="harmonics: 0 is not a count"):
         sd.excitation(base, -1.0, 1.0, 1.0, harmonics=0)
+    for t in ([], "x", None, [0.0, np.nan], np.inf):   # no NaN samples, no numpy error
+        with pytest.raises(sd.SerialdynError, match="t: .* is not times; expected a finite number"):
+            trajectory.sample(t)
 
 
 def test_the_worked_example_identifies_the_panda(tmp_path):
@@ -560,3 +581,14 @@ def test_physical_parameters_are_rigid_bodies_that_reproduce_the_estimate(random
     assert np.abs((physical.beta - base.values) / estimate.std).max() < 4.5
     with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
         sd.physical_parameters(estimate, base, prior=[1.0])
+    with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers"):
+        sd.physical_parameters(estimate, base, prior=["x"] * 52)
+    with pytest.raises(sd.SerialdynError, match="prior: .* expected 52 finite numbers of magnitude at most 1e\\+50"):
+        sd.physical_parameters(estimate, base, prior=[1e300] * 52)   # its distance overflowed
+    for iterations in (-1, "x", 2.5):   # CasADi's RuntimeError
+        with pytest.raises(sd.SerialdynError, match="iterations: .* is not a count; expected an integer >= 1"):
+            sd.physical_parameters(estimate, base, iterations=iterations)
+    with pytest.raises(sd.SerialdynError, match="estimate: 3 is not an estimate of these base parameters"):
+        sd.physical_parameters(3, base)
+    with pytest.raises(sd.SerialdynError, match="base: 'base' is not base parameters"):
+        sd.physical_parameters(estimate, "base")

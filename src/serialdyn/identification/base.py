@@ -68,6 +68,7 @@ class BaseParameters:
     indices: tuple
     values_at: np.ndarray = None
     fixed: tuple = None
+    params: object = None   # the values of the chain's symbols given to base_at, if any
 
     @property
     def b(self):
@@ -145,6 +146,11 @@ class BaseParameters:
 
     def __str__(self):
         return "\n".join(self.combinations)
+
+    def __reduce__(self):
+        """Pickled as its regressor and params: found again on the other side (the same
+        numbers, its random states being seeded), since Y holds the chain's SX."""
+        return base_parameters, (self.regressor, self.params)
 
     def __repr__(self):
         return f"<serialdyn.BaseParameters: {self.b} of {self.regressor.p}>"
@@ -239,7 +245,7 @@ def base_parameters(reg, params=None):
     verify(sample, K, kept, rng, eom.n, count)
     names = tuple(reg.names[k] + ("R" if np.count_nonzero(row) > 1 else "") for k, row in zip(kept, K))
     base_values = K @ values if values is not None else None
-    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, fixed)
+    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, fixed, params)
 
 
 def combinations_matrix(scaled, norms, kept, dependent, p):
@@ -292,6 +298,6 @@ def geometry_fixed(reg, params):
         if unknown or missing:
             raise SerialdynError(f"params: unknown names {unknown}, missing {missing}; expected values for {used}")
         symbols = [eom.chain.params[eom.param_names.index(k)] for k in params]
-        return (ca.vertcat(*symbols), ca.DM([float(params[k]) for k in params])), None
+        return (ca.vertcat(*symbols), ca.DM(as_params(params, tuple(params)))), None
     values = as_params(params, eom.param_names)
     return (eom.params, ca.DM(values)), reg.parameter_values(values)

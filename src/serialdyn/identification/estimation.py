@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..descriptions.symbols import MAGNITUDE
 from ..errors import SerialdynError, describe
 from ..evaluation.numeric import as_states
 
@@ -49,7 +50,10 @@ def identify(base, theta, dtheta, ddtheta, tau, noise=None):
     if isinstance(sigma, str):
         first = weighted_fit(W, y, np.ones(n), n)
         sigma = np.sqrt(np.sum(first[2].reshape(count, n) ** 2, axis=0) / (count - b / n))
-        sigma = np.where(sigma > 0, sigma, np.finfo(float).tiny)
+        # A joint fitted exactly (noise-free or zero torques) weighs as round-off, not 1/tiny,
+        # which overflowed W / σ
+        floor = np.finfo(float).eps * max(sigma.max(), np.abs(y).max())
+        sigma = np.maximum(sigma, floor) if floor > 0 else np.ones(n)
     known = sigma is not None
     beta, covariance, residual, condition = weighted_fit(W, y, np.ones(n) if sigma is None else sigma, n)
     if not known:
@@ -86,9 +90,10 @@ def joint_noise(noise, n):
         sigma = np.asarray(noise, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         sigma = None
-    if sigma is None or sigma.shape != (n,) or not np.all(np.isfinite(sigma)) or not np.all(sigma > 0):
+    # Bounded as a description's numbers, so that the weights 1/σ_j and the covariance stay finite.
+    if sigma is None or sigma.shape != (n,) or not np.all((1 / MAGNITUDE <= sigma) & (sigma <= MAGNITUDE)):
         raise SerialdynError(f"noise: {describe(noise)} is not a noise model; expected None, \"joints\" or "
-                             f"{n} positive standard deviations")
+                             f"{n} positive standard deviations from {1 / MAGNITUDE:g} to {MAGNITUDE:g}")
     return sigma
 
 

@@ -34,8 +34,14 @@ class FourierTrajectory:
     period: float
 
     def sample(self, t):
-        """(θ, θ̇, θ̈) at the times t, each (len(t), n)."""
-        return _series(np.asarray(t, dtype=float).reshape(-1), self.a, self.b, self.offset, self.period, np)
+        """(θ, θ̇, θ̈) at the times t (a number or finite numbers), each (len(t), n)."""
+        try:
+            times = np.asarray(t, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            times = None
+        if times is None or not times.size or not np.all(np.isfinite(times)):
+            raise SerialdynError(f"t: {describe(t)} is not times; expected a finite number or a list of them")
+        return _series(times, self.a, self.b, self.offset, self.period, np)
 
 
 def _series(t, a, b, offset, period, lib):
@@ -64,8 +70,7 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
         raise SerialdynError(f"upper: {describe(upper.tolist())} is not above lower {describe(lower.tolist())}; "
                              "expected upper > lower for every joint")
     for field, value, low in (("harmonics", harmonics, 1), ("samples", samples, 2), ("iterations", iterations, 1)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer >= {low}")
+        checked_count(value, field, low)
     if not (isinstance(period, (int, float)) and np.isfinite(period) and period > 0):
         raise SerialdynError(f"period: {describe(period)} is not a period; expected a positive number of seconds")
     a, b, q = ca.SX.sym("a", n, harmonics), ca.SX.sym("b", n, harmonics), ca.SX.sym("q", n)
@@ -90,6 +95,13 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
     trajectory = FourierTrajectory(result[:split].reshape(harmonics, n).T, result[split:2 * split].reshape(harmonics, n).T,
                                    result[2 * split:], float(period))
     return trajectory, before, after
+
+
+def checked_count(value, field, low):
+    """``value`` if it is an integer >= ``low``, else an error naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer >= {low}")
+    return value
 
 
 def _log_det(A):

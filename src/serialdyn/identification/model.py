@@ -138,6 +138,10 @@ class Regressor:
     def __repr__(self):
         return f"<serialdyn.Regressor of {self.eom.chain!r}: {self.n} x {self.p}>"
 
+    def __reduce__(self):
+        """Pickled as its equations of motion and flags (Y, SX of their symbols, is built again)."""
+        return Regressor, (self.eom, self.friction, self.armature)
+
 
 def _function(eom, name, expression, inputs):
     names = inputs + (("params",) if eom.param_names else ())
