@@ -269,8 +269,13 @@ class CFunction:
 
     def text(self):
         text = (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
-                + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
+                + self.prototype() + "\n{\n" + "".join(indented(line) for line in self.body) + "}\n")
         return f"#if {self.guard}\n{text}#endif\n" if self.guard else text
+
+
+def indented(line):
+    """A body line of C, indented; preprocessor lines stay at the start of the line."""
+    return f"{line}\n" if line.startswith("#") else f"    {line}\n"
 
 
 class Unit:
