@@ -5,8 +5,9 @@
 
 1. The Panda of example-robot-data (7 arm joints, with the URDF's viscous friction), its
    regressor with friction columns and its base parameters.
-2. An excitation trajectory (sd.excitation: a Fourier series optimised for log det WᵀW
-   within joint and speed limits), and a second, random one for validation.
+2. An excitation trajectory (sd.excitation: a Fourier series optimised for the condition
+   number of the base regressor within joint and speed limits), and a second, random one
+   for validation.
 3. The robot simulated along each by its forward dynamics (RK4, 1 ms), driven by
    computed-torque control; θ, θ̇, θ̈ and τ recorded every 10 ms, τ with Gaussian noise
    (θ̈ is the simulation's: a real robot's would come from filtered differences of θ).
@@ -34,9 +35,10 @@ def panda():
     return sd.from_urdf(robots / "panda_description/urdf/panda.urdf", tip="panda_link7")
 
 
-def simulate(eom, trajectory, seconds, rng, step=1e-3, every=10):
+def simulate(eom, trajectory, seconds, rng, noise=NOISE, step=1e-3, every=10):
     """The robot driven along ``trajectory`` by computed torque, integrated by RK4 from the
-    desired start; (θ, θ̇, θ̈, τ measured) every ``every`` steps."""
+    desired start; (θ, θ̇, θ̈, τ measured: with Gaussian noise of the σ_j ``noise``) every
+    ``every`` steps."""
     forward, inverse = eom.function("forward_dynamics"), eom.function("tau")
     kp, kd = GAINS
     theta, dtheta = (x[0] for x in trajectory.sample([0.0])[:2])
@@ -55,7 +57,7 @@ def simulate(eom, trajectory, seconds, rng, step=1e-3, every=10):
         tau = torque(t, theta, dtheta)        # held over the step, as a controller does
         if k % every == 0:
             ddtheta = np.array(forward(theta, dtheta, tau)).reshape(-1)
-            records.append((theta.copy(), dtheta.copy(), ddtheta, tau + rng.normal(size=eom.n) * NOISE))
+            records.append((theta.copy(), dtheta.copy(), ddtheta, tau + rng.normal(size=eom.n) * noise))
         k1 = derivative(t, theta, dtheta, tau)
         k2 = derivative(t, theta + step / 2 * k1[0], dtheta + step / 2 * k1[1], tau)
         k3 = derivative(t, theta + step / 2 * k2[0], dtheta + step / 2 * k2[1], tau)

@@ -9,8 +9,10 @@ library that eom.compile() loads no longer runs anything. Parameter names cannot
 """
 
 import dataclasses
+import os
 import re
 import subprocess
+from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import casadi as ca
@@ -106,6 +108,25 @@ def test_the_c_compiles_strictly_and_nothing_hostile_is_left_outside_comments(ho
     assert not [s for _, s in symbols(tmp_path / "hostile.so") if "EVIL" in s]
 
 
+def test_hostile_frame_names_are_named_in_comments_only(hostile, tmp_path):
+    """Frames keep their own names in the comments (escaped), for names that C identifiers
+    cannot spell, and the code compiles strictly with nothing of them outside comments but
+    the identifiers."""
+    _, chains, _ = hostile
+    eom = sd.derive(chains["from_urdf"])
+    frames = [f for f in eom.frames if "EVIL" in f]
+    header, source = sd.generate_c(eom, tmp_path, "arm", functions=["gravity"], frames=frames)
+    text = open(header).read()
+    assert len(frames) >= 5 and text.isascii() and "in the chain)" in text
+    assert "<U+00FC>n<U+00EF>c<U+00F8>d<U+00E9>" in text      # the unicode name, spelled out
+    result = subprocess.run([CC, *STRICT, "-trigraphs", "-Wcomment", "-O0", "-fPIC", "-shared",
+                             "-o", str(tmp_path / "arm.so"), source, "-lm"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    code = without_comments(source)
+    assert not re.search(r"#include (?!<math\.h>|<stdint\.h>|<float\.h>|\"arm\.h\")", code)
+    assert all(re.fullmatch(r"[cs]_\w+|arm_\w+", x) for x in re.findall(r"\w*EVIL\w*", code))
+
+
 def test_a_constructor_in_a_joint_name_does_not_run(tmp_path):
     marker = tmp_path / "constructor-ran"
     path = tmp_path / "robot.urdf"
@@ -136,6 +157,23 @@ def test_names_that_cannot_be_the_c_name_are_refused(tmp_path, name):
     with pytest.raises(sd.SerialdynError, match="^name: "):
         sd.generate_c(eom, tmp_path, name)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_link_in_the_way_is_replaced_not_written_through(tmp_path):
+    mine = tmp_path / "mine.txt"
+    mine.write_text("the user's own file\n")
+    (tmp_path / "arm.h").symlink_to(mine)
+    header, source = sd.generate_c(sd.derive(sd.planar(2)), tmp_path, "arm", functions=["gravity"])
+    assert mine.read_text() == "the user's own file\n"
+    assert not Path(header).is_symlink() and "arm_gravity" in Path(header).read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.c", "arm.h", "mine.txt"]   # no temporary left
+    assert oct(Path(source).stat().st_mode & 0o777) == oct(0o666 & ~current_umask())
+
+
+def current_umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def test_a_directory_that_cannot_take_the_files_is_an_error_naming_it(tmp_path):

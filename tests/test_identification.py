@@ -20,6 +20,7 @@ from test_urdf_robots import CASES as URDF_ROBOTS
 import serialdyn as sd
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
+EXAMPLE = Path(__file__).parents[1] / "examples" / "identify_panda.py"
 # (URDF, tip or None for serialdyn's own choice)
 ARMS = [(ODD_ARM, "fingertip")] + [(EXAMPLE_ROBOTS / path, tip) for path, tip in [
     ("panda_description/urdf/panda.urdf", "panda_hand"),
@@ -84,9 +85,16 @@ def test_energy_regressors_give_t_and_v(regressed):
     assert np.ptp(offsets) < 1e-12 * np.abs(eom.evaluate("V", theta=theta)).max()
 
 
+def assert_groups_exactly(reg, base, rng, params=None):
+    """W = W_B K at states other than base's own, to 1e-12 of W's largest entry (base.VERIFIED)."""
+    W = reg.evaluate(*states(rng, reg.n, 30), params=params)
+    assert relative(W[:, list(base.indices)] @ base.K, W) < 1e-12
+
+
 def test_base_regressor_times_beta_is_tau(regressed):
     eom, reg = regressed
     base = reg.base
+    assert_groups_exactly(reg, base, np.random.default_rng(8))
     theta, dtheta, ddtheta = states(np.random.default_rng(7), eom.n)
     tau = eom.inverse_dynamics(theta, dtheta, ddtheta).reshape(-1)
     assert relative(base.evaluate(theta, dtheta, ddtheta) @ base.values, tau) < 1e-12
@@ -139,7 +147,27 @@ def test_base_count_is_the_rank_of_pinocchio_s_stacked_regressor(path, tip):
     W = np.vstack([pinocchio_regressor(oracle, *s) for s in zip(*states(rng, eom.n, 60))])
     W = W[:, np.linalg.norm(W, axis=0) > 1e-10 * np.linalg.norm(W, axis=0).max()]
     singular = np.linalg.svd(W / np.linalg.norm(W, axis=0), compute_uv=False)
-    assert sd.regressor(eom).base.b == np.sum(singular > 1e-8 * singular[0])
+    reg = sd.regressor(eom)
+    assert reg.base.b == np.sum(singular > 1e-8 * singular[0])
+    assert_groups_exactly(reg, reg.base, rng)
+
+
+def test_the_base_is_refused_when_its_grouping_is_off_by_5e_12(monkeypatch):
+    """The fresh-state check's bound is 1e-12 of W's largest entry: K off by 5e-12 in the
+    coefficient of a dependent column on the largest column (an error of ~5e-12 of W in
+    that column of W_B K, which the former bound 1e-11 let through) is caught."""
+    from serialdyn.identification import base as base_module
+
+    exact = base_module.combinations_matrix
+
+    def off(scaled, norms, kept, dependent, p):
+        K = exact(scaled, norms, kept, dependent, p)
+        K[kept[int(np.argmax(norms[kept]))], dependent[0]] += 5e-12
+        return K
+
+    monkeypatch.setattr(base_module, "combinations_matrix", off)
+    with pytest.raises(sd.SerialdynError, match=r"W - W_B K is .* of W at fresh states; expected at most 1e-12"):
+        sd.regressor(sd.derive(sd.from_urdf(EXAMPLE_ROBOTS / "ur_description/urdf/ur5_robot.urdf"))).base
 
 
 def test_planar_3r_base_parameters_are_the_classic_grouped_ones():
@@ -301,6 +329,26 @@ def test_noise_free_data_give_beta(random_arm):
     assert estimate.condition > 1 and np.isfinite(estimate.condition)
 
 
+def test_forward_simulated_noise_free_data_give_beta(random_arm):
+    """Data of a simulation, not of the inverse dynamics: the random arm (friction and
+    armature) driven along a Fourier trajectory by computed torque, integrated by RK4 at
+    1 ms by examples/identify_panda.py's simulate without noise. θ and θ̇ are the
+    integration's, θ̈ the forward dynamics' (M⁻¹ of the Euler–Lagrange terms, not the
+    regressor's recursion) at them and τ the controller's, held over each step. β̂ = β to
+    1e-8 of β's largest entry (8e-14 seen), and the motion is the trajectory's, to the
+    zero-order hold's error (2.5e-4 rad, 9.5e-3 rad/s seen)."""
+    eom, base = random_arm
+    example = runpy.run_path(str(EXAMPLE))
+    trajectory, seconds = fourier_trajectory(eom.n, seed=1), 4.0
+    theta, dtheta, ddtheta, tau = example["simulate"](eom, trajectory, seconds, np.random.default_rng(0),
+                                                      noise=np.zeros(eom.n))
+    assert theta.shape == (400, eom.n)
+    planned = trajectory.sample(np.arange(400) * 1e-2)
+    assert np.abs(theta - planned[0]).max() < 1e-3 and np.abs(dtheta - planned[1]).max() < 3e-2
+    estimate = sd.identify(base, theta, dtheta, ddtheta, tau)
+    assert np.abs(estimate.values - base.values).max() <= 1e-8 * np.abs(base.values).max()
+
+
 @pytest.mark.parametrize("noise", [None, "joints", "known"])
 def test_noisy_data_give_beta_within_the_reported_deviations(random_arm, noise):
     eom, base = random_arm
@@ -357,13 +405,17 @@ def test_identify_refuses_what_it_cannot_use(random_arm):
 
 # Identification without accelerations: the energy theorem
 
+def fourier_trajectory(n, seed=0):
+    """A Fourier trajectory of random coefficients, period 10 s."""
+    rng = np.random.default_rng(seed)
+    return sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
+                                0.3 * rng.normal(size=n), 10.0)
+
+
 def fourier_motion(n, step, duration, seed=0):
     """(t, θ, θ̇, θ̈) of an analytic Fourier trajectory sampled every ``step``."""
-    rng = np.random.default_rng(seed)
-    trajectory = sd.FourierTrajectory(0.6 * rng.normal(size=(n, 5)), 0.6 * rng.normal(size=(n, 5)),
-                                      0.3 * rng.normal(size=n), 10.0)
     t = np.arange(0.0, duration + step / 2, step)
-    return (t, *trajectory.sample(t))
+    return (t, *fourier_trajectory(n, seed).sample(t))
 
 
 def test_energy_regressors_of_the_base_give_energy_differences_and_dissipation(random_arm):
@@ -547,12 +599,47 @@ def test_excitation_improves_the_condition_number_within_the_limits():
     for t in ([], "x", None, [0.0, np.nan], np.inf):   # no NaN samples, no numpy error
         with pytest.raises(sd.SerialdynError, match="t: .* is not times; expected a finite number"):
             trajectory.sample(t)
+    with pytest.raises(sd.SerialdynError, match=r"criterion: 'cond' is not an excitation criterion; expected one "
+                                                r"of \['condition', 'log_det'\]"):
+        sd.excitation(base, -1.0, 1.0, 1.0, criterion="cond")
+    with pytest.raises(sd.SerialdynError, match=r"samples: 1000000000 is not a count; expected an integer from 2 to 2000"):
+        sd.excitation(base, -1.0, 1.0, 1.0, samples=10**9)
+
+
+def test_each_excitation_criterion_wins_on_its_own_measure():
+    """The planar 3R from the same start: criterion "condition" reaches a lower condition
+    number than "log_det" (3.6 against 13), "log_det" a larger log det WᵀW (43 against 35)."""
+    eom = sd.derive(sd.planar(lengths=[0.5, 0.4, 0.3], masses=[2.0, 1.5, 1.0], inertias=[0.1, 0.05, 0.02]))
+    base = sd.regressor(eom).base
+    reached = {}
+    for criterion in ("condition", "log_det"):
+        trajectory, before, after = sd.excitation(base, -2.5, 2.5, 3.0, harmonics=4, samples=60, criterion=criterion)
+        W = base.evaluate(*trajectory.sample(np.arange(60) * 10.0 / 60))
+        reached[criterion] = after, np.linalg.slogdet(W.T @ W)[1]
+    assert reached["condition"][0] < 0.5 * reached["log_det"][0]
+    assert reached["log_det"][1] > reached["condition"][1] + 5
+
+
+def test_the_condition_criterion_bounds_the_condition_number():
+    """exp of the smooth criterion lies between cond W and b^(1/k) cond W, on random W of
+    condition numbers from 1 to 1e6."""
+    from serialdyn.identification.excitation import SHARPNESS, _log_condition
+
+    A = ca.MX.sym("A", 6, 6)
+    criterion = ca.Function("criterion", [A], [_log_condition(A)])
+    rng = np.random.default_rng(0)
+    for spread in (0.0, 1.0, 3.0, 6.0):
+        U, _ = np.linalg.qr(rng.normal(size=(40, 6)))
+        V, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        W = U * np.logspace(0, -spread, 6) @ V.T * 7.0
+        bound, condition = np.exp(float(criterion(W.T @ W / 40))), np.linalg.cond(W)
+        assert condition * (1 - 1e-9) <= bound <= 6 ** (1 / SHARPNESS) * condition * (1 + 1e-9)
 
 
 def test_the_worked_example_identifies_the_panda(tmp_path):
     """examples/identify_panda.py: simulated, noisy data; β̂ within its deviations, and the
     validation run's torques predicted to the noise level."""
-    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "identify_panda.py"))
+    example = runpy.run_path(str(EXAMPLE))
     result = example["main"](["--out", str(tmp_path)])
     assert np.abs(result["scaled"]).max() < 5
     assert np.all(np.abs(result["rms"] / example["NOISE"] - 1) < 0.15)

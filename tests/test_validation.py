@@ -240,6 +240,7 @@ def arm():
 @pytest.mark.parametrize("call, message", [
     (lambda e: e.mass_matrix([0, 0, 0]), r"theta: shape \(3,\); expected \(2,\) or \(N, 2\)"),
     (lambda e: e.mass_matrix([[0, 0, 0]]), r"theta: shape \(1, 3\); expected \(2,\) or \(N, 2\)"),
+    (lambda e: e.mass_matrix(np.zeros((0, 2))), r"theta: shape \(0, 2\); expected \(2,\) or \(N, 2\) with N >= 1"),
     (lambda e: e.mass_matrix(["a", "b"]), r"theta: \['a', 'b'\] is not numeric"),
     (lambda e: e.mass_matrix([0, np.nan]), r"theta: .* holds NaN or infinity"),
     (lambda e: e.mass_matrix([0, 1j]), r"theta: \[0, 1j\] is not numeric; expected an array of 2 floats"),
@@ -363,6 +364,22 @@ def test_oversized_files(tmp_path, monkeypatch):
     path.write_text('type = "planar"\nn = 2\n' + "#" * 100)
     with raises(r"big\.toml: larger than 100 bytes; expected a chain file"):
         sd.load(path)
+
+
+def test_oversized_robot_files_and_includes(tmp_path, monkeypatch):
+    """At most MAX_XML_BYTES for a URDF, and for an MJCF with its includes together."""
+    monkeypatch.setattr(sys.modules["serialdyn.descriptions.xmlfile"], "MAX_XML_BYTES", 300)
+    urdf = tmp_path / "big.urdf"
+    urdf.write_text('<robot name="r"><link name="a"/></robot>' + "<!--" + "x" * 300 + "-->")
+    with raises(r"big\.urdf: larger than 300 bytes \(with the files that include it: at most 300 together\)"):
+        sd.load(urdf)
+    part = '<mujoco><worldbody><body name="b{0}"><joint name="j{0}"/><geom size="0.1"/></body></worldbody></mujoco>'
+    for k in range(3):
+        (tmp_path / f"part{k}.xml").write_text(part.format(k))
+    (tmp_path / "model.xml").write_text("<mujoco>" + "".join(f'<include file="part{k}.xml"/>' for k in range(3))
+                                        + "</mujoco>")
+    with raises(r"part2\.xml: larger than \d+ bytes \(with the files that include it: at most 300 together\)"):
+        sd.load(tmp_path / "model.xml")
 
 
 @pytest.mark.parametrize("path", [None, 3, b"arm.toml", ["arm.toml"]])

@@ -24,6 +24,7 @@ import datetime
 import itertools
 import os
 import re
+import secrets
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -236,14 +237,29 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     header, source = directory / f"{name}.h", directory / f"{name}.c"
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        header.write_text(header_text(unit, stamp))
-        source.write_text(stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
-                          + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
-                          + "\n".join(f.text() for f in unit.functions.values()))
+        replace(header, header_text(unit, stamp))
+        replace(source, stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
+                + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
+                + "\n".join(f.text() for f in unit.functions.values()))
     except OSError as error:
         raise SerialdynError(f"directory: {describe(str(directory))} cannot take the files "
                              f"({error.strerror or error}); expected a directory that can be written") from None
     return [str(header), str(source)]
+
+
+def replace(path, text):
+    """``text`` into a new file moved onto ``path``: a link there is replaced, not written
+    through (it might lead to any file of the user's), and a reader never sees half a file."""
+    temporary = path.with_name(f".{path.name}.{secrets.token_hex(8)}")
+    # O_EXCL: never an existing file or link; 0o666: the user's umask decides, as for open()
+    handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
 
 
 @dataclass
@@ -331,14 +347,15 @@ class Unit:
         cname = f"{self.name}_{kind}_{identifier}"
         expression = self.eom.pose(frame) if kind == "pose" else getattr(self.eom, kind)(frame, "world")
         return self.add(self.straight(cname, inputs + ("params",), output,
-                                      expression, f"frame {identifier}: {note}"))
+                                      expression, f"{frame_label(frame, identifier)}: {note}"))
 
     def export_pose_jacobian(self, frame, identifier):
         """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
         one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
         # each term builds its own placements: cse makes them one
         both = ca.cse([self.eom.pose(frame), self.eom.jacobian(frame, "world")])
-        note = f"frame {identifier}: {FRAME_FUNCTIONS['pose'][2]}, and {FRAME_FUNCTIONS['jacobian'][2]}, in one pass"
+        note = (f"{frame_label(frame, identifier)}: {FRAME_FUNCTIONS['pose'][2]}, and "
+                f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass")
         return self.add(self.straight(f"{self.name}_pose_jacobian_{identifier}", ("theta", "params"), ("T", "J"),
                                       both, note))
 
@@ -985,6 +1002,12 @@ def frame_identifiers(eom, frames):
         eom.chain.frame(frame)
     chosen = list(dict.fromkeys(frames))
     return dict(zip(chosen, identifiers(chosen)))
+
+
+def frame_label(frame, identifier):
+    """The frame as a comment names it: its identifier, and its own name where that differs
+    (a name outside C's identifiers, such as 'münchen', whose identifier is f_...), escaped."""
+    return f"frame {identifier}" if frame == identifier else comment(f"frame {identifier} ({frame!r} in the chain)")
 
 
 def parameter_identifiers(eom):
