@@ -9,7 +9,9 @@ symbols start with NAME, the rest is static.
 Formulations: "recursive" (the default) takes each term from the cheapest verified algorithm
 (Newton–Euler for τ and h - ½γ, composite rigid bodies for I, ∂V/∂θ and C); "lagrange" from
 the Euler–Lagrange expressions of the core (eom.tau, eom.I, ...). Both solve the forward
-dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops.
+dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops. In the
+recursive one, [∂τ/∂θ, ∂τ/∂θ̇] of more than ``SWEEPS_FROM`` straight-line operations are
+tangent sweeps (mechanics.tangent_sweeps), whose code fits the instruction cache.
 
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
 they become C loops over O(n) straight-line code: I and C by their composite-body recursions
@@ -29,7 +31,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor
+from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor, tangent_sweeps
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
@@ -38,6 +40,13 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at about 13
+# bytes an operation (GCC -O2, SSE2) its object code would pass a 64 KB L1 instruction cache,
+# beyond which it ran at a third of the speed (docs/derivatives.md, "Measurements").
+SWEEPS_FROM = 5000
+# ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
+SWEEPS_FROM_AVX = 7000
+AVX = "defined(__AVX__)"
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
@@ -276,8 +285,13 @@ class CFunction:
 
     def text(self):
         text = (self.parts + f"/* {self.note} ({self.operations} operations) */\n" + self.attribute
-                + self.prototype() + "\n{\n" + "".join(f"    {line}\n" for line in self.body) + "}\n")
+                + self.prototype() + "\n{\n" + "".join(indented(line) for line in self.body) + "}\n")
         return f"#if {self.guard}\n{text}#endif\n" if self.guard else text
+
+
+def indented(line):
+    """A body line of C, indented; preprocessor lines stay at the start of the line."""
+    return f"{line}\n" if line.startswith("#") else f"    {line}\n"
 
 
 class Unit:
@@ -390,6 +404,20 @@ class Unit:
         parts, body, work = code.chunked(cname, args, attribute)
         return CFunction(cname, args, body + ["return 0;"], note, code.operations, size,
                          work, exported, parts, attribute, code)
+
+    def whole(self, cname, inputs, output, expression, note, offset=None):
+        """A static function of one SX expression in one body, never cut into parts (the
+        tangent sweeps' primal pass runs whole anyway, and parts would add their loads and
+        stores of w); with ``offset``, ``output`` is the last input plus ``offset``, the
+        function's last argument then that input, writable."""
+        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(expression)])
+        code = Statements(function, inputs, output, self.joints, self.params)
+        args = [f"const double *{x}" for x in inputs] + [f"double *{output}"]
+        body = code.local_body()
+        if offset is not None:
+            args[-2:] = [f"double *{inputs[-1]}"]
+            body = [f"double *const {output} = {inputs[-1]} + {offset};"] + body
+        return CFunction(cname, args, body + ["return 0;"], note, code.operations, expression.numel(), exported=False)
 
     def forward_dynamics(self, cname, note):
         """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias, solved
@@ -585,11 +613,23 @@ class Unit:
         return function
 
     def tau_derivatives(self):
-        """[∂τ/∂θ, ∂τ/∂θ̇] into one array: straight-line, or with ``loops`` ∂τ/∂θ column by
-        column from directional derivatives of τ, and ∂τ/∂θ̇ = 2 C + diag(b) from the C of
-        NAME_coriolis_matrix (its loops compiled once for both)."""
+        """[∂τ/∂θ, ∂τ/∂θ̇] into one array: straight-line up to ``SWEEPS_FROM`` operations,
+        beyond that (formulation "recursive") as tangent sweeps (``tau_sweeps``); with
+        ``loops`` ∂τ/∂θ column by column from directional derivatives of τ, and ∂τ/∂θ̇ =
+        2 C + diag(b) from the C of NAME_coriolis_matrix (its loops compiled once for both)."""
         if not self.loops:
-            return self.helper("tau_derivatives")
+            sweeps, cname = f"{self.name}_tau_sweeps", f"{self.name}_tau_derivatives"
+            for chosen in (f"{sweeps}_or_straight", sweeps, cname):
+                if chosen in self.functions:
+                    return self.functions[chosen]
+            inputs, note = HELPERS["tau_derivatives"]
+            straight = self.straight(cname, inputs + ("params",), "out", self.expression("tau_derivatives"), note,
+                                     False)
+            if self.formulation != "recursive" or straight.operations <= SWEEPS_FROM:
+                return self.add(straight)
+            if straight.operations > SWEEPS_FROM_AVX:
+                return self.tau_sweeps(sweeps, note)
+            return self.by_encoding(straight, sweeps, note)
         cname, n = f"{self.name}_tau_derivatives_columns", self.eom.n
         if cname not in self.functions:
             helper, coriolis, b = (self.helper("tau_wrt_theta_times"), self.export("coriolis_matrix"),
@@ -610,6 +650,53 @@ class Unit:
                                n * helper.operations + coriolis.operations + b.operations + n * n + n, 2 * n * n,
                                n + max(helper.work, coriolis.work, b.work), exported=False))
         return self.functions[cname]
+
+    def tau_sweeps(self, cname, note, condition=""):
+        """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: one pass
+        writes P (the bodies' motions and wrenches, every coefficient the kernels need, and
+        the viscous b of ∂friction/∂θ̇ = diag(b)), then each of the 2n directions calls its
+        kernels on the tangents T, each kernel a static function emitted once. ``condition``:
+        the preprocessor condition of all of it (see ``by_encoding``)."""
+        eom, n = self.eom, self.eom.n
+        plan = tangent_sweeps.tangent_sweeps(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
+        self.symbols.update(P=plan.P, T=plan.T)
+        viscous_at = plan.P.numel()
+        primal = self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P",
+                            ca.vertcat(plan.primal, viscous(eom)), "the primal quantities of the tangent sweeps")
+        kernels = [self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
+                              f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
+                   for k, kernel in enumerate(plan.kernels)]
+        for function in [primal] + kernels:
+            function.guard = condition
+            self.add(function)
+        size = tangent_sweeps.BLOCK * n
+        body = [f"double P[{viscous_at + n}], T[{size}];", "int k;",
+                f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
+        tau = lambda k: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]"
+        for j, (calls, taus) in enumerate(plan.directions):
+            body += [f"{kernels[k].cname}(P, T);" for k in calls]
+            body += [f"out[{j * n + k}] = {tau(k) if nonzero else '0.0'};" for k, nonzero in enumerate(taus)]
+        body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k];", "return 0;"]
+        operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
+        args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
+        return self.add(CFunction(cname, args, body, note + "; tangent sweeps", operations, 2 * n * n,
+                                  viscous_at + n + size, exported=False, guard=condition))
+
+    def by_encoding(self, straight, cname, note):
+        """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps:
+        with AVX's VEX encoding (three operands, about 9 bytes an operation) the straight-line
+        code of up to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations;
+        the definition not chosen is left out by the preprocessor. Batches pair states on the
+        straight-line code (lanes.py) with or without AVX: two states share its instructions."""
+        straight.guard = AVX
+        self.add(straight)
+        sweeps = self.tau_sweeps(cname, note, f"!{AVX}")
+        call = "(theta, dtheta, ddtheta, params, out);"
+        body = [f"#if {AVX}", f"return {straight.cname}{call}", "#else", f"return {sweeps.cname}{call}", "#endif"]
+        return self.add(CFunction(f"{cname}_or_straight", straight.args, body,
+                                  f"{note}; straight-line with AVX ({straight.operations} operations), else "
+                                  "tangent sweeps", sweeps.operations, 2 * self.eom.n ** 2,
+                                  max(straight.work, sweeps.work), exported=False, code=straight.code))
 
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
