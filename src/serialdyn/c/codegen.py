@@ -366,20 +366,24 @@ class Unit:
         owner = function.computed_by or function
         cname = lanes_name(owner)
         if cname not in self.functions:
-            suffix = "forward_dynamics_derivatives"
-            if owner.cname == f"{self.name}_{suffix}_stacked":
-                pair = self.lanes(self.tau_derivatives())
-                kernel = pair and CFunction(cname, owner.args[:3] + ["const double *params", "double *out"],
-                                            self.forward_derivatives_body(2, pair), "; ".join(
-                                                (DERIVATIVES[suffix][1], "two states at once, one after the other")),
-                                            2 * owner.operations, 2 * owner.size, 2 * owner.work, exported=False,
-                                            guard=LANES)
+            if owner.cname == f"{self.name}_forward_dynamics_derivatives_stacked":
+                kernel = self.forward_lanes(owner, cname)
             else:
                 kernel = lanes_function(owner, self.eom.n)
             if kernel is None:
                 return None
             self.add(kernel)
         return self.functions[cname]
+
+    def forward_lanes(self, stacked, cname):
+        """NAME_forward_dynamics_derivatives_stacked on two states at once, over the pair of
+        their ∂τ/∂x; None where ∂τ/∂x has no pair."""
+        pair = self.lanes(self.tau_derivatives())
+        if pair is None:
+            return None
+        return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
+                         f"{DERIVATIVES['forward_dynamics_derivatives'][1]}; two states at once, one after the other",
+                         2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=LANES)
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
@@ -954,7 +958,7 @@ def planes_batch_function(stacked, n, count, lanes=None):
     return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch", ["int states"] + stacked.args, body,
                      f"{stacked.cname} for states states, params shared, as {count} arrays (states, NDOF, NDOF) "
                      "one after the other, each row-major", stacked.operations, size,
-                     2 * size + max(stacked.work, 2 * stacked.work if lanes else 0))
+                     2 * size + (2 if lanes else 1) * stacked.work)
 
 
 def joint_identifiers(chain):

@@ -6,7 +6,9 @@ instruction, so that a batch pays one state's instructions for two. Long straigh
 is bound by fetching and decoding its instructions, not by arithmetic: the Panda's ∂τ/∂θ and
 ∂τ/∂θ̇, about 84 KB of code at -O2, ran at 1872 ns a state one state at a time and at
 1018 ns two at a time (docs/c-code.md). The operations and their order are the scalar
-code's, so the values are its own wherever the compiler contracts both alike (tests).
+code's, so the values are its own wherever the compiler contracts both alike (tests);
+where one state's ∂τ/∂x is computed by tangent sweeps, the batch's straight-line pair agrees
+with them to rounding.
 
 Only the arithmetic of CasADi's SX (+, -, *, /, negation, squares) is paired, and sign (Coulomb
 friction) lane by lane; a function with anything else (comparisons, calls) keeps its scalar
