@@ -65,7 +65,28 @@ def generated(eom, directory, name, loops=False):
         if name.endswith("_sweeps"):
             patch.setattr(codegen, "SWEEPS_FROM", 0)
             patch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
-        return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops)[1]
+        return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops, batch=True)[1]
+
+
+def test_batches_pair_the_straight_line_code_and_agree_with_the_sweeps(arms, library):
+    """Where one state's ∂τ/∂x is computed by tangent sweeps (the Panda here, without AVX;
+    every function of *_sweeps), the batches pair the straight-line code two states at a
+    time (c/lanes.py): the same derivatives to rounding, for an odd number of states."""
+    dll, units = library
+    rng = np.random.default_rng(12)
+    for name in ("panda", "odd_sweeps", "planar_sweeps"):
+        eom = units[name]
+        n, params = eom.n, (rng.uniform(0.5, 1.5, len(eom.param_names)) if eom.param_names else None)
+        states = [np.ascontiguousarray(rng.uniform(-1, 1, (3, n))) for _ in range(3)]
+        for function, count in ((INVERSE, 2), (FORWARD, 3)):
+            single = np.concatenate([np.concatenate([o.T.reshape(-1) for o in c_call(
+                dll, name, function, n, *(x[k] for x in states), params=params, outputs=count)[1]]) for k in range(3)])
+            batch = np.empty(3 * count * n * n)
+            status = getattr(dll, f"{name}_{function}_stacked_batch")(
+                3, *(x.ctypes.data_as(POINTER) for x in states),
+                None if params is None else params.ctypes.data_as(POINTER), batch.ctypes.data_as(POINTER))
+            assert status == 0
+            assert np.abs(batch - single).max() <= 1e-12 * np.abs(single).max(), (name, function)
 
 
 def c_call(dll, name, function, n, *inputs, params=None, outputs=2, fill=0.0):
