@@ -35,7 +35,7 @@ from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor,
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
-from .lanes import LANES, LANES_SOURCE, lanes_code, lanes_name
+from .lanes import LANES, LANES_SOURCE, lanes_code, lanes_name, paired_kernel, paired_primal
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -656,13 +656,27 @@ class Unit:
         return self.functions[cname]
 
     def tau_sweeps(self, cname, note, condition=""):
-        """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: one pass
-        writes P (the bodies' motions and wrenches, every coefficient the kernels need, and
-        the viscous b of ∂friction/∂θ̇ = diag(b)), then each of the 2n directions calls its
-        kernels on the tangents T, each kernel a static function emitted once. ``condition``:
-        the preprocessor condition of all of it (see ``by_encoding``)."""
+        """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
+        pairs of doubles (SD_PAIRS, see lanes.py) θ_j and θ̇_j in the two lanes of one sweep,
+        else one direction at a time. ``condition``: the preprocessor condition of all of it
+        (see ``by_encoding``)."""
+        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, guarded(condition, f"!{LANES}"))
+        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, guarded(condition, LANES))
+        call = "(theta, dtheta, ddtheta, params, out);"
+        body = [f"#if {LANES}", f"return {paired.cname}{call}", "#else", f"return {one.cname}{call}", "#endif"]
+        return self.add(CFunction(cname, one.args, body, f"{note}; tangent sweeps, paired where the C has pairs "
+                                  f"({paired.operations} operations on pairs, else {one.operations})",
+                                  one.operations, 2 * self.eom.n ** 2, max(one.work, paired.work), exported=False,
+                                  guard=condition))
+
+    def swept(self, cname, note, lanes, plan, condition):
+        """The sweeps of ``plan`` (tangent_sweeps or paired_sweeps) with ``lanes`` directions a
+        sweep: one pass writes P (the bodies' motions and wrenches, every coefficient the
+        kernels need, and the viscous b of ∂friction/∂θ̇ = diag(b)), then each direction
+        calls its kernels on the tangents T, each kernel a static function emitted once; in
+        two lanes P and T are arrays of pairs (lanes.paired_primal, paired_kernel)."""
         eom, n = self.eom, self.eom.n
-        plan = tangent_sweeps.tangent_sweeps(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
+        plan = plan(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
         self.symbols.update(P=plan.P, T=plan.T)
         viscous_at = plan.P.numel()
         primal = self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P",
@@ -670,21 +684,29 @@ class Unit:
         kernels = [self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
                               f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
                    for k, kernel in enumerate(plan.kernels)]
+        kind, lane = ("double", lambda k: "") if lanes == 1 else ("sd_vec", lambda k: f"[{k}]")
+        if lanes == 2:
+            primal.args[-1], primal.body = "sd_vec *P", paired_primal(primal.body, viscous_at, plan.seconds)
+            for kernel in kernels:
+                kernel.args, kernel.body = ["const sd_vec *P", "sd_vec *T"], paired_kernel(kernel.body)
         for function in [primal] + kernels:
             function.guard = condition
             self.add(function)
         size = tangent_sweeps.BLOCK * n
-        body = [f"double P[{viscous_at + n}], T[{size}];", "int k;",
+        body = [f"{kind} P[{viscous_at + n}], T[{size}];", "int k;",
                 f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
-        tau = lambda k: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]"
+        tau = lambda k, l: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]{lane(l)}"
         for j, (calls, taus) in enumerate(plan.directions):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
-            body += [f"out[{j * n + k}] = {tau(k) if nonzero else '0.0'};" for k, nonzero in enumerate(taus)]
-        body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k];", "return 0;"]
+            body += [f"out[{(j + l * n) * n + k}] = {tau(k, l) if nonzero else '0.0'};"
+                     for l in range(lanes) for k, nonzero in enumerate(taus)]
+        body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k]{lane(0)};",
+                 "return 0;"]
         operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
-        return self.add(CFunction(cname, args, body, note + "; tangent sweeps", operations, 2 * n * n,
-                                  viscous_at + n + size, exported=False, guard=condition))
+        return self.add(CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
+                                  operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False,
+                                  guard=condition))
 
     def by_encoding(self, straight, cname, note):
         """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps:
@@ -850,6 +872,11 @@ class Unit:
                                "X <- (L Lt)^-1 X for count columns, L in A's lower triangle", 2 * n * n, n,
                                exported=False))
         return self.functions[cname]
+
+
+def guarded(*conditions):
+    """The preprocessor condition that all of ``conditions`` (those not empty) hold."""
+    return " && ".join(f"({c})" if " " in c else c for c in conditions if c)
 
 
 def column_major(array, n):

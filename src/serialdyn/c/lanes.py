@@ -154,3 +154,42 @@ class _Pairing:
     def second(self, text):
         """``text`` with its input entries the second state's."""
         return self.input.sub(lambda m: f"{m[1]}[{self.n} + {m[2]}]", text)
+
+
+# A kernel's output row that is a literal (a structural zero, a constant): not yet a pair.
+_LITERAL_ROW = re.compile(r"^(out\[\d+\]) = ((?!w\d|P\[|T\[)[^;]+);$")
+_PRIMAL_ROW = re.compile(r"^P\[(\d+)\] = ([^;]+);$")
+
+
+def paired_kernel(lines):
+    """The body lines of a kernel of the paired tangent sweeps (Unit.whole on P and T, both
+    arrays of pairs): its locals and its output's pointer pairs, its literal rows written to
+    both lanes."""
+    out = []
+    for line in lines:
+        if line.startswith(("double w", "double *const out")):
+            line = "sd_vec" + line[len("double"):]
+        row = _LITERAL_ROW.match(line)
+        out.append(f"{row[1]} = SD_PAIR({row[2]}, {row[2]});" if row else line)
+    return out
+
+
+def paired_primal(lines, size, seconds):
+    """The body lines of the paired sweeps' primal pass, whose output P (``size`` values,
+    then the lane 1 of each entry ``seconds``, then anything after) becomes pairs: each
+    entry the same value twice, but those of ``seconds``, written lane by lane."""
+    second, out = set(seconds), []
+    for line in lines:
+        row = _PRIMAL_ROW.match(line)
+        if row is None:
+            out.append(line)
+            continue
+        k, value = int(row[1]), row[2]
+        if k in second:
+            out.append(f"P[{k}][0] = {value};")
+        elif size <= k < size + len(seconds):
+            out.append(f"P[{seconds[k - size]}][1] = {value};")
+        else:
+            at = k - len(seconds) if k >= size else k
+            out.append(f"P[{at}] = SD_PAIR({value}, {value});")
+    return out

@@ -20,6 +20,14 @@ first bodies of a sweep see sparse tangents), and takes the cheaper of its expre
 its matrix form k(0) + (∂k/∂T) T. The same n(n + 1) kernel calls as the straight-line
 Jacobian's blocks, but the code is about one sweep per body and kind (see docs/derivatives.md,
 "Choosing the formulation").
+
+Paired (``paired_sweeps``): directions θ_j and θ̇_j enter the chain at the same body and call
+kernels of the same kinds on the same bodies, and the motion, wrench and carry kernels are
+one linear map of T in both, so the two run at once in the two lanes of a vector of two
+doubles (lane 0 θ_j, lane 1 θ̇_j). A paired kernel is its T-linear part, specialised to the
+union of the two lanes' structurally nonzero tangents, plus a T-free part that may differ by
+lane (the seeds, ∂X_j/∂θ_j (n, f)_j in lane 0 of the carry below body j), a pair of P:
+every entry of P is a pair, the same value twice but for those.
 """
 
 from dataclasses import dataclass
@@ -56,39 +64,73 @@ class Sweeps:
     primal: ca.SX
     kernels: tuple
     directions: tuple
+    seconds: tuple = ()     # paired: the entries of P whose lane 1 differs, its values primal[P.numel():]
 
 
 def tangent_sweeps(chain, theta, dtheta, ddtheta):
     """The sweeps of ∂τ/∂θ and ∂τ/∂θ̇ of ``chain``, friction apart (its ∂/∂θ̇ is diag(b))."""
     n = chain.n
+    return planned(chain, theta, dtheta, ddtheta, [[(step,) for step in sweep(n, j % n, j < n)] for j in range(2 * n)])
+
+
+def paired_sweeps(chain, theta, dtheta, ddtheta):
+    """The sweeps with θ_j in lane 0 and θ̇_j in lane 1 of each of n directions (see the
+    module docstring); their kernels' P and T are pairs."""
+    n = chain.n
+    return planned(chain, theta, dtheta, ddtheta, [list(zip(sweep(n, j, True), sweep(n, j, False))) for j in range(n)])
+
+
+def planned(chain, theta, dtheta, ddtheta, steps):
+    """Sweeps of the directions of ``steps``: per direction its steps, each the (kind, body)
+    of every lane."""
+    n = chain.n
     P0, T = ca.SX.sym("P", PRIMAL * n), ca.SX.sym("T", BLOCK * n)
     kernels, hoist, chosen = body_kernels(chain, theta, dtheta, ddtheta, P0, T), Hoist(P0, T), {}
-    directions = [direction(chain, kernels, sweep(n, j % n, j < n), hoist, chosen) for j in range(2 * n)]
+    directions = [direction(chain, kernels, calls, hoist, chosen) for calls in steps]
     primal = primal_pass(chain, theta, dtheta, ddtheta)
-    symbols, values = hoist.hoisted()
+    symbols, values, seconds = hoist.hoisted()
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
-    return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(values, P0, primal))),
-                  tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions))
+    pairs = [k for k, (first, second) in enumerate(zip(values, seconds)) if second is not first]
+    lane0 = ca.vertcat(*values) if values else ca.SX(0, 1)
+    lane1 = ca.vertcat(*(seconds[k] for k in pairs)) if pairs else ca.SX(0, 1)
+    return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(lane0, lane1), P0, primal))),
+                  tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
+                  tuple(P0.numel() + k for k in pairs))
 
 
 def direction(chain, kernels, steps, hoist, chosen):
-    """(the kernels one direction calls, whether each τ'_k is structurally nonzero): each step
-    specialised to the entries of T the direction has made nonzero so far (``chosen`` holds
-    the specialisations made, shared by all directions)."""
+    """(the kernels one direction calls, whether each τ'_k is structurally nonzero in some
+    lane): each step specialised to the entries of T the direction has made nonzero so far in
+    any lane (``chosen`` holds the specialisations made, shared by all directions)."""
     T, nonzero, calls = hoist.T, set(), []
-    for kind, k in steps:
-        values, offset = kernels[kind, k]
-        reads = [i for i, d in enumerate(ca.which_depends(values, T, 1, False)) if d]
-        key = (kind, k, tuple(i for i in reads if i in nonzero))
+    for step in steps:
+        kinds, k = tuple(kind for kind, _ in step), step[0][1]
+        common, own = lane_parts(kernels, kinds, k)
+        offset = kernels[kinds[0], k][1]
+        reads = [i for i, d in enumerate(ca.which_depends(common, T, 1, False)) if d]
+        key = (kinds, k, tuple(i for i in reads if i in nonzero))
         if key not in chosen:
-            chosen[key] = specialised(values, T, [i for i in reads if i not in nonzero], hoist, chain.joints[k],
-                                      kind, offset)
+            chosen[key] = specialised(common, own, T, [i for i in reads if i not in nonzero], hoist,
+                                      chain.joints[k], kinds[0] in MOTION_KINDS, offset)
         written, kernel = chosen[key]
-        nonzero -= set(range(offset, offset + (MOTION if kind in MOTION_KINDS else BLOCK - MOTION)))
+        nonzero -= set(range(offset, offset + (MOTION if kinds[0] in MOTION_KINDS else BLOCK - MOTION)))
         nonzero |= {offset + r for r in written}
         if kernel is not None:
             calls.append(kernel)
     return tuple(calls), tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
+
+
+def lane_parts(kernels, kinds, k):
+    """(the part of body k's kernels ``kinds`` (one per lane) that is linear in T, the same in
+    every lane; per lane the rest, free of T): one lane keeps its kernel whole; in two, a seed
+    is all T-free and a carry_seed the carry plus ∂X/∂θ (n, f)."""
+    values = kernels[kinds[0], k][0]
+    if len(set(kinds)) == 1:
+        return values, [ca.SX.zeros(values.shape)] * len(kinds)
+    if set(kinds) <= set(MOTION_KINDS):
+        return ca.SX.zeros(values.shape), [kernels[kind, k][0] for kind in kinds]
+    return kernels["carry", k][0], [kernels["moved_joint", k][0] if kind == "carry_seed" else
+                                    ca.SX.zeros(values.shape) for kind in kinds]
 
 
 MOTION_KINDS = ("seed_theta", "seed_dtheta", "motion")
@@ -134,26 +176,32 @@ def body_kernels(chain, theta, dtheta, ddtheta, P, T):
             out["wrench", k] = (wrench + carried, BLOCK * k + MOTION)
             out["carry", k] = (carried, BLOCK * k + MOTION)
             out["carry_seed", k] = (carried + moved_joint, BLOCK * k + MOTION)
+            out["moved_joint", k] = (moved_joint, BLOCK * k + MOTION)
         else:
             out["wrench", k] = (wrench, BLOCK * k + MOTION)
     return out
 
 
-def specialised(values, T, zero, hoist, joint, kind, offset):
-    """(the rows of the kernel that are structurally nonzero, Kernel or None when all are
-    zero): ``values`` with the T entries ``zero`` set to 0, in its cheaper form, its state-only
-    parts hoisted; a wrench kernel also gets τ' = a · n' (or a · f') as its last row."""
+def specialised(common, own, T, zero, hoist, joint, motion, offset):
+    """(the rows of the kernel that are structurally nonzero in some lane, Kernel or None when
+    all are zero): ``common`` (the lanes' T-linear part) with the T entries ``zero`` set to 0,
+    in its cheaper form, its state-only parts hoisted, plus each lane's T-free part ``own``
+    (a pair of P where the lanes differ); a wrench kernel (not ``motion``) also gets
+    τ' = a · n' (or a · f') as its last row."""
     if zero:
-        values = ca.substitute(values, ca.vertcat(*(T[i] for i in zero)), ca.SX.zeros(len(zero)))
-    values = ca.densify(values)
-    written = [r for r in range(values.numel()) if not values[r].is_zero()]
+        common = ca.substitute(common, ca.vertcat(*(T[i] for i in zero)), ca.SX.zeros(len(zero)))
+    common, own = ca.densify(common), [ca.densify(x) for x in own]
+    written = [r for r in range(common.numel()) if not (common[r].is_zero() and all(x[r].is_zero() for x in own))]
     if not written:
         return written, None
-    form = hoist.cheaper(values)
-    if kind not in MOTION_KINDS:
-        form = ca.vertcat(form, ca.dot(joint.axis, form[0:3] if joint.kind == "revolute" else form[3:6]))
+    form = hoist.cheaper(common)
+    if not motion:
+        rows = slice(0, 3) if joint.kind == "revolute" else slice(3, 6)
+        form = ca.vertcat(form, ca.dot(joint.axis, form[rows]))
+        own = [ca.vertcat(x, ca.dot(joint.axis, x[rows])) for x in own]
         written.append(6)
-    return written, Kernel(hoist(form), offset)
+    return written, Kernel(hoist(form) + ca.vertcat(*(hoist.pair(*(x[r] for x in own)) for r in range(form.numel()))),
+                           offset)
 
 
 class Hoist:
@@ -178,9 +226,25 @@ class Hoist:
         return ca.vertcat(*out)
 
     def hoisted(self):
-        """(the new symbols of P, their values in terms of θ, θ̇, θ̈, params and P's first part)."""
-        symbols = [symbol for symbol, _ in self.entries.values()]
-        return ca.vertcat(*symbols), ca.vertcat(*(value for _, value in self.entries.values()))
+        """(the new symbols of P, their values in terms of θ, θ̇, θ̈, params and P's first part
+        in lane 0, and in lane 1: the same SX but for pairs)."""
+        entries = list(self.entries.values())
+        return (ca.vertcat(*(symbol for symbol, _, _ in entries)), [value for _, value, _ in entries],
+                [second for _, _, second in entries])
+
+    def pair(self, *values):
+        """The entry of P holding ``values``, one per lane (T-free): 0 where all are, the
+        value itself where all are the same constant or entry of P."""
+        first = values[0]
+        if all(x.is_zero() for x in values):
+            return ca.SX(0)
+        if all(ca.is_equal(x, first, 1) for x in values[1:]):
+            return self.entry(first)
+        key = tuple(x.element_hash() for x in values)
+        if key not in self.entries:
+            self.alive.extend(values)
+            self.entries[key] = (ca.SX.sym(f"H_{len(self.entries)}"), first, values[1])
+        return self.entries[key][0]
 
     def cheaper(self, values):
         """``values`` or its matrix form values(T = 0) + (∂values/∂T) T, whichever takes fewer
@@ -201,7 +265,7 @@ class Hoist:
             return value
         key = value.element_hash()
         if key not in self.entries:
-            self.entries[key] = (ca.SX.sym(f"H_{len(self.entries)}"), value)
+            self.entries[key] = (ca.SX.sym(f"H_{len(self.entries)}"), value, value)
         return self.entries[key][0]
 
     def rebuilt(self, node):
