@@ -21,7 +21,7 @@ import pytest
 
 import serialdyn as sd
 from serialdyn.c import codegen
-from cbuild import CC, SANITIZE, compile_c
+from cbuild import CC, SANITIZE, compile_c, symbols
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
@@ -50,31 +50,36 @@ def library(arms, tmp_path_factory):
     """The two derivative functions of every arm (the Panda's and the xArm's by tangent
     sweeps, the others straight-line), of the odd arm also with loops and by tangent sweeps,
     and of the symbolic planar 3R, also by tangent sweeps, in one shared object (-O0: the
-    test is of correctness)."""
+    test is of correctness). Sweeps run in pairs (SD_PAIRS) but in the units *_one, whose C
+    starts with #define SD_NO_PAIRS: one direction at a time."""
     directory = tmp_path_factory.mktemp("derivatives")
     planar = sd.derive(sd.planar(3))
-    units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar)
+    units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar,
+                 panda_one=arms["panda"], odd_sweeps_one=arms["odd"], planar_sweeps_one=planar)
     sources = [generated(eom, directory, name, loops=name == "odd_loops") for name, eom in units.items()]
+    for source in [x for x in sources if x.endswith("_one.c")]:
+        Path(source).write_text("#define SD_NO_PAIRS 1\n" + Path(source).read_text())
     return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O0", "-fPIC", "-shared"]))), units
 
 
 def generated(eom, directory, name, loops=False):
     """NAME.c of the two derivative functions; by tangent sweeps whatever their size and the
-    compiler's AVX when the name ends in _sweeps."""
+    compiler's AVX when the name ends in _sweeps (or _sweeps_one)."""
     with pytest.MonkeyPatch.context() as patch:
-        if name.endswith("_sweeps"):
+        if name.endswith(("_sweeps", "_sweeps_one")):
             patch.setattr(codegen, "SWEEPS_FROM", 0)
             patch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
         return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops, batch=True)[1]
 
 
-def test_batches_pair_the_straight_line_code_and_agree_with_the_sweeps(arms, library):
-    """Where one state's ∂τ/∂x is computed by tangent sweeps (the Panda here, without AVX;
-    every function of *_sweeps), the batches pair the straight-line code two states at a
-    time (c/lanes.py): the same derivatives to rounding, for an odd number of states."""
+def test_batches_agree_with_single_states(arms, library):
+    """Batches of the tangent sweeps' units (the Panda here, without AVX; every function of
+    *_sweeps) run the sweeps in pairs state by state, where one state at a time (SD_NO_PAIRS,
+    *_one) they pair the straight-line code two states at a time (c/lanes.py): the same
+    derivatives to rounding, for an odd number of states."""
     dll, units = library
     rng = np.random.default_rng(12)
-    for name in ("panda", "odd_sweeps", "planar_sweeps"):
+    for name in ("panda", "odd_sweeps", "planar_sweeps", "panda_one", "odd_sweeps_one", "planar_sweeps_one"):
         eom = units[name]
         n, params = eom.n, (rng.uniform(0.5, 1.5, len(eom.param_names)) if eom.param_names else None)
         states = [np.ascontiguousarray(rng.uniform(-1, 1, (3, n))) for _ in range(3)]
@@ -241,20 +246,43 @@ def avx_runs():
     return cpuinfo.exists() and " avx " in f" {cpuinfo.read_text()} ".replace("\n", " ")
 
 
+def test_sweeps_in_pairs_and_one_at_a_time_equal_casadi(arms, library):
+    """The tangent sweeps in pairs (θ_j and θ̇_j in the two lanes of a vector) and one
+    direction at a time (SD_NO_PAIRS) each compiled where expected, and equal to CasADi's
+    evaluation of the symbolic derivatives to 1e-12: the Panda, the xArm (friction), the odd
+    arm (a prismatic joint) and the planar 3R (params)."""
+    dll, units = library
+    defined = {name for kind, name in symbols(Path(dll._name)) if kind in "tT"}
+    for name in ("panda", "xarm", "odd_sweeps", "planar_sweeps", "panda_one", "odd_sweeps_one", "planar_sweeps_one"):
+        one = name.endswith("_one")
+        assert (f"{name}_tau_sweeps_paired" in defined) != one and (f"{name}_tau_sweeps_one" in defined) == one, name
+        eom = units[name]
+        params = np.linspace(0.5, 2.0, len(eom.param_names)) if eom.param_names else None
+        for theta, dtheta, ddtheta, _ in states(eom.n, seed=9, count=2):
+            expected = eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta, params=params)
+            got = c_call(dll, name, INVERSE, eom.n, theta, dtheta, ddtheta, params=params)[1]
+            assert_close(got, expected, name, 1e-12)
+
+
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
-def test_with_avx_the_pandas_straight_line_code_is_compiled_and_equals_the_sweeps(arms, library, tmp_path):
-    """The Panda's C (6293 straight-line operations) holds both formulations: compiled with
-    AVX the straight-line code, without (the library) the tangent sweeps; they agree."""
+def test_the_pandas_c_chooses_by_pairs_and_avx(arms, library, tmp_path):
+    """The Panda's C (6293 straight-line operations) holds three formulations: the tangent
+    sweeps in pairs wherever the C has pairs, AVX or not; without pairs (SD_NO_PAIRS) the
+    straight-line code with AVX, else the sweeps one direction at a time; they agree."""
     import subprocess
 
     dll, _ = library
     eom = arms["panda"]
     source = generated(eom, tmp_path, "panda")
-    defined = {flag: set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
-        [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in ((), ("-mavx",))}
-    assert "panda_tau_sweeps" in defined[()] and "panda_tau_derivatives" not in defined[()]
-    assert "panda_tau_derivatives" in defined[("-mavx",)] and "panda_tau_sweeps" not in defined[("-mavx",)]
-    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))
+    flags = ((), ("-mavx",), ("-DSD_NO_PAIRS",), ("-mavx", "-DSD_NO_PAIRS"))
+    chosen = {"panda_tau_sweeps_paired", "panda_tau_sweeps_one", "panda_tau_derivatives"}
+    defined = {flag: chosen & set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
+        [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
+    assert defined == {(): {"panda_tau_sweeps_paired"}, ("-mavx",): {"panda_tau_sweeps_paired"},
+                       ("-DSD_NO_PAIRS",): {"panda_tau_sweeps_one"},
+                       ("-mavx", "-DSD_NO_PAIRS"): {"panda_tau_derivatives"}}
+    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-DSD_NO_PAIRS", "-fPIC",
+                                                                    "-shared"])))
     for theta, dtheta, ddtheta, tau in states(eom.n, seed=8):
         for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
             assert_close(c_call(avx, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1],

@@ -369,7 +369,9 @@ class Unit:
             if owner.cname == f"{self.name}_forward_dynamics_derivatives_stacked":
                 kernel = self.forward_lanes(owner, cname)
             else:
-                kernel = lanes_function(owner, self.eom.n)
+                # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding)
+                by_encoding = owner.cname == f"{self.name}_tau_sweeps_or_straight"
+                kernel = lanes_function(owner, self.eom.n, guarded(LANES, AVX) if by_encoding else LANES)
             if kernel is None:
                 return None
             self.add(kernel)
@@ -383,7 +385,7 @@ class Unit:
             return None
         return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
                          f"{DERIVATIVES['forward_dynamics_derivatives'][1]}; two states at once, one after the other",
-                         2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=LANES)
+                         2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=pair.guard)
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
@@ -655,19 +657,24 @@ class Unit:
                                n + max(helper.work, coriolis.work, b.work), exported=False))
         return self.functions[cname]
 
-    def tau_sweeps(self, cname, note, condition=""):
+    def tau_sweeps(self, cname, note, straight=None):
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
         pairs of doubles (SD_PAIRS, see lanes.py) θ_j and θ̇_j in the two lanes of one sweep,
-        else one direction at a time. ``condition``: the preprocessor condition of all of it
-        (see ``by_encoding``)."""
-        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, guarded(condition, f"!{LANES}"))
-        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, guarded(condition, LANES))
+        else one direction at a time, or ``straight`` where the compiler has AVX (see
+        ``by_encoding``)."""
+        alone = f"!{LANES}" if straight is None else guarded(f"!{LANES}", f"!{AVX}")
+        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, alone)
+        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, LANES)
         call = "(theta, dtheta, ddtheta, params, out);"
-        body = [f"#if {LANES}", f"return {paired.cname}{call}", "#else", f"return {one.cname}{call}", "#endif"]
-        return self.add(CFunction(cname, one.args, body, f"{note}; tangent sweeps, paired where the C has pairs "
-                                  f"({paired.operations} operations on pairs, else {one.operations})",
-                                  one.operations, 2 * self.eom.n ** 2, max(one.work, paired.work), exported=False,
-                                  guard=condition))
+        body = [f"#if {LANES}", f"return {paired.cname}{call}"]
+        body += [] if straight is None else [f"#elif {AVX}", f"return {straight.cname}{call}"]
+        body += ["#else", f"return {one.cname}{call}", "#endif"]
+        also = "" if straight is None else f", with AVX straight-line ({straight.operations} operations)"
+        return self.add(CFunction(cname if straight is None else f"{cname}_or_straight", one.args, body,
+                                  f"{note}; tangent sweeps in pairs where the C has pairs ({paired.operations} "
+                                  f"operations on pairs), else one direction at a time{also}", one.operations,
+                                  2 * self.eom.n ** 2, max(one.work, paired.work, straight.work if straight else 0),
+                                  exported=False, code=straight.code if straight else None))
 
     def swept(self, cname, note, lanes, plan, condition):
         """The sweeps of ``plan`` (tangent_sweeps or paired_sweeps) with ``lanes`` directions a
@@ -709,20 +716,16 @@ class Unit:
                                   guard=condition))
 
     def by_encoding(self, straight, cname, note):
-        """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps:
-        with AVX's VEX encoding (three operands, about 9 bytes an operation) the straight-line
-        code of up to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations;
-        the definition not chosen is left out by the preprocessor. Batches pair states on the
-        straight-line code (lanes.py) with or without AVX: two states share its instructions."""
-        straight.guard = AVX
+        """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps in pairs where the C has pairs, else straight-line
+        where the compiler has AVX, else by tangent sweeps one direction at a time: with AVX's
+        VEX encoding (three operands, about 9 bytes an operation) the straight-line code of up
+        to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations than the
+        sweeps one at a time, not fewer than in pairs. The definitions not chosen are left out
+        by the preprocessor. With AVX, batches pair states on the straight-line code
+        (lanes.py, see ``Unit.lanes``)."""
+        straight.guard = guarded(f"!{LANES}", AVX)
         self.add(straight)
-        sweeps = self.tau_sweeps(cname, note, f"!{AVX}")
-        call = "(theta, dtheta, ddtheta, params, out);"
-        body = [f"#if {AVX}", f"return {straight.cname}{call}", "#else", f"return {sweeps.cname}{call}", "#endif"]
-        return self.add(CFunction(f"{cname}_or_straight", straight.args, body,
-                                  f"{note}; straight-line with AVX ({straight.operations} operations), else "
-                                  "tangent sweeps", sweeps.operations, 2 * self.eom.n ** 2,
-                                  max(straight.work, sweeps.work), exported=False, code=straight.code))
+        return self.tau_sweeps(cname, note, straight)
 
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
@@ -938,7 +941,7 @@ def batch_function(name, n, single, lanes=None):
     args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
     body = ["int k = 0, status;"]
     if lanes is not None:   # a pair that fails leaves k there: the states run one by one, as without lanes
-        body += [f"#if {LANES}", f"while (k + 1 < count && {lanes.cname}({args}, {output} + (long)k * {single.size}) == 0)",
+        body += [f"#if {lanes.guard}", f"while (k + 1 < count && {lanes.cname}({args}, {output} + (long)k * {single.size}) == 0)",
                  "    k += 2;", "#endif"]
     body += ["for (; k < count; ++k) {",
              f"    status = {single.cname}({args}, {output} + (long)k * {single.size});",
@@ -948,7 +951,7 @@ def batch_function(name, n, single, lanes=None):
                      single.size, single.work)
 
 
-def lanes_function(function, n):
+def lanes_function(function, n, condition=LANES):
     """NAME_f_lanes: ``function`` on two states at once (see lanes.py), or None where it is
     not straight-line arithmetic."""
     code = lanes_code(function, n)
@@ -958,7 +961,7 @@ def lanes_function(function, n):
     return CFunction(lanes_name(function), function.args, body + ["return 0;"],
                      f"{function.cname} on two states at once, one after the other in each array",
                      function.operations, 2 * function.size, 2 * function.work, exported=False, parts=parts,
-                     guard=LANES)
+                     guard=condition)
 
 
 def planes_batch_function(stacked, n, count, lanes=None):
@@ -971,7 +974,7 @@ def planes_batch_function(stacked, n, count, lanes=None):
     body = [f"double m[{2 * size}];", "int k, got, l, j, r, c, status;",
             "for (k = 0; k < states; k += got) {", "    got = 1;"]
     if lanes is not None:
-        body += [f"#if {LANES}", f"    if (k + 1 < states && {lanes.cname}({args}, m) == 0)", "        got = 2;",
+        body += [f"#if {lanes.guard}", f"    if (k + 1 < states && {lanes.cname}({args}, m) == 0)", "        got = 2;",
                  "    else", "#endif"]
     body += ["    {", f"        status = {stacked.cname}({args}, m);", "        if (status != 0) return status;",
              "    }",
