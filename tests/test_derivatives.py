@@ -50,15 +50,15 @@ def library(arms, tmp_path_factory):
     """The two derivative functions of every arm (the Panda's and the xArm's by tangent
     sweeps, the others straight-line), of the odd arm also with loops and by tangent sweeps,
     and of the symbolic planar 3R, also by tangent sweeps, in one shared object (-O0: the
-    test is of correctness). Sweeps run in pairs (SD_PAIRS) but in the units *_one, whose C
-    starts with #define SD_NO_PAIRS: one direction at a time."""
+    test is of correctness). Sweeps run in pairs (SD_PAIRED_SWEEPS) but in the units *_one,
+    whose C starts with #define SD_NO_PAIRED_SWEEPS: one direction at a time."""
     directory = tmp_path_factory.mktemp("derivatives")
     planar = sd.derive(sd.planar(3))
     units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar,
                  panda_one=arms["panda"], odd_sweeps_one=arms["odd"], planar_sweeps_one=planar)
     sources = [generated(eom, directory, name, loops=name == "odd_loops") for name, eom in units.items()]
     for source in [x for x in sources if x.endswith("_one.c")]:
-        Path(source).write_text("#define SD_NO_PAIRS 1\n" + Path(source).read_text())
+        Path(source).write_text("#define SD_NO_PAIRED_SWEEPS 1\n" + Path(source).read_text())
     return ctypes.CDLL(str(compile_c(sources, directory / "derivatives.so", ["-O0", "-fPIC", "-shared"]))), units
 
 
@@ -74,9 +74,9 @@ def generated(eom, directory, name, loops=False):
 
 def test_batches_agree_with_single_states(arms, library):
     """Batches of the tangent sweeps' units (the Panda here, without AVX; every function of
-    *_sweeps) run the sweeps in pairs state by state, where one state at a time (SD_NO_PAIRS,
-    *_one) they pair the straight-line code two states at a time (c/lanes.py): the same
-    derivatives to rounding, for an odd number of states."""
+    *_sweeps) run the sweeps in pairs state by state; with the sweeps one direction at a time
+    (SD_NO_PAIRED_SWEEPS, *_one) they pair the straight-line code two states at a time
+    (c/lanes.py): the same derivatives to rounding, for an odd number of states."""
     dll, units = library
     rng = np.random.default_rng(12)
     for name in ("panda", "odd_sweeps", "planar_sweeps", "panda_one", "odd_sweeps_one", "planar_sweeps_one"):
@@ -248,7 +248,7 @@ def avx_runs():
 
 def test_sweeps_in_pairs_and_one_at_a_time_equal_casadi(arms, library):
     """The tangent sweeps in pairs (θ_j and θ̇_j in the two lanes of a vector) and one
-    direction at a time (SD_NO_PAIRS) each compiled where expected, and equal to CasADi's
+    direction at a time (SD_NO_PAIRED_SWEEPS) each compiled where expected, and equal to CasADi's
     evaluation of the symbolic derivatives to 1e-12: the Panda, the xArm (friction), the odd
     arm (a prismatic joint) and the planar 3R (params)."""
     dll, units = library
@@ -267,21 +267,21 @@ def test_sweeps_in_pairs_and_one_at_a_time_equal_casadi(arms, library):
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
 def test_the_pandas_c_chooses_by_pairs_and_avx(arms, library, tmp_path):
     """The Panda's C (6293 straight-line operations) holds three formulations: the tangent
-    sweeps in pairs wherever the C has pairs, AVX or not; without pairs (SD_NO_PAIRS) the
+    sweeps in pairs wherever the C has pairs, AVX or not; without (SD_NO_PAIRED_SWEEPS) the
     straight-line code with AVX, else the sweeps one direction at a time; they agree."""
     import subprocess
 
     dll, _ = library
     eom = arms["panda"]
     source = generated(eom, tmp_path, "panda")
-    flags = ((), ("-mavx",), ("-DSD_NO_PAIRS",), ("-mavx", "-DSD_NO_PAIRS"))
+    flags = ((), ("-mavx",), ("-DSD_NO_PAIRED_SWEEPS",), ("-mavx", "-DSD_NO_PAIRED_SWEEPS"))
     chosen = {"panda_tau_sweeps_paired", "panda_tau_sweeps_one", "panda_tau_derivatives"}
     defined = {flag: chosen & set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
         [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
     assert defined == {(): {"panda_tau_sweeps_paired"}, ("-mavx",): {"panda_tau_sweeps_paired"},
-                       ("-DSD_NO_PAIRS",): {"panda_tau_sweeps_one"},
-                       ("-mavx", "-DSD_NO_PAIRS"): {"panda_tau_derivatives"}}
-    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-DSD_NO_PAIRS", "-fPIC",
+                       ("-DSD_NO_PAIRED_SWEEPS",): {"panda_tau_sweeps_one"},
+                       ("-mavx", "-DSD_NO_PAIRED_SWEEPS"): {"panda_tau_derivatives"}}
+    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-DSD_NO_PAIRED_SWEEPS", "-fPIC",
                                                                     "-shared"])))
     for theta, dtheta, ddtheta, tau in states(eom.n, seed=8):
         for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):

@@ -35,7 +35,7 @@ from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor,
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
-from .lanes import LANES, LANES_SOURCE, lanes_code, lanes_name, paired_kernel, paired_primal
+from .lanes import LANES, LANES_SOURCE, SWEEP_LANES, lanes_code, lanes_name, paired_kernel, paired_primal
 from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
@@ -371,7 +371,8 @@ class Unit:
             else:
                 # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding)
                 by_encoding = owner.cname == f"{self.name}_tau_sweeps_or_straight"
-                kernel = lanes_function(owner, self.eom.n, guarded(LANES, AVX) if by_encoding else LANES)
+                kernel = lanes_function(owner, self.eom.n,
+                                        guarded(LANES, f"{AVX} || !{SWEEP_LANES}") if by_encoding else LANES)
             if kernel is None:
                 return None
             self.add(kernel)
@@ -659,14 +660,14 @@ class Unit:
 
     def tau_sweeps(self, cname, note, straight=None):
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
-        pairs of doubles (SD_PAIRS, see lanes.py) θ_j and θ̇_j in the two lanes of one sweep,
+        pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one sweep,
         else one direction at a time, or ``straight`` where the compiler has AVX (see
         ``by_encoding``)."""
-        alone = f"!{LANES}" if straight is None else guarded(f"!{LANES}", f"!{AVX}")
+        alone = f"!{SWEEP_LANES}" if straight is None else guarded(f"!{SWEEP_LANES}", f"!{AVX}")
         one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, alone)
-        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, LANES)
+        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, SWEEP_LANES)
         call = "(theta, dtheta, ddtheta, params, out);"
-        body = [f"#if {LANES}", f"return {paired.cname}{call}"]
+        body = [f"#if {SWEEP_LANES}", f"return {paired.cname}{call}"]
         body += [] if straight is None else [f"#elif {AVX}", f"return {straight.cname}{call}"]
         body += ["#else", f"return {one.cname}{call}", "#endif"]
         also = "" if straight is None else f", with AVX straight-line ({straight.operations} operations)"
@@ -721,9 +722,9 @@ class Unit:
         VEX encoding (three operands, about 9 bytes an operation) the straight-line code of up
         to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations than the
         sweeps one at a time, not fewer than in pairs. The definitions not chosen are left out
-        by the preprocessor. With AVX, batches pair states on the straight-line code
-        (lanes.py, see ``Unit.lanes``)."""
-        straight.guard = guarded(f"!{LANES}", AVX)
+        by the preprocessor. Batches pair states on the straight-line code (lanes.py) with AVX
+        or without sweeps in pairs (see ``Unit.lanes``)."""
+        straight.guard = guarded(f"!{SWEEP_LANES}", AVX)
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)
 

@@ -23,16 +23,26 @@ from .statements import CHUNK
 
 LANES_SOURCE = r"""/* Two states at once in the _batch functions (see serialdyn's c/lanes.py), on the
  * vectors of two doubles of sd_sincos2 (SD_LANES 2); -DSD_NO_PAIRS turns them off. */
+#if SD_LANES == 2
+#define SD_PAIR(a, b) ((sd_vec){(a), (b)})
+#endif
 #if SD_LANES == 2 && !defined(SD_NO_PAIRS)
 #define SD_PAIRS 1
-#define SD_PAIR(a, b) ((sd_vec){(a), (b)})
 #define SD_SIGN(x) ((double)(((x) > 0) - ((x) < 0)))
 #else
 #define SD_PAIRS 0
 #endif
+/* Two directions at once in the tangent sweeps (see serialdyn's mechanics/tangent_sweeps.py);
+ * -DSD_NO_PAIRED_SWEEPS turns them off. */
+#if SD_LANES == 2 && !defined(SD_NO_PAIRED_SWEEPS)
+#define SD_PAIRED_SWEEPS 1
+#else
+#define SD_PAIRED_SWEEPS 0
+#endif
 """
 
 LANES = "SD_PAIRS"   # the macro that says whether the C pairs states
+SWEEP_LANES = "SD_PAIRED_SWEEPS"    # ... and directions in the tangent sweeps
 # Shorter code is paired at no gain or a loss: at -O2 the Panda's I (506 operations) took
 # 111 ns a state in pairs against 101 alone, τ (810) 125 against 131; its regressor (1789)
 # 419 against 586, ∂τ/∂θ and ∂τ/∂θ̇ (6293) 1018 against 1872.
