@@ -266,9 +266,9 @@ def test_sweeps_in_pairs_and_one_at_a_time_equal_casadi(arms, library):
 
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
 def test_the_pandas_c_chooses_by_pairs_and_avx(arms, library, tmp_path):
-    """The Panda's C (6293 straight-line operations) holds three formulations: the tangent
-    sweeps in pairs wherever the C has pairs, AVX or not; without (SD_NO_PAIRED_SWEEPS) the
-    straight-line code with AVX, else the sweeps one direction at a time; they agree."""
+    """The Panda's C (6293 straight-line operations) holds three formulations: with AVX the
+    straight-line code; without, the tangent sweeps in pairs, or one direction at a time
+    with SD_NO_PAIRED_SWEEPS; they agree."""
     import subprocess
 
     dll, _ = library
@@ -278,11 +278,10 @@ def test_the_pandas_c_chooses_by_pairs_and_avx(arms, library, tmp_path):
     chosen = {"panda_tau_sweeps_paired", "panda_tau_sweeps_one", "panda_tau_derivatives"}
     defined = {flag: chosen & set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
         [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
-    assert defined == {(): {"panda_tau_sweeps_paired"}, ("-mavx",): {"panda_tau_sweeps_paired"},
+    assert defined == {(): {"panda_tau_sweeps_paired"}, ("-mavx",): {"panda_tau_derivatives"},
                        ("-DSD_NO_PAIRED_SWEEPS",): {"panda_tau_sweeps_one"},
                        ("-mavx", "-DSD_NO_PAIRED_SWEEPS"): {"panda_tau_derivatives"}}
-    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-DSD_NO_PAIRED_SWEEPS", "-fPIC",
-                                                                    "-shared"])))
+    avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))
     for theta, dtheta, ddtheta, tau in states(eom.n, seed=8):
         for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
             assert_close(c_call(avx, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1],

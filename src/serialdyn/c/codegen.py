@@ -660,17 +660,17 @@ class Unit:
 
     def tau_sweeps(self, cname, note, straight=None):
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
-        pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one sweep,
-        else one direction at a time, or ``straight`` where the compiler has AVX (see
-        ``by_encoding``)."""
-        alone = f"!{SWEEP_LANES}" if straight is None else guarded(f"!{SWEEP_LANES}", f"!{AVX}")
-        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, alone)
-        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, SWEEP_LANES)
+        pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one
+        sweep, else one direction at a time; ``straight`` instead where the compiler has AVX
+        (see ``by_encoding``)."""
+        apart = (lambda c: c) if straight is None else (lambda c: guarded(f"!{AVX}", c))
+        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, apart(f"!{SWEEP_LANES}"))
+        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, apart(SWEEP_LANES))
         call = "(theta, dtheta, ddtheta, params, out);"
-        body = [f"#if {SWEEP_LANES}", f"return {paired.cname}{call}"]
-        body += [] if straight is None else [f"#elif {AVX}", f"return {straight.cname}{call}"]
-        body += ["#else", f"return {one.cname}{call}", "#endif"]
-        also = "" if straight is None else f", with AVX straight-line ({straight.operations} operations)"
+        body = [] if straight is None else [f"#if {AVX}", f"return {straight.cname}{call}"]
+        body += [f"#{'el' if straight else ''}if {SWEEP_LANES}", f"return {paired.cname}{call}",
+                 "#else", f"return {one.cname}{call}", "#endif"]
+        also = "" if straight is None else f"; straight-line with AVX ({straight.operations} operations)"
         return self.add(CFunction(cname if straight is None else f"{cname}_or_straight", one.args, body,
                                   f"{note}; tangent sweeps in pairs where the C has pairs ({paired.operations} "
                                   f"operations on pairs), else one direction at a time{also}", one.operations,
@@ -717,14 +717,14 @@ class Unit:
                                   guard=condition))
 
     def by_encoding(self, straight, cname, note):
-        """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps in pairs where the C has pairs, else straight-line
-        where the compiler has AVX, else by tangent sweeps one direction at a time: with AVX's
-        VEX encoding (three operands, about 9 bytes an operation) the straight-line code of up
-        to ``SWEEPS_FROM_AVX`` operations fits the L1i and takes fewer operations than the
-        sweeps one at a time, not fewer than in pairs. The definitions not chosen are left out
-        by the preprocessor. Batches pair states on the straight-line code (lanes.py) with AVX
-        or without sweeps in pairs (see ``Unit.lanes``)."""
-        straight.guard = guarded(f"!{SWEEP_LANES}", AVX)
+        """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps
+        (in pairs where the C has pairs): with AVX's VEX encoding (three operands, about 9
+        bytes an operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations
+        fits the L1i, and it ran as fast as the sweeps in pairs or faster (the xArm7's 606
+        against 677 ns); the definitions not chosen are left out by the preprocessor. Batches
+        pair states on the straight-line code (lanes.py) with AVX or without sweeps in pairs
+        (see ``Unit.lanes``)."""
+        straight.guard = AVX
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)
 
