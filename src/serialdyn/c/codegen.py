@@ -397,8 +397,10 @@ class Unit:
         """Straight-line C of one SX expression: one statement per operation (or of several,
         a tuple of output names for a list of expressions)."""
         outputs, expressions = ((output,), [expression]) if isinstance(output, str) else (output, expression)
-        # CasADi's name rules are not C's (they refuse "__"); only the instructions are read.
-        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.densify(e) for e in expressions])
+        # CasADi's name rules are not C's (they refuse "__"); only the instructions are read. ca.cse
+        # merges the equal subexpressions that separate branches of a derivation build twice (the
+        # Panda's I 506 -> 453 operations, [dtau/dtheta, dtau/ddtheta] 6293 -> 5926).
+        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.cse(ca.densify(e)) for e in expressions])
         code = Statements(function, inputs, outputs, self.joints, self.params)
         args = [f"const double *{x}" for x in inputs] + [f"double *{x}" for x in outputs]
         size = sum(e.numel() for e in expressions)
