@@ -21,6 +21,7 @@ import pytest
 
 import serialdyn as sd
 from serialdyn.c import codegen
+from serialdyn.mechanics import analytical_derivatives
 from cbuild import CC, SANITIZE, compile_c
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
 
@@ -149,6 +150,25 @@ def test_against_pinocchio(arms, library, name):
         assert_close(c_forward, forward, f"{name} forward, C")
 
 
+@pytest.mark.parametrize("name", list(ARMS) + ["planar"])
+def test_the_analytical_recursions_against_pinocchio_and_forward_mode(arms, name):
+    """mechanics.analytical_derivatives (world frame) against Pinocchio's derivatives and the
+    forward-mode Jacobians of Newton–Euler (eom.tau_wrt_*): every arm (a prismatic joint and
+    unaligned axes on the odd one, friction on the xArm) and the symbolic planar 3R."""
+    eom = sd.derive(sd.planar(3)) if name == "planar" else arms[name]
+    terms = analytical_derivatives.tau_derivatives(eom.chain, eom.theta, eom.dtheta, eom.ddtheta, eom.friction)
+    symbols = [eom.theta, eom.dtheta, eom.ddtheta, eom.params]
+    analytical = ca.Function("analytical", symbols, list(terms))
+    forward_mode = ca.Function("forward_mode", symbols, [eom.tau_wrt_theta, eom.tau_wrt_dtheta])
+    oracle = None if name == "planar" else Oracle.from_urdf(*ARMS[name])
+    params = np.random.default_rng(3).uniform(0.5, 1.5, len(eom.param_names))
+    for theta, dtheta, ddtheta, tau in states(eom.n, seed=21):
+        ours = [np.array(x) for x in analytical(theta, dtheta, ddtheta, params)]
+        assert_close(ours, [np.array(x) for x in forward_mode(theta, dtheta, ddtheta, params)], name, 1e-12)
+        if oracle is not None:
+            assert_close(ours, pinocchio_derivatives(oracle, theta, dtheta, ddtheta, tau)[0], name)
+
+
 def central_difference(f, x, h):
     """df/dx by the fourth-order central difference [f(x-2h) - 8 f(x-h) + 8 f(x+h) - f(x+2h)] / 12h,
     one column per coordinate of x; f maps (N, n) states to (N, n) values."""
@@ -242,23 +262,26 @@ def avx_runs():
 
 
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
-def test_with_avx_the_pandas_straight_line_code_is_compiled_and_equals_the_sweeps(arms, library, tmp_path):
-    """The Panda's C (6293 straight-line operations) holds both formulations: compiled with
-    AVX the straight-line code, without (the library) the tangent sweeps; they agree."""
+@pytest.mark.parametrize("name", ["panda", "xarm"])
+def test_with_avx_the_straight_line_code_is_compiled_and_equals_the_sweeps(arms, library, tmp_path, name):
+    """The Panda's C holds forward mode's straight-line code (6293 operations) and the tangent
+    sweeps, the xArm's the analytical recursions' (forward mode's would take 8500): compiled
+    with AVX the straight-line code, without (the library) the sweeps; they agree."""
     import subprocess
 
     dll, _ = library
-    eom = arms["panda"]
-    source = generated(eom, tmp_path, "panda")
-    defined = {flag: set(re.findall(r"static int (panda_tau_\w+)\(", subprocess.run(
+    eom = arms[name]
+    source = generated(eom, tmp_path, name)
+    defined = {flag: set(re.findall(rf"static int ({name}_tau_\w+)\(", subprocess.run(
         [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in ((), ("-mavx",))}
-    assert "panda_tau_sweeps" in defined[()] and "panda_tau_derivatives" not in defined[()]
-    assert "panda_tau_derivatives" in defined[("-mavx",)] and "panda_tau_sweeps" not in defined[("-mavx",)]
+    assert f"{name}_tau_sweeps" in defined[()] and f"{name}_tau_derivatives" not in defined[()]
+    assert f"{name}_tau_derivatives" in defined[("-mavx",)] and f"{name}_tau_sweeps" not in defined[("-mavx",)]
+    assert ("analytical recursions" in Path(source).read_text()) == (name == "xarm")
     avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))
     for theta, dtheta, ddtheta, tau in states(eom.n, seed=8):
         for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
-            assert_close(c_call(avx, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1],
-                         c_call(dll, "panda", function, eom.n, theta, dtheta, x, outputs=count)[1], function, 1e-12)
+            assert_close(c_call(avx, name, function, eom.n, theta, dtheta, x, outputs=count)[1],
+                         c_call(dll, name, function, eom.n, theta, dtheta, x, outputs=count)[1], function, 1e-12)
 
 
 def test_symbolic_parameters_and_not_positive_definite(library):

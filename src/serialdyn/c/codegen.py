@@ -31,7 +31,8 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import SerialdynError, describe
-from ..mechanics import christoffel, crba, derivatives, newton_euler, regressor, tangent_sweeps
+from ..mechanics import (analytical_derivatives, christoffel, crba, derivatives, newton_euler, regressor,
+                         tangent_sweeps)
 from ..mechanics.lagrange import EulerLagrange
 from ..mechanics.terms import GROUPS, TERMS, inputs, smallest
 from ..progress import steps
@@ -151,6 +152,17 @@ def recursive_tau_derivatives(eom):
         RECURSIVE["C"](eom, None), eom.friction, eom.dtheta)))
     symbols = [eom.theta, eom.dtheta, eom.ddtheta, eom.params]
     return min((by_tau, by_C), key=lambda e: ca.Function("size", symbols, [e]).n_instructions())
+
+
+def analytical_tau_derivatives(eom):
+    """[∂τ/∂θ; ∂τ/∂θ̇] (each vec'd) by the world-frame recursions of
+    mechanics.analytical_derivatives: fewer operations than forward mode where joint axes are
+    not at right angles (the xArm7: 6180 instructions against 7978), but its long-lived world vectors
+    spill, so that where forward mode's straight-line code fits the instruction cache it runs
+    faster (the Z1 at -O3 -march=native: 573 against 653 ns; docs/derivatives.md). Hence
+    ``Unit.tau_derivatives`` takes it only where forward mode's would not fit even with AVX."""
+    return ca.vertcat(*(ca.vec(x) for x in analytical_derivatives.tau_derivatives(
+        eom.chain, eom.theta, eom.dtheta, eom.ddtheta, eom.friction)))
 
 
 def viscous(eom):
@@ -634,7 +646,10 @@ class Unit:
             if self.formulation != "recursive" or straight.operations <= SWEEPS_FROM:
                 return self.add(straight)
             if straight.operations > SWEEPS_FROM_AVX:
-                return self.tau_sweeps(sweeps, note)
+                straight = self.straight(cname, inputs + ("params",), "out", analytical_tau_derivatives(self.eom),
+                                         note + "; analytical recursions", False)
+                if straight.operations > SWEEPS_FROM_AVX:
+                    return self.tau_sweeps(sweeps, note)
             return self.by_encoding(straight, sweeps, note)
         cname, n = f"{self.name}_tau_derivatives_columns", self.eom.n
         if cname not in self.functions:
