@@ -86,7 +86,10 @@ def sizes(eom):
             state, ca.jacobian(ne, th), derivatives.tau_wrt_dtheta_by_coriolis_matrix(C, eom.friction, dth)),
         "tau: reverse mode, Newton-Euler": count(state, ca.jtimes(ne, th, E, True).T, ca.jtimes(ne, dth, E, True).T),
         "tau: forward mode, Lagrange (eom.tau)": count(state, *lagrange),
-        "tau: generate_c (recursive)": count(state, codegen.RECURSIVE["tau_derivatives"](eom, None)),
+        "tau: analytical recursions, world frame": count(state, codegen.analytical_tau_derivatives(eom)),
+        "tau: forward mode for generate_c, after ca.cse": count(
+            state, ca.cse(codegen.RECURSIVE["tau_derivatives"](eom, None))),
+        "tau: analytical recursions, after ca.cse": count(state, ca.cse(codegen.analytical_tau_derivatives(eom))),
         "ddtheta: jacobian of FD (Lagrange)": count([th, dth, tau_in], ca.jacobian(fd, th), ca.jacobian(fd, dth)),
         "ddtheta: -I^-1 dtau/dx at FD, dtau/dx of Lagrange": count(
             [th, dth, tau_in], derivatives.ddtheta_wrt(eom.cholesky, at_fd),
