@@ -24,6 +24,7 @@ from serialdyn.c import codegen
 from serialdyn.mechanics import analytical_derivatives
 from cbuild import CC, SANITIZE, compile_c
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
+from random_chains import random_chain
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
 # name -> (URDF, tip): a continuous joint (kinova), damping and friction (xarm), a
@@ -167,6 +168,21 @@ def test_the_analytical_recursions_against_pinocchio_and_forward_mode(arms, name
         assert_close(ours, [np.array(x) for x in forward_mode(theta, dtheta, ddtheta, params)], name, 1e-12)
         if oracle is not None:
             assert_close(ours, pinocchio_derivatives(oracle, theta, dtheta, ddtheta, tau)[0], name)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_analytical_recursions_on_random_chains(seed):
+    """Random placements and axes, a third of the joints prismatic, friction and rotors: the
+    analytical recursions equal forward mode to 1e-12."""
+    rng = np.random.default_rng(seed)
+    eom = sd.derive(random_chain(int(rng.integers(2, 8)), rng, friction=True, armature=True))
+    terms = analytical_derivatives.tau_derivatives(eom.chain, eom.theta, eom.dtheta, eom.ddtheta, eom.friction)
+    symbols = [eom.theta, eom.dtheta, eom.ddtheta]
+    analytical = ca.Function("analytical", symbols, list(terms))
+    forward_mode = ca.Function("forward_mode", symbols, [eom.tau_wrt_theta, eom.tau_wrt_dtheta])
+    for theta, dtheta, ddtheta, _ in states(eom.n, seed=seed):
+        assert_close([np.array(x) for x in analytical(theta, dtheta, ddtheta)],
+                     [np.array(x) for x in forward_mode(theta, dtheta, ddtheta)], f"seed {seed}", 1e-12)
 
 
 def central_difference(f, x, h):
