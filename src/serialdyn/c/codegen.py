@@ -11,7 +11,8 @@ Formulations: "recursive" (the default) takes each term from the cheapest verifi
 the Euler–Lagrange expressions of the core (eom.tau, eom.I, ...). Both solve the forward
 dynamics I θ̈ = τ - (τ at θ̈ = 0) by a Cholesky factorization written as C loops. In the
 recursive one, [∂τ/∂θ, ∂τ/∂θ̇] of more than ``SWEEPS_FROM`` straight-line operations are
-tangent sweeps (mechanics.tangent_sweeps), whose code fits the instruction cache.
+tangent sweeps (mechanics.tangent_sweeps), whose code fits the instruction cache, θ_j and
+θ̇_j in the two lanes of one sweep where the C has vectors of two doubles.
 
 Straight-line I and C grow as n²; with ``loops`` (the default from ``LOOPS_FROM`` joints on)
 they become C loops over O(n) straight-line code: I and C by their composite-body recursions

@@ -15,6 +15,10 @@ friction) lane by lane; a function with anything else (comparisons, calls) keeps
 batch. Where sd_sincos2 has no vectors (SD_LANES 1: doubles with excess precision on x87, no
 SSE2 or NEON, a compiler without GCC's extensions), SD_PAIRS is 0 and the batches run one
 state at a time.
+
+The tangent sweeps pair two directions of one state instead (mechanics.tangent_sweeps,
+paired_sweeps): ``paired_primal`` and ``paired_kernel`` rewrite their primal pass and
+kernels for arrays of pairs, under SD_PAIRED_SWEEPS (SD_LANES 2, -DSD_NO_PAIRED_SWEEPS off).
 """
 
 import re

@@ -56,8 +56,9 @@ class Kernel:
 @dataclass(frozen=True)
 class Sweeps:
     """What the C needs: P = ``primal`` (an SX of θ, θ̇, θ̈ and params), the kernels, and per
-    direction (θ_0 ... θ_{n-1}, then θ̇_0 ... θ̇_{n-1}) the kernels it calls in order and,
-    per joint, whether τ' is structurally nonzero (its value then at T[BLOCK k + 15])."""
+    direction (θ_0 ... θ_{n-1}, then θ̇_0 ... θ̇_{n-1}; paired, the n pairs (θ_j, θ̇_j)) the
+    kernels it calls in order and, per joint, whether τ' is structurally nonzero in some lane
+    (its value then at T[BLOCK k + 15])."""
 
     P: ca.SX
     T: ca.SX
