@@ -300,6 +300,17 @@ def test_sweeps_in_pairs_and_one_at_a_time_equal_casadi(arms, library):
             assert_close(got, expected, name, 1e-12)
 
 
+def test_the_pandas_sweeps_pair_the_directions_that_move_tau(arms):
+    """The Panda's θ_0 moves no τ (its axis is along gravity): its sweeps in pairs leave it
+    out and pair the other 13 directions in the order they enter the chain, the last alone
+    (the C of which test_sweeps_in_pairs_and_one_at_a_time_equal_casadi checks)."""
+    unit = codegen.Unit(arms["panda"], "panda", "recursive", False)
+    unit.tau_derivatives()
+    one, paired = (unit.functions[f"panda_tau_sweeps_{x}"].plan for x in ("one", "paired"))
+    assert [d for d, (_, taus) in enumerate(one.directions) if not any(taus)] == [0]
+    assert paired.columns == ((7, 1), (8, 2), (9, 3), (10, 4), (11, 5), (12, 6), (13, None))
+
+
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
 @pytest.mark.parametrize("name", ["panda", "xarm"])
 def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, library, tmp_path, name):

@@ -682,8 +682,12 @@ class Unit:
         sweep, else one direction at a time; ``straight`` instead where the compiler has AVX
         (see ``by_encoding``)."""
         apart = (lambda c: c) if straight is None else (lambda c: guarded(f"!{AVX}", c))
-        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps, apart(f"!{SWEEP_LANES}"))
-        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps, apart(SWEEP_LANES))
+        eom = self.eom
+        one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps(
+            eom.chain, eom.theta, eom.dtheta, eom.ddtheta), apart(f"!{SWEEP_LANES}"))
+        zero = [d for d, (_, taus) in enumerate(one.plan.directions) if not any(taus)]
+        paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps(
+            eom.chain, eom.theta, eom.dtheta, eom.ddtheta, zero), apart(SWEEP_LANES))
         call = "(theta, dtheta, ddtheta, params, out);"
         body = [] if straight is None else [f"#if {AVX}", f"return {straight.cname}{call}"]
         body += [f"#{'el' if straight else ''}if {SWEEP_LANES}", f"return {paired.cname}{call}",
@@ -696,13 +700,13 @@ class Unit:
                                   exported=False, code=straight.code if straight else None))
 
     def swept(self, cname, note, lanes, plan, condition):
-        """The sweeps of ``plan`` (tangent_sweeps or paired_sweeps) with ``lanes`` directions a
-        sweep: one pass writes P (the bodies' motions and wrenches, every coefficient the
-        kernels need, and the viscous b of ∂friction/∂θ̇ = diag(b)), then each direction
-        calls its kernels on the tangents T, each kernel a static function emitted once; in
-        two lanes P and T are arrays of pairs (lanes.paired_primal, paired_kernel)."""
+        """The sweeps of ``plan`` (of tangent_sweeps or paired_sweeps) with ``lanes`` directions
+        a sweep: one pass writes P (the bodies' motions and wrenches, every coefficient the
+        kernels need, and the viscous b of ∂friction/∂θ̇ = diag(b)), then each sweep calls
+        its kernels on the tangents T, each kernel a static function emitted once; in two
+        lanes P and T are arrays of pairs (lanes.paired_primal, paired_kernel). The
+        CFunction keeps ``plan``."""
         eom, n = self.eom, self.eom.n
-        plan = plan(eom.chain, eom.theta, eom.dtheta, eom.ddtheta)
         self.symbols.update(P=plan.P, T=plan.T)
         viscous_at = plan.P.numel()
         primal = self.whole(f"{cname}_primal", ("theta", "dtheta", "ddtheta", "params"), "P",
@@ -722,17 +726,20 @@ class Unit:
         body = [f"{kind} P[{viscous_at + n}], T[{size}];", "int k;",
                 f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
         tau = lambda k, l: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]{lane(l)}"
-        for j, (calls, taus) in enumerate(plan.directions):
+        for (calls, taus), columns in zip(plan.directions, plan.columns):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
-            body += [f"out[{(j + l * n) * n + k}] = {tau(k, l) if nonzero else '0.0'};"
-                     for l in range(lanes) for k, nonzero in enumerate(taus)]
+            body += [f"out[{c * n + k}] = {tau(k, l) if nonzero else '0.0'};"
+                     for l, c in enumerate(columns) if c is not None for k, nonzero in enumerate(taus)]
+        swept = {c for columns in plan.columns for c in columns}
+        body += [f"out[{c * n + k}] = 0.0;" for c in range(2 * n) if c not in swept for k in range(n)]
         body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k]{lane(0)};",
                  "return 0;"]
         operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
-        return self.add(CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
-                                  operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False,
-                                  guard=condition))
+        function = CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
+                             operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False, guard=condition)
+        function.plan = plan
+        return self.add(function)
 
     def by_encoding(self, straight, cname, note):
         """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps

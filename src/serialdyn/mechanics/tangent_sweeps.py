@@ -23,11 +23,16 @@ Jacobian's blocks, but the code is about one sweep per body and kind (see docs/d
 
 Paired (``paired_sweeps``): directions θ_j and θ̇_j enter the chain at the same body and call
 kernels of the same kinds on the same bodies, and the motion, wrench and carry kernels are
-one linear map of T in both, so the two run at once in the two lanes of a vector of two
-doubles (lane 0 θ_j, lane 1 θ̇_j). A paired kernel is its T-linear part, specialised to the
-union of the two lanes' structurally nonzero tangents, plus a T-free part that may differ by
-lane (the seeds, ∂X_j/∂θ_j (n, f)_j in lane 0 of the carry below body j), a pair of P:
-every entry of P is a pair, the same value twice but for those.
+one linear map of T in both, so two directions run at once in the two lanes of a vector of
+two doubles. A paired kernel is its T-linear part, specialised to the union of the two
+lanes' structurally nonzero tangents, plus a T-free part that may differ by lane (a seed,
+∂X_j/∂θ_j (n, f)_j of the carry below body j), a pair of P: every entry of P is a pair, the
+same value twice but for those. Two directions entering at different bodies pair too: the
+later one's lane holds zero tangents until it enters, on which the map of the earlier one is
+its own (a motion kernel gives zero motion tangents, a wrench kernel the carry). So the
+directions whose τ' is structurally 0 (the Panda's θ_0, its axis along gravity) are left
+out, and the others paired in the order they enter: the Panda's 13 in 7 sweeps, 4823
+operations on pairs, against 5186 for (θ_j, θ̇_j) with θ_0 and 7502 one at a time.
 """
 
 from dataclasses import dataclass
@@ -66,28 +71,33 @@ class Sweeps:
     kernels: tuple
     directions: tuple
     seconds: tuple = ()     # paired: the entries of P whose lane 1 differs, its values primal[P.numel():]
+    columns: tuple = ()     # per direction the column of [∂τ/∂θ, ∂τ/∂θ̇] of each lane (None: no direction)
 
 
 def tangent_sweeps(chain, theta, dtheta, ddtheta):
     """The sweeps of ∂τ/∂θ and ∂τ/∂θ̇ of ``chain``, friction apart (its ∂/∂θ̇ is diag(b))."""
     n = chain.n
-    return planned(chain, theta, dtheta, ddtheta, [[(step,) for step in sweep(n, j % n, j < n)] for j in range(2 * n)])
+    return planned(chain, theta, dtheta, ddtheta, [(d,) for d in range(2 * n)])
 
 
-def paired_sweeps(chain, theta, dtheta, ddtheta):
-    """The sweeps with θ_j in lane 0 and θ̇_j in lane 1 of each of n directions (see the
-    module docstring); their kernels' P and T are pairs."""
+def paired_sweeps(chain, theta, dtheta, ddtheta, skip=()):
+    """The sweeps two directions at a time, in the two lanes of a vector (see the module
+    docstring), their kernels' P and T pairs: the directions (columns: θ_j is j, θ̇_j is n + j)
+    but those of ``skip`` (whose τ' is structurally 0), in the order of the body they enter
+    (θ_j before θ̇_j), paired in turn, so that the two of a pair enter at the same body or at
+    neighbours; the last alone if they are odd in number."""
     n = chain.n
-    return planned(chain, theta, dtheta, ddtheta, [list(zip(sweep(n, j, True), sweep(n, j, False))) for j in range(n)])
+    order = sorted((d for d in range(2 * n) if d not in skip), key=lambda d: (d % n, d >= n))
+    order += [None] * (len(order) % 2)
+    return planned(chain, theta, dtheta, ddtheta, list(zip(order[0::2], order[1::2])))
 
 
-def planned(chain, theta, dtheta, ddtheta, steps):
-    """Sweeps of the directions of ``steps``: per direction its steps, each the (kind, body)
-    of every lane."""
+def planned(chain, theta, dtheta, ddtheta, lanes):
+    """Sweeps of ``lanes``: per sweep the column (direction) of each lane, None for none."""
     n = chain.n
     P0, T = ca.SX.sym("P", PRIMAL * n), ca.SX.sym("T", BLOCK * n)
     kernels, hoist, chosen = body_kernels(chain, theta, dtheta, ddtheta, P0, T), Hoist(P0, T), {}
-    directions = [direction(chain, kernels, calls, hoist, chosen) for calls in steps]
+    directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     primal = primal_pass(chain, theta, dtheta, ddtheta)
     symbols, values, seconds = hoist.hoisted()
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
@@ -96,25 +106,26 @@ def planned(chain, theta, dtheta, ddtheta, steps):
     lane1 = ca.vertcat(*(seconds[k] for k in pairs)) if pairs else ca.SX(0, 1)
     return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(lane0, lane1), P0, primal))),
                   tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
-                  tuple(P0.numel() + k for k in pairs))
+                  tuple(P0.numel() + k for k in pairs), tuple(lanes))
 
 
 def direction(chain, kernels, steps, hoist, chosen):
-    """(the kernels one direction calls, whether each τ'_k is structurally nonzero in some
-    lane): each step specialised to the entries of T the direction has made nonzero so far in
-    any lane (``chosen`` holds the specialisations made, shared by all directions)."""
+    """(the kernels one sweep calls, whether each τ'_k is structurally nonzero in some lane):
+    each step (body k, the kind of each lane) specialised to the entries of T the sweep has
+    made nonzero so far in any lane (``chosen`` holds the specialisations made, shared by all
+    sweeps)."""
     T, nonzero, calls = hoist.T, set(), []
-    for step in steps:
-        kinds, k = tuple(kind for kind, _ in step), step[0][1]
+    for k, kinds in steps:
+        motion = kinds[0] in MOTION_KINDS
         common, own = lane_parts(kernels, kinds, k)
-        offset = kernels[kinds[0], k][1]
+        offset = BLOCK * k + (0 if motion else MOTION)
         reads = [i for i, d in enumerate(ca.which_depends(common, T, 1, False)) if d]
         key = (kinds, k, tuple(i for i in reads if i in nonzero))
         if key not in chosen:
             chosen[key] = specialised(common, own, T, [i for i in reads if i not in nonzero], hoist,
-                                      chain.joints[k], kinds[0] in MOTION_KINDS, offset)
+                                      chain.joints[k], motion, offset)
         written, kernel = chosen[key]
-        nonzero -= set(range(offset, offset + (MOTION if kinds[0] in MOTION_KINDS else BLOCK - MOTION)))
+        nonzero -= set(range(offset, offset + (MOTION if motion else BLOCK - MOTION)))
         nonzero |= {offset + r for r in written}
         if kernel is not None:
             calls.append(kernel)
@@ -123,27 +134,40 @@ def direction(chain, kernels, steps, hoist, chosen):
 
 def lane_parts(kernels, kinds, k):
     """(the part of body k's kernels ``kinds`` (one per lane) that is linear in T, the same in
-    every lane; per lane the rest, free of T): one lane keeps its kernel whole; in two, a seed
-    is all T-free and a carry_seed the carry plus ∂X/∂θ (n, f)."""
-    values = kernels[kinds[0], k][0]
-    if len(set(kinds)) == 1:
+    every lane; per lane the rest, free of T). One lane keeps its kernel whole. In two, the
+    map of T is the motion kernel on the way out (none at the base), the wrench kernel on the
+    way back where a lane is there, else the carry; a seed is all T-free, a carry_seed the
+    carry plus ∂X/∂θ (n, f), and a lane that the sweep has not reached ("idle", or "carry"
+    beside a "wrench") holds zero tangents of the body, on which the common map is its own."""
+    if len(kinds) == 1 or len(set(kinds)) == 1:
+        values = kernels[kinds[0], k][0]
         return values, [ca.SX.zeros(values.shape)] * len(kinds)
-    if set(kinds) <= set(MOTION_KINDS):
-        return ca.SX.zeros(values.shape), [kernels[kind, k][0] for kind in kinds]
-    return kernels["carry", k][0], [kernels["moved_joint", k][0] if kind == "carry_seed" else
-                                    ca.SX.zeros(values.shape) for kind in kinds]
+    if kinds[0] in MOTION_KINDS:
+        common = kernels["motion", k][0] if k else ca.SX.zeros(MOTION)
+        return common, [kernels[kind, k][0] if kind.startswith("seed") else ca.SX.zeros(MOTION) for kind in kinds]
+    common = kernels["wrench" if "wrench" in kinds else "carry", k][0]
+    return common, [kernels["moved_joint", k][0] if kind == "carry_seed" else ca.SX.zeros(common.shape)
+                    for kind in kinds]
 
 
-MOTION_KINDS = ("seed_theta", "seed_dtheta", "motion")
+MOTION_KINDS = ("seed_theta", "seed_dtheta", "motion", "idle")
 
 
-def sweep(n, j, wrt_theta):
-    """The kernels direction θ_j (``wrt_theta``) or θ̇_j calls, in order: (kind, body)."""
-    steps = [("seed_theta" if wrt_theta else "seed_dtheta", j)] + [("motion", k) for k in range(j + 1, n)]
-    steps += [("wrench", k) for k in reversed(range(j, n))]
-    if j > 0:
-        steps += [("carry_seed" if wrt_theta else "carry", j - 1)] + [("carry", k) for k in reversed(range(j - 1))]
-    return steps
+def sweep(n, columns):
+    """The steps of the sweep of the directions ``columns`` (θ_j is j, θ̇_j is n + j, None no
+    direction), one per lane: (body, the kind of each lane), out to the tip from the first
+    body a lane enters, back to it, then down to the base."""
+    enters = [n if c is None else c % n for c in columns]
+    first = min(enters)
+
+    def out(k):
+        return tuple("idle" if k < j else "motion" if k > j else "seed_theta" if c < n else "seed_dtheta"
+                     for c, j in zip(columns, enters))
+
+    def back(k):
+        return tuple("wrench" if k >= j else "carry_seed" if k == j - 1 and c is not None and c < n else "carry"
+                     for c, j in zip(columns, enters))
+    return [(k, out(k)) for k in range(first, n)] + [(k, back(k)) for k in reversed(range(n))]
 
 
 def primal_pass(chain, theta, dtheta, ddtheta):
