@@ -47,7 +47,11 @@ SWEEPS_FROM = 5000
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
-SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
+SCALAR = ("mass_matrix", "coriolis_matrix")
+# Up to this many joints the products of the forward derivatives hold each column's rows in
+# registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
+# x86-64's 16 vector registers at 10.
+PAIRED_ROWS_UP_TO = 10   # straight-line, marked SD_SCALAR (see c_statements)
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
 FRAME_FUNCTIONS = {
@@ -708,10 +712,10 @@ class Unit:
         is known to be positive definite."""
         n = self.eom.n
         mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
-        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
         body = self.forward_derivatives_body(1, stacked)
         operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
-                      + stacked.operations + 4 * n ** 3)
+                      + stacked.operations + products.operations)
         work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
 
@@ -725,7 +729,7 @@ class Unit:
         names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
         target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
         body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{n}], both[{states * 2 * nn}];",
-                "int i, j, k;"]
+                "int i, k;"]
         for l in range(states):
             body += [f"{mass.cname}({shifted('theta', l * n)}, params, {shifted('inertia', l * nn)});",
                      f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
@@ -739,37 +743,78 @@ class Unit:
                      f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * rest[k];",
                      f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
         body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
+        products = self.negated_products()
         for l in range(states):
             wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
-            both = shifted("both", l * 2 * nn)
-            body += [f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
-                     f"    for (i = 0; i < {n}; ++i) {{",
-                     f"        {wrt_theta}[j * {n} + i] = 0.0;",
-                     f"        {wrt_dtheta}[j * {n} + i] = 0.0;",
-                     "    }",
-                     f"    for (k = 0; k < {n}; ++k) {{",
-                     f"        const double x = {both}[j * {n} + k], v = {both}[{nn} + j * {n} + k];",
-                     f"        const double *column = {inverted} + k * {n};",
-                     f"        for (i = 0; i < {n}; ++i) {{",
-                     f"            {wrt_theta}[j * {n} + i] -= column[i] * x;",
-                     f"            {wrt_dtheta}[j * {n} + i] -= column[i] * v;",
-                     "        }", "    }", "}"]
+            body.append(f"{products.cname}({inverted}, {shifted('both', l * 2 * nn)}, {wrt_theta}, {wrt_dtheta});")
         return body + ["return 0;"]
 
+    def negated_products(self):
+        """X = -M D and V = -M E for n x n M, D and E = D + n² (column-major): ∂θ̈/∂x = -I⁻¹ ∂τ/∂x
+        for both x, 4n³ operations. From 2 to ``PAIRED_ROWS_UP_TO`` joints each column's rows are
+        pairs of doubles (sd_vec) held in registers over the sum, the loads of M's column shared
+        by X and V: GCC -O2 vectorises no loop that needs an epilogue (n odd), and the loops
+        below took 300 ns of the 7-joint arms' forward derivatives at -O2 (docs/derivatives.md)."""
+        cname, n = f"{self.name}_negated_products", self.eom.n
+        if cname not in self.functions:
+            loops = [f"for (j = 0; j < {n}; ++j) {{  /* column j of each */",
+                     f"    for (i = 0; i < {n}; ++i) {{",
+                     f"        X[j * {n} + i] = 0.0;",
+                     f"        V[j * {n} + i] = 0.0;",
+                     "    }",
+                     f"    for (k = 0; k < {n}; ++k) {{",
+                     f"        const double x = D[j * {n} + k], v = D[{n * n} + j * {n} + k];",
+                     f"        const double *column = M + k * {n};",
+                     f"        for (i = 0; i < {n}; ++i) {{",
+                     f"            X[j * {n} + i] -= column[i] * x;",
+                     f"            V[j * {n} + i] -= column[i] * v;",
+                     "        }", "    }", "}"]
+            body = ["int i, j, k;"]
+            if 2 <= n <= PAIRED_ROWS_UP_TO:
+                body = ["int j, k;", "#if SD_LANES == 2"] + self.paired_rows() + ["#else", "int i;"] + loops + ["#endif"]
+            else:
+                body += loops
+            self.add(CFunction(cname, ["const double *M", "const double *D", "double *X", "double *V"],
+                               body + ["return 0;"], "X <- -M D, V <- -M (D + NDOF*NDOF), NDOF*NDOF each, "
+                               "column-major", 4 * n ** 3, 2 * n * n, exported=False))
+        return self.functions[cname]
+
+    def paired_rows(self):
+        """The lines of negated_products on sd_vec pairs of rows (and a last row alone for odd n)."""
+        n = self.eom.n
+        pairs, odd = range(n // 2), n % 2
+        zero = "{0.0, 0.0}"
+        stores = [f"X[j * {n} + {2 * r + h}] = x{r}[{h}]; V[j * {n} + {2 * r + h}] = v{r}[{h}];"
+                  for r in pairs for h in (0, 1)]
+        return ([f"for (j = 0; j < {n}; ++j) {{",
+                 f"    const double *d = D + j * {n}, *e = D + {n * n} + j * {n};",
+                 "    sd_vec " + ", ".join(f"x{r} = {zero}, v{r} = {zero}" for r in pairs) + ";"]
+                + ([f"    double x{n // 2} = 0.0, v{n // 2} = 0.0;"] if odd else [])
+                + [f"    for (k = 0; k < {n}; ++k) {{",
+                   f"        const double *m = M + k * {n};",
+                   "        const sd_vec dk = {d[k], d[k]}, ek = {e[k], e[k]};"]
+                + [f"        const sd_vec m{r} = {{m[{2 * r}], m[{2 * r + 1}]}};" for r in pairs]
+                + [f"        x{r} -= m{r} * dk; v{r} -= m{r} * ek;" for r in pairs]
+                + ([f"        x{n // 2} -= m[{n - 1}] * d[k]; v{n // 2} -= m[{n - 1}] * e[k];"] if odd else [])
+                + ["    }"] + [f"    {line}" for line in stores]
+                + ([f"    X[j * {n} + {n - 1}] = x{n // 2}; V[j * {n} + {n - 1}] = v{n // 2};"] if odd else [])
+                + ["}"])
+
     def cholesky_inverse(self):
-        """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle:
-        L⁻¹ into B's lower triangle column by column, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
+        """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle
+        (cholesky_factor's, 1/L_jj on the diagonal): L⁻¹ into B's lower triangle column by
+        column, by multiplications only, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
         (i ≥ j) in place, row i before the rows below it are read: n³/2 operations."""
         cname, n = f"{self.name}_cholesky_inverse", self.eom.n
         if cname not in self.functions:
             at, inv = column_major("A", n), column_major("B", n)
             body = ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{  /* L^-1, column j: L x = e_j */",
-                    f"    {inv('j', 'j')} = 1.0 / {at('j', 'j')};",
+                    f"    {inv('j', 'j')} = {at('j', 'j')};",
                     f"    for (i = j + 1; i < {n}; ++i) {{",
                     "        double s = 0.0;",
                     f"        for (k = j; k < i; ++k) s -= {at('i', 'k')} * {inv('k', 'j')};",
-                    f"        {inv('i', 'j')} = s / {at('i', 'i')};",
+                    f"        {inv('i', 'j')} = s * {at('i', 'i')};",
                     "    }", "}",
                     f"for (i = 0; i < {n}; ++i)  /* (L^-T L^-1)_ij for j <= i, rows top down */",
                     "    for (j = 0; j <= i; ++j) {",
@@ -796,7 +841,10 @@ class Unit:
         return self.functions[cname]
 
     def cholesky_factor(self):
-        """A's lower triangle <- L with A = L Lᵀ (n³/3 operations); 1 if A is not positive definite."""
+        """A's lower triangle <- L with A = L Lᵀ (n³/3 operations), but 1/L_jj on the diagonal:
+        L_jj only ever divides, so each pivot takes one division, not one per entry below it
+        (the Panda's factor and inverse took 49 divisions, 7 with this); 1 if A is not positive
+        definite."""
         cname, n = f"{self.name}_cholesky_factor", self.eom.n
         if cname not in self.functions:
             at = column_major("A", n)
@@ -805,14 +853,15 @@ class Unit:
                     f"    double d = {at('j', 'j')};",
                     f"    for (k = 0; k < j; ++k) d -= {at('j', 'k')} * {at('j', 'k')};",
                     "    if (!(d > 0.0)) return 1;",
-                    "    d = sqrt(d);",
+                    "    d = 1.0 / sqrt(d);",
                     f"    {at('j', 'j')} = d;",
                     f"    for (i = j + 1; i < {n}; ++i) {{",
                     f"        double s = {at('i', 'j')};",
                     f"        for (k = 0; k < j; ++k) s -= {at('i', 'k')} * {at('j', 'k')};",
-                    f"        {at('i', 'j')} = s / d;",
+                    f"        {at('i', 'j')} = s * d;",
                     "    }", "}", "return 0;"]
-            note = "L Lt = A into A's lower triangle for symmetric positive definite A; 1 if A is not"
+            note = ("L Lt = A into A's lower triangle, 1/L_jj on its diagonal, for symmetric positive definite A; "
+                    "1 if A is not")
             self.add(CFunction(cname, ["double *A"], body, note, n ** 3 // 3, n * n, exported=False))
         return self.functions[cname]
 
@@ -827,20 +876,20 @@ class Unit:
 
     def cholesky_apply_columns(self):
         """X <- (L Lᵀ)⁻¹ X for the ``count`` columns of X (n x count, column-major), row by row
-        across the columns, one reciprocal of L_ii per row: the columns' substitutions are
-        independent, so they overlap where one column's chain of divisions would wait."""
+        across the columns, multiplying by cholesky_factor's 1/L_ii: the columns' substitutions are
+        independent, so they overlap where one column's chain would wait."""
         cname, n = f"{self.name}_cholesky_apply_columns", self.eom.n
         if cname not in self.functions:
             at = column_major("A", n)
             body = ["int i, k, c;",
                     f"for (i = 0; i < {n}; ++i) {{  /* L Y = X */",
-                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    f"    const double r = {at('i', 'i')};",
                     "    for (c = 0; c < count; ++c) {",
                     f"        double *x = X + c * {n}, s = x[i];",
                     f"        for (k = 0; k < i; ++k) s -= {at('i', 'k')} * x[k];",
                     "        x[i] = s * r;", "    }", "}",
                     f"for (i = {n - 1}; i >= 0; --i) {{  /* L^T X = Y */",
-                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    f"    const double r = {at('i', 'i')};",
                     "    for (c = 0; c < count; ++c) {",
                     f"        double *x = X + c * {n}, s = x[i];",
                     f"        for (k = i + 1; k < {n}; ++k) s -= {at('k', 'i')} * x[k];",
