@@ -47,11 +47,14 @@ SWEEPS_FROM = 5000
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
-SCALAR = ("mass_matrix", "coriolis_matrix")
+SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
 # x86-64's 16 vector registers at 10.
-PAIRED_ROWS_UP_TO = 10   # straight-line, marked SD_SCALAR (see c_statements)
+PAIRED_ROWS_UP_TO = 10
+# ... and the Cholesky factor and the inverse from it are unrolled (n³/2 + n³/3 operations of
+# code: about 830 at 10 joints).
+UNROLLED_UP_TO = 10
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
 FRAME_FUNCTIONS = {
@@ -804,11 +807,12 @@ class Unit:
         """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle
         (cholesky_factor's, 1/L_jj on the diagonal): L⁻¹ into B's lower triangle column by
         column, by multiplications only, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
-        (i ≥ j) in place, row i before the rows below it are read: n³/2 operations."""
+        (i ≥ j) in place, row i before the rows below it are read: n³/2 operations. Up to
+        ``UNROLLED_UP_TO`` joints the same sums unrolled (``unrolled_inverse``)."""
         cname, n = f"{self.name}_cholesky_inverse", self.eom.n
         if cname not in self.functions:
             at, inv = column_major("A", n), column_major("B", n)
-            body = ["int i, j, k;",
+            body = self.unrolled_inverse() if n <= UNROLLED_UP_TO else ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{  /* L^-1, column j: L x = e_j */",
                     f"    {inv('j', 'j')} = {at('j', 'j')};",
                     f"    for (i = j + 1; i < {n}; ++i) {{",
@@ -823,11 +827,29 @@ class Unit:
                     f"        {inv('i', 'j')} = s;",
                     "    }",
                     f"for (j = 0; j < {n}; ++j)",
-                    f"    for (i = 0; i < j; ++i) {inv('i', 'j')} = {inv('j', 'i')};",
-                    "return 0;"]
-            self.add(CFunction(cname, ["const double *A", "double *B"], body,
+                    f"    for (i = 0; i < j; ++i) {inv('i', 'j')} = {inv('j', 'i')};"]
+            self.add(CFunction(cname, ["const double *A", "double *B"], body + ["return 0;"],
                                "B <- (L Lt)^-1, L in A's lower triangle", n ** 3 // 2, n * n, exported=False))
         return self.functions[cname]
+
+    def unrolled_inverse(self):
+        """The lines of cholesky_inverse for known n, its sums written out in their order: the
+        loops' trip counts change with every row and column, and at -O2 the Panda's inverse
+        took 100 ns by them, 32 so. L⁻¹ in locals (u_i_j), B written last: stores
+        through B would make the compiler reload A, which it cannot know B does not overlap."""
+        n = self.eom.n
+        at, out, inv = column_major("A", n), column_major("B", n), (lambda i, j: f"u{i}_{j}")
+        lines = []
+        for j in range(n):
+            lines.append(f"const double {inv(j, j)} = {at(j, j)};")
+            for i in range(j + 1, n):
+                terms = " - ".join(f"{at(i, k)} * {inv(k, j)}" for k in range(j, i))
+                lines.append(f"const double {inv(i, j)} = (-{terms}) * {at(i, i)};")
+        for i in range(n):
+            for j in range(i + 1):
+                total = " + ".join(f"{inv(k, i)} * {inv(k, j)}" for k in range(i, n))
+                lines.append(f"{out(i, j)} = {total};" if i == j else f"{out(i, j)} = {out(j, i)} = {total};")
+        return lines
 
     def cholesky(self):
         """x <- A⁻¹ x by A = L Lᵀ, L over A's lower triangle: n³/3 + 2n² operations."""
@@ -844,11 +866,11 @@ class Unit:
         """A's lower triangle <- L with A = L Lᵀ (n³/3 operations), but 1/L_jj on the diagonal:
         L_jj only ever divides, so each pivot takes one division, not one per entry below it
         (the Panda's factor and inverse took 49 divisions, 7 with this); 1 if A is not positive
-        definite."""
+        definite. Up to ``UNROLLED_UP_TO`` joints its sums unrolled, in the loops' order."""
         cname, n = f"{self.name}_cholesky_factor", self.eom.n
         if cname not in self.functions:
             at = column_major("A", n)
-            body = ["int i, j, k;",
+            body = self.unrolled_factor() if n <= UNROLLED_UP_TO else ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{",
                     f"    double d = {at('j', 'j')};",
                     f"    for (k = 0; k < j; ++k) d -= {at('j', 'k')} * {at('j', 'k')};",
@@ -859,11 +881,25 @@ class Unit:
                     f"        double s = {at('i', 'j')};",
                     f"        for (k = 0; k < j; ++k) s -= {at('i', 'k')} * {at('j', 'k')};",
                     f"        {at('i', 'j')} = s * d;",
-                    "    }", "}", "return 0;"]
+                    "    }", "}"]
             note = ("L Lt = A into A's lower triangle, 1/L_jj on its diagonal, for symmetric positive definite A; "
                     "1 if A is not")
-            self.add(CFunction(cname, ["double *A"], body, note, n ** 3 // 3, n * n, exported=False))
+            self.add(CFunction(cname, ["double *A"], body + ["return 0;"], note, n ** 3 // 3, n * n, exported=False))
         return self.functions[cname]
+
+    def unrolled_factor(self):
+        """The lines of cholesky_factor for known n: each pivot tested before the column below
+        it is written (only A, a local copy of I in the callers, is written before a return 1)."""
+        n = self.eom.n
+        at = column_major("A", n)
+        lines = ["double d;"]
+        for j in range(n):
+            lines += [f"d = {' - '.join([at(j, j)] + [f'{at(j, k)} * {at(j, k)}' for k in range(j)])};",
+                      "if (!(d > 0.0)) return 1;",
+                      f"{at(j, j)} = d = 1.0 / sqrt(d);"]
+            lines += [f"{at(i, j)} = ({' - '.join([at(i, j)] + [f'{at(i, k)} * {at(j, k)}' for k in range(j)])}) * d;"
+                      for i in range(j + 1, n)]
+        return lines
 
     def cholesky_apply(self):
         """x <- (L Lᵀ)⁻¹ x, L from cholesky_factor in A's lower triangle: 2n² operations."""
