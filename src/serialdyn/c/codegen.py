@@ -446,6 +446,26 @@ class Unit:
         args = [f"const double *{x}" for x in ("theta", "dtheta", "tau", "params")] + ["double *ddtheta"]
         return CFunction(cname, args, body, note, operations, n, n * n + n + max(mass.work, bias.work))
 
+    def mass_matrix_bias(self):
+        """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
+        straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
+        forward derivatives: the Panda's two took 1527 operations apart, 1392 together, and
+        less code beside ∂τ/∂x in the instruction cache. With ``loops``, the two functions."""
+        cname = f"{self.name}_mass_matrix_bias"
+        if cname not in self.functions:
+            args = ("theta", "dtheta", "params")
+            note = "I(theta), NDOF*NDOF column-major, and the bias tau(theta, dtheta, ddtheta = 0), in one pass"
+            if self.loops:
+                mass, bias = self.export("mass_matrix"), self.export("bias")
+                body = [f"{mass.cname}(theta, params, I);", f"{bias.cname}(theta, dtheta, params, b);", "return 0;"]
+                self.add(CFunction(cname, [f"const double *{x}" for x in args] + ["double *I", "double *b"], body,
+                                   note, mass.operations + bias.operations, mass.size + bias.size,
+                                   max(mass.work, bias.work), exported=False))
+            else:
+                both = ca.cse([self.expression("I"), self.expression("bias")])
+                self.add(self.straight(cname, args, ("I", "b"), both, note, exported=False))
+        return self.functions[cname]
+
     def composite_columns(self, cname, note):
         """I by the composite-rigid-body recursion as C loops over crba.link_table:
 
@@ -714,12 +734,12 @@ class Unit:
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
         is known to be positive definite."""
         n = self.eom.n
-        mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
+        inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
         factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
         body = self.forward_derivatives_body(1, stacked)
-        operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
+        operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
                       + stacked.operations + products.operations)
-        work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
+        work = n * n + 2 * n + 2 * n * n + max(inertia_bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
 
     def forward_derivatives_body(self, states, tau_derivatives):
@@ -727,23 +747,22 @@ class Unit:
         inputs and outputs lie one after the other, the outputs stacked), with
         ``tau_derivatives`` of as many states: all factored before anything is written."""
         n, nn = self.eom.n, self.eom.n ** 2
-        mass, bias = self.export("mass_matrix"), self.export("bias")
-        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        inertia_bias, factor, inverse = self.mass_matrix_bias(), self.cholesky_factor(), self.cholesky_inverse()
         names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
         target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
-        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{n}], both[{states * 2 * nn}];",
+        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{states * n}], both[{states * 2 * nn}];",
                 "int i, k;"]
         for l in range(states):
-            body += [f"{mass.cname}({shifted('theta', l * n)}, params, {shifted('inertia', l * nn)});",
+            body += [f"{inertia_bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, "
+                     f"{shifted('inertia', l * nn)}, {shifted('rest', l * n)});",
                      f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
         for l in range(states):
-            inverted = target(l, 2)
+            inverted, rest = target(l, 2), shifted("rest", l * n)
             body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
-                     f"{bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, rest);",
-                     f"for (k = 0; k < {n}; ++k) rest[k] = {shifted('tau', l * n)}[k] - rest[k];",
+                     f"for (k = 0; k < {n}; ++k) {rest}[k] = {shifted('tau', l * n)}[k] - {rest}[k];",
                      f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
                      "    double s = 0.0;",
-                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * rest[k];",
+                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
                      f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
         body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
         products = self.negated_products()
@@ -774,7 +793,8 @@ class Unit:
                      "        }", "    }", "}"]
             body = ["int i, j, k;"]
             if 2 <= n <= PAIRED_ROWS_UP_TO:
-                body = ["int j, k;", "#if SD_LANES == 2"] + self.paired_rows() + ["#else", "int i;"] + loops + ["#endif"]
+                body = (["int j, k;", "#if SD_LANES == 2"] + self.paired_rows() + ["#else", "int i;"] + loops
+                        + ["#endif"])
             else:
                 body += loops
             self.add(CFunction(cname, ["const double *M", "const double *D", "double *X", "double *V"],
