@@ -450,7 +450,12 @@ class Unit:
         """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
         straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
         forward derivatives: the Panda's two took 1527 operations apart, 1392 together, and
-        less code beside ∂τ/∂x in the instruction cache. With ``loops``, the two functions."""
+        less code beside ∂τ/∂x in the instruction cache; and without AVX compiled for size
+        (SD_COMPACT), its static parts where it has them. At -O2 the Kinova's forward
+        derivatives took 1030-1070 ns so, 1135-1170 without; the xArm7's, whose ∂τ/∂x alone
+        fill the cache, 2250-2330 against 2450-2490, but 2410-2610 with the body that calls
+        the parts (and computes the sines and cosines) for size too. With ``loops``, the two
+        functions."""
         cname = f"{self.name}_mass_matrix_bias"
         if cname not in self.functions:
             args = ("theta", "dtheta", "params")
@@ -463,7 +468,11 @@ class Unit:
                                    max(mass.work, bias.work), exported=False))
             else:
                 both = ca.cse([self.expression("I"), self.expression("bias")])
-                self.add(self.straight(cname, args, ("I", "b"), both, note, exported=False))
+                function = self.straight(cname, args, ("I", "b"), both, note, exported=False,
+                                         attribute="SD_COMPACT\n")
+                if function.parts:   # the body calling them, which computes the sines and cosines, stays -O2
+                    function.attribute = ""
+                self.add(function)
         return self.functions[cname]
 
     def composite_columns(self, cname, note):
