@@ -449,7 +449,7 @@ class Unit:
     def mass_matrix_bias(self):
         """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
         straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
-        forward derivatives: the Panda's two took 1527 operations apart, 1392 together, and
+        forward derivatives: the Panda's two took 1294 operations apart, 1229 together, and
         less code beside ∂τ/∂x in the instruction cache; and without AVX compiled for size
         (SD_COMPACT), its static parts where it has them. At -O2 the Kinova's forward
         derivatives took 1030-1070 ns so, 1135-1170 without; the xArm7's, whose ∂τ/∂x alone
