@@ -5,8 +5,9 @@ away (a planar 2R arm's gravity came out [1, -0.5] for [0.96, -0.47]); x87 arith
 (-mfpmath=387, -mno-sse2, 32-bit x86) left it with excess precision, so that it did not
 round (a 2R arm's tau came out 7.5e-3 for -7.98). Each flag, under GCC and clang when
 installed, builds the generated C of a small arm together with a harness of sd_sin and
-sd_cos, checked against libm angle by angle and against CasADi term by term, one state at a
-time and in batches two states at a time (c/lanes.py; on x87 without lanes).
+sd_cos, checked against libm angle by angle and against CasADi term by term (the derivatives
+too), one state at a time and in batches two states at a time (c/lanes.py; on x87 without
+lanes).
 """
 
 import ctypes
@@ -21,9 +22,9 @@ from test_c_trig import HARNESS, angles
 import serialdyn as sd
 from serialdyn.c import lanes
 from serialdyn.c.statements import TRIG_SOURCE
-from serialdyn.c.codegen import FUNCTIONS
+from serialdyn.c.codegen import DERIVATIVES, FUNCTIONS
 from serialdyn.evaluation.cache import LIBRARY, _compile_then_link
-from serialdyn.mechanics.terms import TERMS
+from serialdyn.mechanics.terms import TERMS, inputs
 
 FLAGS = ["-O2 -ffast-math", "-Ofast", "-O2 -fassociative-math -fno-signed-zeros -fno-trapping-math",
          "-O2 -funsafe-math-optimizations -ffp-contract=fast"]
@@ -101,6 +102,7 @@ def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
             assert status == 0
             got = out.reshape(expected.shape, order="F")
             assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max()), (suffix, got, expected)
+        derivatives_stay_right(library, eom, given)
     states = {k: rng.uniform(-4, 4, (3, eom.n)) for k in ("theta", "dtheta", "ddtheta", "tau")}
     for suffix, (term, _, _) in FUNCTIONS.items():
         singles = [np.atleast_1d(eom.evaluate(term, **{k: states[k][j] for k in TERMS[term]})).reshape(-1, order="F")
@@ -109,6 +111,19 @@ def test_sines_cosines_and_every_function_stay_right(sources, compiler, flags):
         assert getattr(library, f"arm_{suffix}_batch")(3, *(pointer(states[k]) for k in TERMS[term]), None,
                                                        pointer(out)) == 0
         assert np.abs(out - np.concatenate(singles)).max() <= 1e-12 * max(1.0, np.abs(out).max()), (suffix, "batch")
+
+
+def derivatives_stay_right(library, eom, given):
+    """The derivative functions (codegen.DERIVATIVES) against eom's at one state: on x87
+    the forward ones' products and the rest of their own work run as scalar code."""
+    for suffix, (group, _) in DERIVATIVES.items():
+        names = inputs(group)
+        expected = getattr(eom, suffix)(*(given[k] for k in names))
+        outs = [np.zeros(eom.n * eom.n) for _ in expected]
+        assert getattr(library, f"arm_{suffix}")(*(pointer(given[k]) for k in names), None, *map(pointer, outs)) == 0
+        for out, matrix in zip(outs, expected):
+            got = out.reshape(matrix.shape, order="F")
+            assert np.abs(got - matrix).max() <= 1e-12 * max(1.0, np.abs(matrix).max()), (suffix, got, matrix)
 
 
 def test_elsewhere_a_barrier_through_memory_keeps_the_reduction(tmp_path):

@@ -48,9 +48,10 @@ def arms():
 @pytest.fixture(scope="module")
 def library(arms, tmp_path_factory):
     """The two derivative functions of every arm (the Panda's and the xArm's by tangent
-    sweeps, the others straight-line), of the odd arm also with loops and by tangent sweeps,
-    and of the symbolic planar 3R, also by tangent sweeps, in one shared object (-O0: the
-    test is of correctness)."""
+    sweeps, the others straight-line), of the odd arm also with loops (the Cholesky factor,
+    I⁻¹ and the products of the forward ones too, as beyond codegen.UNROLLED_UP_TO joints) and
+    by tangent sweeps, and of the symbolic planar 3R, also by tangent sweeps, in one shared
+    object (-O0: the test is of correctness)."""
     directory = tmp_path_factory.mktemp("derivatives")
     planar = sd.derive(sd.planar(3))
     units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar)
@@ -60,11 +61,15 @@ def library(arms, tmp_path_factory):
 
 def generated(eom, directory, name, loops=False):
     """NAME.c of the two derivative functions; by tangent sweeps whatever their size and the
-    compiler's AVX when the name ends in _sweeps."""
+    compiler's AVX when the name ends in _sweeps; with the forward ones' factor, inverse and
+    products as C loops when it ends in _loops."""
     with pytest.MonkeyPatch.context() as patch:
         if name.endswith("_sweeps"):
             patch.setattr(codegen, "SWEEPS_FROM", 0)
             patch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
+        if name.endswith("_loops"):
+            patch.setattr(codegen, "UNROLLED_UP_TO", 0)
+            patch.setattr(codegen, "PAIRED_ROWS_UP_TO", 0)
         return sd.generate_c(eom, directory, name, functions=[INVERSE, FORWARD], loops=loops, batch=True)[1]
 
 
