@@ -49,6 +49,13 @@ SWEEPS_FROM = 5000
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
+# Up to this many joints the products of the forward derivatives hold each column's rows in
+# registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
+# x86-64's 16 vector registers at 10.
+PAIRED_ROWS_UP_TO = 10
+# ... and the Cholesky factor and the inverse from it are unrolled (n³/2 + n³/3 operations of
+# code: about 830 at 10 joints).
+UNROLLED_UP_TO = 10
 
 # Per frame F, NAME_<kind>_F: kind -> (inputs, output argument, what the output holds)
 FRAME_FUNCTIONS = {
@@ -453,6 +460,35 @@ class Unit:
         args = [f"const double *{x}" for x in ("theta", "dtheta", "tau", "params")] + ["double *ddtheta"]
         return CFunction(cname, args, body, note, operations, n, n * n + n + max(mass.work, bias.work))
 
+    def mass_matrix_bias(self):
+        """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
+        straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
+        forward derivatives: the Panda's two took 1294 operations apart, 1229 together, and
+        less code beside ∂τ/∂x in the instruction cache; and without AVX compiled for size
+        (SD_COMPACT), its static parts where it has them. At -O2 the Kinova's forward
+        derivatives took 1030-1070 ns so, 1135-1170 without; the xArm7's, whose ∂τ/∂x alone
+        fill the cache, 2250-2330 against 2450-2490, but 2410-2610 with the body that calls
+        the parts (and computes the sines and cosines) for size too. With ``loops``, the two
+        functions."""
+        cname = f"{self.name}_mass_matrix_bias"
+        if cname not in self.functions:
+            args = ("theta", "dtheta", "params")
+            note = "I(theta), NDOF*NDOF column-major, and the bias tau(theta, dtheta, ddtheta = 0), in one pass"
+            if self.loops:
+                mass, bias = self.export("mass_matrix"), self.export("bias")
+                body = [f"{mass.cname}(theta, params, I);", f"{bias.cname}(theta, dtheta, params, b);", "return 0;"]
+                self.add(CFunction(cname, [f"const double *{x}" for x in args] + ["double *I", "double *b"], body,
+                                   note, mass.operations + bias.operations, mass.size + bias.size,
+                                   max(mass.work, bias.work), exported=False))
+            else:
+                both = ca.cse([self.expression("I"), self.expression("bias")])
+                function = self.straight(cname, args, ("I", "b"), both, note, exported=False,
+                                         attribute="SD_COMPACT\n")
+                if function.parts:   # the body calling them, which computes the sines and cosines, stays -O2
+                    function.attribute = ""
+                self.add(function)
+        return self.functions[cname]
+
     def composite_columns(self, cname, note):
         """I by the composite-rigid-body recursion as C loops over crba.link_table:
 
@@ -724,12 +760,12 @@ class Unit:
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
         is known to be positive definite."""
         n = self.eom.n
-        mass, bias, stacked = self.export("mass_matrix"), self.export("bias"), self.tau_derivatives()
-        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
+        factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
         body = self.forward_derivatives_body(1, stacked)
-        operations = (mass.operations + factor.operations + inverse.operations + bias.operations + 2 * n * n + n
-                      + stacked.operations + 4 * n ** 3)
-        work = n * n + 2 * n + 2 * n * n + max(mass.work, bias.work, stacked.work)
+        operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
+                      + stacked.operations + products.operations)
+        work = n * n + 2 * n + 2 * n * n + max(inertia_bias.work, stacked.work)
         return CFunction(cname, args, body, note, operations, n * n, work)
 
     def forward_derivatives_body(self, states, tau_derivatives):
@@ -737,56 +773,98 @@ class Unit:
         inputs and outputs lie one after the other, the outputs stacked), with
         ``tau_derivatives`` of as many states: all factored before anything is written."""
         n, nn = self.eom.n, self.eom.n ** 2
-        mass, bias = self.export("mass_matrix"), self.export("bias")
-        factor, inverse = self.cholesky_factor(), self.cholesky_inverse()
+        inertia_bias, factor, inverse = self.mass_matrix_bias(), self.cholesky_factor(), self.cholesky_inverse()
         names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
         target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
-        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{n}], both[{states * 2 * nn}];",
-                "int i, j, k;"]
+        body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{states * n}], both[{states * 2 * nn}];",
+                "int i, k;"]
         for l in range(states):
-            body += [f"{mass.cname}({shifted('theta', l * n)}, params, {shifted('inertia', l * nn)});",
+            body += [f"{inertia_bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, "
+                     f"{shifted('inertia', l * nn)}, {shifted('rest', l * n)});",
                      f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
         for l in range(states):
-            inverted = target(l, 2)
+            inverted, rest = target(l, 2), shifted("rest", l * n)
             body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
-                     f"{bias.cname}({shifted('theta', l * n)}, {shifted('dtheta', l * n)}, params, rest);",
-                     f"for (k = 0; k < {n}; ++k) rest[k] = {shifted('tau', l * n)}[k] - rest[k];",
+                     f"for (k = 0; k < {n}; ++k) {rest}[k] = {shifted('tau', l * n)}[k] - {rest}[k];",
                      f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
                      "    double s = 0.0;",
-                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * rest[k];",
+                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
                      f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
         body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
+        products = self.negated_products()
         for l in range(states):
             wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
-            both = shifted("both", l * 2 * nn)
-            body += [f"for (j = 0; j < {n}; ++j) {{  /* column j of each: -I^-1 (d tau/dx) e_j */",
-                     f"    for (i = 0; i < {n}; ++i) {{",
-                     f"        {wrt_theta}[j * {n} + i] = 0.0;",
-                     f"        {wrt_dtheta}[j * {n} + i] = 0.0;",
-                     "    }",
-                     f"    for (k = 0; k < {n}; ++k) {{",
-                     f"        const double x = {both}[j * {n} + k], v = {both}[{nn} + j * {n} + k];",
-                     f"        const double *column = {inverted} + k * {n};",
-                     f"        for (i = 0; i < {n}; ++i) {{",
-                     f"            {wrt_theta}[j * {n} + i] -= column[i] * x;",
-                     f"            {wrt_dtheta}[j * {n} + i] -= column[i] * v;",
-                     "        }", "    }", "}"]
+            body.append(f"{products.cname}({inverted}, {shifted('both', l * 2 * nn)}, {wrt_theta}, {wrt_dtheta});")
         return body + ["return 0;"]
 
+    def negated_products(self):
+        """X = -M D and V = -M E for n x n M, D and E = D + n² (column-major): ∂θ̈/∂x = -I⁻¹ ∂τ/∂x
+        for both x, 4n³ operations. From 2 to ``PAIRED_ROWS_UP_TO`` joints each column's rows are
+        pairs of doubles (sd_vec) held in registers over the sum, the loads of M's column shared
+        by X and V: GCC -O2 vectorises no loop that needs an epilogue (n odd), and the loops
+        below took 300 ns of the 7-joint arms' forward derivatives at -O2 (docs/derivatives.md)."""
+        cname, n = f"{self.name}_negated_products", self.eom.n
+        if cname not in self.functions:
+            loops = [f"for (j = 0; j < {n}; ++j) {{  /* column j of each */",
+                     f"    for (i = 0; i < {n}; ++i) {{",
+                     f"        X[j * {n} + i] = 0.0;",
+                     f"        V[j * {n} + i] = 0.0;",
+                     "    }",
+                     f"    for (k = 0; k < {n}; ++k) {{",
+                     f"        const double x = D[j * {n} + k], v = D[{n * n} + j * {n} + k];",
+                     f"        const double *column = M + k * {n};",
+                     f"        for (i = 0; i < {n}; ++i) {{",
+                     f"            X[j * {n} + i] -= column[i] * x;",
+                     f"            V[j * {n} + i] -= column[i] * v;",
+                     "        }", "    }", "}"]
+            body = ["int i, j, k;"]
+            if 2 <= n <= PAIRED_ROWS_UP_TO:
+                body = (["int j, k;", "#if SD_LANES == 2"] + self.paired_rows() + ["#else", "int i;"] + loops
+                        + ["#endif"])
+            else:
+                body += loops
+            self.add(CFunction(cname, ["const double *M", "const double *D", "double *X", "double *V"],
+                               body + ["return 0;"], "X <- -M D, V <- -M (D + NDOF*NDOF), NDOF*NDOF each, "
+                               "column-major", 4 * n ** 3, 2 * n * n, exported=False))
+        return self.functions[cname]
+
+    def paired_rows(self):
+        """The lines of negated_products on sd_vec pairs of rows (and a last row alone for odd n)."""
+        n = self.eom.n
+        pairs, odd = range(n // 2), n % 2
+        zero = "{0.0, 0.0}"
+        stores = [f"X[j * {n} + {2 * r + h}] = x{r}[{h}]; V[j * {n} + {2 * r + h}] = v{r}[{h}];"
+                  for r in pairs for h in (0, 1)]
+        return ([f"for (j = 0; j < {n}; ++j) {{",
+                 f"    const double *d = D + j * {n}, *e = D + {n * n} + j * {n};",
+                 "    sd_vec " + ", ".join(f"x{r} = {zero}, v{r} = {zero}" for r in pairs) + ";"]
+                + ([f"    double x{n // 2} = 0.0, v{n // 2} = 0.0;"] if odd else [])
+                + [f"    for (k = 0; k < {n}; ++k) {{",
+                   f"        const double *m = M + k * {n};",
+                   "        const sd_vec dk = {d[k], d[k]}, ek = {e[k], e[k]};"]
+                + [f"        const sd_vec m{r} = {{m[{2 * r}], m[{2 * r + 1}]}};" for r in pairs]
+                + [f"        x{r} -= m{r} * dk; v{r} -= m{r} * ek;" for r in pairs]
+                + ([f"        x{n // 2} -= m[{n - 1}] * d[k]; v{n // 2} -= m[{n - 1}] * e[k];"] if odd else [])
+                + ["    }"] + [f"    {line}" for line in stores]
+                + ([f"    X[j * {n} + {n - 1}] = x{n // 2}; V[j * {n} + {n - 1}] = v{n // 2};"] if odd else [])
+                + ["}"])
+
     def cholesky_inverse(self):
-        """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle:
-        L⁻¹ into B's lower triangle column by column, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
-        (i ≥ j) in place, row i before the rows below it are read: n³/2 operations."""
+        """B = A⁻¹ = L⁻ᵀ L⁻¹ (all n x n entries, column-major) from L in A's lower triangle
+        (cholesky_factor's, 1/L_jj on the diagonal): L⁻¹ into B's lower triangle column by
+        column, by multiplications only, then each B_ij = Σ_k≥i L⁻¹_ki L⁻¹_kj
+        (i ≥ j) in place, row i before the rows below it are read: n³/2 operations. Up to
+        ``UNROLLED_UP_TO`` joints the same sums unrolled (``unrolled_inverse``)."""
         cname, n = f"{self.name}_cholesky_inverse", self.eom.n
         if cname not in self.functions:
             at, inv = column_major("A", n), column_major("B", n)
-            body = ["int i, j, k;",
+            body = self.unrolled_inverse() if n <= UNROLLED_UP_TO else ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{  /* L^-1, column j: L x = e_j */",
-                    f"    {inv('j', 'j')} = 1.0 / {at('j', 'j')};",
+                    f"    {inv('j', 'j')} = {at('j', 'j')};",
                     f"    for (i = j + 1; i < {n}; ++i) {{",
                     "        double s = 0.0;",
                     f"        for (k = j; k < i; ++k) s -= {at('i', 'k')} * {inv('k', 'j')};",
-                    f"        {inv('i', 'j')} = s / {at('i', 'i')};",
+                    f"        {inv('i', 'j')} = s * {at('i', 'i')};",
                     "    }", "}",
                     f"for (i = 0; i < {n}; ++i)  /* (L^-T L^-1)_ij for j <= i, rows top down */",
                     "    for (j = 0; j <= i; ++j) {",
@@ -795,11 +873,29 @@ class Unit:
                     f"        {inv('i', 'j')} = s;",
                     "    }",
                     f"for (j = 0; j < {n}; ++j)",
-                    f"    for (i = 0; i < j; ++i) {inv('i', 'j')} = {inv('j', 'i')};",
-                    "return 0;"]
-            self.add(CFunction(cname, ["const double *A", "double *B"], body,
+                    f"    for (i = 0; i < j; ++i) {inv('i', 'j')} = {inv('j', 'i')};"]
+            self.add(CFunction(cname, ["const double *A", "double *B"], body + ["return 0;"],
                                "B <- (L Lt)^-1, L in A's lower triangle", n ** 3 // 2, n * n, exported=False))
         return self.functions[cname]
+
+    def unrolled_inverse(self):
+        """The lines of cholesky_inverse for known n, its sums written out in their order: the
+        loops' trip counts change with every row and column, and at -O2 the Panda's inverse
+        took 100 ns by them, 32 so. L⁻¹ in locals (u_i_j), B written last: stores
+        through B would make the compiler reload A, which it cannot know B does not overlap."""
+        n = self.eom.n
+        at, out, inv = column_major("A", n), column_major("B", n), (lambda i, j: f"u{i}_{j}")
+        lines = []
+        for j in range(n):
+            lines.append(f"const double {inv(j, j)} = {at(j, j)};")
+            for i in range(j + 1, n):
+                terms = " - ".join(f"{at(i, k)} * {inv(k, j)}" for k in range(j, i))
+                lines.append(f"const double {inv(i, j)} = (-{terms}) * {at(i, i)};")
+        for i in range(n):
+            for j in range(i + 1):
+                total = " + ".join(f"{inv(k, i)} * {inv(k, j)}" for k in range(i, n))
+                lines.append(f"{out(i, j)} = {total};" if i == j else f"{out(i, j)} = {out(j, i)} = {total};")
+        return lines
 
     def cholesky(self):
         """x <- A⁻¹ x by A = L Lᵀ, L over A's lower triangle: n³/3 + 2n² operations."""
@@ -813,25 +909,43 @@ class Unit:
         return self.functions[cname]
 
     def cholesky_factor(self):
-        """A's lower triangle <- L with A = L Lᵀ (n³/3 operations); 1 if A is not positive definite."""
+        """A's lower triangle <- L with A = L Lᵀ (n³/3 operations), but 1/L_jj on the diagonal:
+        L_jj only ever divides, so each pivot takes one division, not one per entry below it
+        (the Panda's factor and inverse took 49 divisions, 7 with this); 1 if A is not positive
+        definite. Up to ``UNROLLED_UP_TO`` joints its sums unrolled, in the loops' order."""
         cname, n = f"{self.name}_cholesky_factor", self.eom.n
         if cname not in self.functions:
             at = column_major("A", n)
-            body = ["int i, j, k;",
+            body = self.unrolled_factor() if n <= UNROLLED_UP_TO else ["int i, j, k;",
                     f"for (j = 0; j < {n}; ++j) {{",
                     f"    double d = {at('j', 'j')};",
                     f"    for (k = 0; k < j; ++k) d -= {at('j', 'k')} * {at('j', 'k')};",
                     "    if (!(d > 0.0)) return 1;",
-                    "    d = sqrt(d);",
+                    "    d = 1.0 / sqrt(d);",
                     f"    {at('j', 'j')} = d;",
                     f"    for (i = j + 1; i < {n}; ++i) {{",
                     f"        double s = {at('i', 'j')};",
                     f"        for (k = 0; k < j; ++k) s -= {at('i', 'k')} * {at('j', 'k')};",
-                    f"        {at('i', 'j')} = s / d;",
-                    "    }", "}", "return 0;"]
-            note = "L Lt = A into A's lower triangle for symmetric positive definite A; 1 if A is not"
-            self.add(CFunction(cname, ["double *A"], body, note, n ** 3 // 3, n * n, exported=False))
+                    f"        {at('i', 'j')} = s * d;",
+                    "    }", "}"]
+            note = ("L Lt = A into A's lower triangle, 1/L_jj on its diagonal, for symmetric positive definite A; "
+                    "1 if A is not")
+            self.add(CFunction(cname, ["double *A"], body + ["return 0;"], note, n ** 3 // 3, n * n, exported=False))
         return self.functions[cname]
+
+    def unrolled_factor(self):
+        """The lines of cholesky_factor for known n: each pivot tested before the column below
+        it is written (only A, a local copy of I in the callers, is written before a return 1)."""
+        n = self.eom.n
+        at = column_major("A", n)
+        lines = ["double d;"]
+        for j in range(n):
+            lines += [f"d = {' - '.join([at(j, j)] + [f'{at(j, k)} * {at(j, k)}' for k in range(j)])};",
+                      "if (!(d > 0.0)) return 1;",
+                      f"{at(j, j)} = d = 1.0 / sqrt(d);"]
+            lines += [f"{at(i, j)} = ({' - '.join([at(i, j)] + [f'{at(i, k)} * {at(j, k)}' for k in range(j)])}) * d;"
+                      for i in range(j + 1, n)]
+        return lines
 
     def cholesky_apply(self):
         """x <- (L Lᵀ)⁻¹ x, L from cholesky_factor in A's lower triangle: 2n² operations."""
@@ -844,20 +958,20 @@ class Unit:
 
     def cholesky_apply_columns(self):
         """X <- (L Lᵀ)⁻¹ X for the ``count`` columns of X (n x count, column-major), row by row
-        across the columns, one reciprocal of L_ii per row: the columns' substitutions are
-        independent, so they overlap where one column's chain of divisions would wait."""
+        across the columns, multiplying by cholesky_factor's 1/L_ii: the columns' substitutions are
+        independent, so they overlap where one column's chain would wait."""
         cname, n = f"{self.name}_cholesky_apply_columns", self.eom.n
         if cname not in self.functions:
             at = column_major("A", n)
             body = ["int i, k, c;",
                     f"for (i = 0; i < {n}; ++i) {{  /* L Y = X */",
-                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    f"    const double r = {at('i', 'i')};",
                     "    for (c = 0; c < count; ++c) {",
                     f"        double *x = X + c * {n}, s = x[i];",
                     f"        for (k = 0; k < i; ++k) s -= {at('i', 'k')} * x[k];",
                     "        x[i] = s * r;", "    }", "}",
                     f"for (i = {n - 1}; i >= 0; --i) {{  /* L^T X = Y */",
-                    f"    const double r = 1.0 / {at('i', 'i')};",
+                    f"    const double r = {at('i', 'i')};",
                     "    for (c = 0; c < count; ++c) {",
                     f"        double *x = X + c * {n}, s = x[i];",
                     f"        for (k = i + 1; k < {n}; ++k) s -= {at('k', 'i')} * x[k];",
