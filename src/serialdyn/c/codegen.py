@@ -371,8 +371,8 @@ class Unit:
     def export_pose_jacobian(self, frame, identifier):
         """NAME_pose_jacobian_<identifier>(theta, params, T, J): the pose and the Jacobian of
         one pass, their common work shared (as Pinocchio's computeFrameJacobian leaves oMf)."""
-        # each term builds its own placements: cse makes them one
-        both = ca.cse([self.eom.pose(frame), self.eom.jacobian(frame, "world")])
+        # each term builds its own placements: straight's cse makes them one
+        both = [self.eom.pose(frame), self.eom.jacobian(frame, "world")]
         note = (f"{frame_label(frame, identifier)}: {FRAME_FUNCTIONS['pose'][2]}, and "
                 f"{FRAME_FUNCTIONS['jacobian'][2]}, in one pass")
         return self.add(self.straight(f"{self.name}_pose_jacobian_{identifier}", ("theta", "params"), ("T", "J"),
@@ -418,8 +418,9 @@ class Unit:
         outputs, expressions = ((output,), [expression]) if isinstance(output, str) else (output, expression)
         # CasADi's name rules are not C's (they refuse "__"); only the instructions are read. ca.cse
         # merges the equal subexpressions that separate branches of a derivation build twice (the
-        # Panda's I 506 -> 453 operations, [dtau/dtheta, dtau/ddtheta] 6293 -> 5926).
-        function = ca.Function("f", [self.symbols[x] for x in inputs], [ca.cse(ca.densify(e)) for e in expressions])
+        # Panda's I 506 -> 453 operations, [dtau/dtheta, dtau/ddtheta] 6293 -> 5926), and those
+        # of several outputs computed in one pass.
+        function = ca.Function("f", [self.symbols[x] for x in inputs], ca.cse([ca.densify(e) for e in expressions]))
         code = Statements(function, inputs, outputs, self.joints, self.params)
         args = [f"const double *{x}" for x in inputs] + [f"double *{x}" for x in outputs]
         size = sum(e.numel() for e in expressions)
@@ -481,7 +482,7 @@ class Unit:
                                    note, mass.operations + bias.operations, mass.size + bias.size,
                                    max(mass.work, bias.work), exported=False))
             else:
-                both = ca.cse([self.expression("I"), self.expression("bias")])
+                both = [self.expression("I"), self.expression("bias")]   # one pass: straight's cse
                 function = self.straight(cname, args, ("I", "b"), both, note, exported=False,
                                          attribute="SD_COMPACT\n")
                 if function.parts:   # the body calling them, which computes the sines and cosines, stays -O2
