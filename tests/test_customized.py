@@ -125,8 +125,10 @@ def test_operations_of_the_printed_form_beside_the_c():
     assert friction.operations == eom.n == friction.c_operations     # b_i θ̇_i
     for term in ("I", "h", "gamma", "gravity"):
         form = eom.customized(term)
-        # the printout is the C's expression graph, shared nodes once: never much longer
-        assert 0 < form.operations <= form.c_operations + 2, term
+        # the printout is the C's expression graph, shared nodes once, but each of the
+        # recursion's steps apart: the C merges equal subexpressions across them (ca.cse),
+        # which took the PUMA's I from 227 to 211 operations
+        assert 0 < form.operations <= 1.1 * form.c_operations + 2, term
     assert "operations (generated C: " in str(eom.customized("tau")).splitlines()[0]
 
 
