@@ -21,6 +21,7 @@ import pytest
 
 import serialdyn as sd
 from serialdyn.c import codegen
+from serialdyn.evaluation.compiled import OUT_CHUNK
 from serialdyn.mechanics import analytical_derivatives
 from cbuild import CC, SANITIZE, compile_c, symbols
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
@@ -494,6 +495,15 @@ def test_compiled_equals_casadi_for_one_state_and_batches(arms, compiled):
         out = tuple(np.empty((5, eom.n, eom.n)) for _ in expected)
         assert getattr(compiled, method)(theta, dtheta, third, out=out) is out
         assert all(np.array_equal(o, g) for o, g in zip(out, got))
+        single = tuple(np.empty((eom.n, eom.n)) for _ in expected)
+        assert getattr(compiled, method)(theta[1], dtheta[1], third[1], out=single) is single
+        assert all(np.array_equal(o, g) for o, g in zip(single, one))
+        # out= fills OUT_CHUNK states a call: two whole chunks, a part, and a state shared by all
+        many = [rng.uniform(-1, 1, (2 * OUT_CHUNK + 3, eom.n)) for _ in range(3)]
+        many[1] = many[1][0]
+        out = tuple(np.empty((2 * OUT_CHUNK + 3, eom.n, eom.n)) for _ in expected)
+        getattr(compiled, method)(*many, out=out)
+        assert all(np.array_equal(o, g) for o, g in zip(out, getattr(compiled, method)(*many)))
 
 
 def test_compiled_validation(arms, compiled):

@@ -32,6 +32,9 @@ SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
 # Every compiled function: one output each; the derivatives' k matrices as k blocks of one
 # array (_planes_batch), each block a row-major (N, n, n).
 SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
+# States a call of the C fills before their matrices are copied into out= (derivatives): the
+# Panda's 256 take 200 KB (forward) of blocks, which stay in the L2 cache.
+OUT_CHUNK = 256
 
 
 def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
@@ -170,23 +173,26 @@ class Compiled:
 
     def _split(self, suffix, params, out, *inputs):
         """The C's k matrices, written as k blocks of one array (see _planes), as k arrays
-        (..., n, n): new ones, views of that array, or ``out``'s, filled."""
+        (..., n, n): new ones (views of that array), or ``out``'s, filled ``OUT_CHUNK`` states
+        at a time through one block array that stays in the cache (a whole block array of N
+        states would be allocated, faulted in and streamed through memory once more)."""
         count = len(GROUPS[DERIVATIVES[suffix][0]])
         if out is not None and not (isinstance(out, tuple) and len(out) == count):
             raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
-        blocks = self._call(suffix, params, None, *inputs)
-        parts = tuple(_planes(blocks, count, self.n))
         if out is None:
-            return parts
-        arrays = [x for x in inputs if isinstance(x, np.ndarray)]
-        for k, (target, part) in enumerate(zip(out, parts)):
-            _checked_out(target, part.shape, arrays)
+            return tuple(_planes(self._call(suffix, params, None, *inputs), count, self.n))
+        arrays, states = self._states(_inputs(suffix), inputs)
+        shape = ((states,) if states else ()) + (self.n, self.n)
+        for k, target in enumerate(out):   # all checked first: an error in them writes none
+            _checked_out(target, shape, arrays)
             shared = [j for j in range(k) if np.may_share_memory(target, out[j])]
             if shared:
                 raise SerialdynError(f"out: out[{shared[0]}] and out[{k}] share memory; expected a separate "
                                      "array for each output")
-        for target, part in zip(out, parts):   # all checked first: an error writes none of them
-            target[...] = part
+        for rows in [slice(k, k + OUT_CHUNK) for k in range(0, states, OUT_CHUNK)] if states else [...]:
+            blocks = self._call(suffix, params, None, *(x[rows] for x in arrays))
+            for target, part in zip(out, _planes(blocks, count, self.n)):
+                target[rows] = part
         return out
 
     def frame_pose(self, frame, theta, params=None):
