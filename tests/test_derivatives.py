@@ -320,10 +320,12 @@ def test_the_pandas_sweeps_pair_the_directions_that_move_tau(arms):
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
 @pytest.mark.parametrize("name", ["panda", "xarm"])
 def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, library, tmp_path, name):
-    """The Panda's C holds forward mode's straight-line code (6293 operations) and the tangent
-    sweeps, the xArm's the analytical recursions' (forward mode's would take 8500): compiled
-    with AVX the straight-line code; without, the sweeps in pairs (the library), or one
-    direction at a time with SD_NO_PAIRED_SWEEPS; they agree."""
+    """The Panda's C holds forward mode's straight-line code (5926 operations) beside the
+    tangent sweeps in pairs (4823), the xArm's the analytical recursions' (5975 beside 6174):
+    the xArm's inverse derivatives take the straight-line code with AVX, its forward ones the
+    sweeps in pairs; the Panda takes the sweeps in pairs, AVX or not. Without pairs
+    (SD_NO_PAIRED_SWEEPS) the straight-line code with AVX, else one direction at a time. Each
+    definition is compiled only where it is called; they agree."""
     import subprocess
 
     dll, _ = library
@@ -333,7 +335,8 @@ def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, libra
     paired, one, straight = (f"{name}_tau_{x}" for x in ("sweeps_paired", "sweeps_one", "derivatives"))
     defined = {flag: {paired, one, straight} & set(re.findall(rf"static int ({name}_tau_\w+)\(", subprocess.run(
         [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
-    assert defined == {(): {paired}, ("-mavx",): {straight}, ("-DSD_NO_PAIRED_SWEEPS",): {one},
+    with_avx = {straight, paired} if name == "xarm" else {paired}
+    assert defined == {(): {paired}, ("-mavx",): with_avx, ("-DSD_NO_PAIRED_SWEEPS",): {one},
                        ("-mavx", "-DSD_NO_PAIRED_SWEEPS"): {straight}}
     assert ("analytical recursions" in Path(source).read_text()) == (name == "xarm")
     avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))

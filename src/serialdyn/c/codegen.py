@@ -716,25 +716,46 @@ class Unit:
     def tau_sweeps(self, cname, note, straight=None):
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
         pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one
-        sweep, else one direction at a time; ``straight`` instead where the compiler has AVX
-        (see ``by_encoding``)."""
-        apart = (lambda c: c) if straight is None else (lambda c: guarded(f"!{AVX}", c))
+        sweep, else one direction at a time; ``straight`` (see ``by_encoding``) where the
+        compiler has AVX and it takes fewer operations than the sweeps in pairs, or has no
+        pairs. Each definition is emitted only where a call reaches it."""
         eom = self.eom
         one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps(
-            eom.chain, eom.theta, eom.dtheta, eom.ddtheta), apart(f"!{SWEEP_LANES}"))
+            eom.chain, eom.theta, eom.dtheta, eom.ddtheta),
+            f"!{SWEEP_LANES}" if straight is None else guarded(f"!{AVX}", f"!{SWEEP_LANES}"))
         zero = [d for d, (_, taus) in enumerate(one.plan.directions) if not any(taus)]
         paired = self.swept(f"{cname}_paired", note, 2, tangent_sweeps.paired_sweeps(
-            eom.chain, eom.theta, eom.dtheta, eom.ddtheta, zero), apart(SWEEP_LANES))
-        call = "(theta, dtheta, ddtheta, params, out);"
-        body = [] if straight is None else [f"#if {AVX}", f"return {straight.cname}{call}"]
-        body += [f"#{'el' if straight else ''}if {SWEEP_LANES}", f"return {paired.cname}{call}",
-                 "#else", f"return {one.cname}{call}", "#endif"]
-        also = "" if straight is None else f"; straight-line with AVX ({straight.operations} operations)"
-        return self.add(CFunction(cname if straight is None else f"{cname}_or_straight", one.args, body,
-                                  f"{note}; tangent sweeps in pairs where the C has pairs ({paired.operations} "
-                                  f"operations on pairs), else one direction at a time{also}", one.operations,
-                                  2 * self.eom.n ** 2, max(one.work, paired.work, straight.work if straight else 0),
-                                  exported=False, code=straight.code if straight else None))
+            eom.chain, eom.theta, eom.dtheta, eom.ddtheta, zero), SWEEP_LANES)
+        note += (f"; tangent sweeps in pairs where the C has pairs ({paired.operations} operations on pairs), else "
+                 "one direction at a time")
+        if straight is None:
+            return self.add(dispatcher(cname, [(SWEEP_LANES, paired)], one, note))
+        also = f"; straight-line with AVX ({straight.operations} operations)"
+        pairs_first = [(SWEEP_LANES, paired), (AVX, straight)]
+        if straight.operations >= paired.operations:
+            straight.guard = guarded(AVX, f"!{SWEEP_LANES}")
+            return self.add(dispatcher(f"{cname}_or_straight", pairs_first, one, note + also + " without pairs",
+                                       straight.code))
+        emitted_where(paired, guarded(f"!{AVX}", SWEEP_LANES))     # until compact_tau_derivatives calls it with AVX
+        chosen = self.add(dispatcher(f"{cname}_or_straight", pairs_first[::-1], one, note + also + " first",
+                                     straight.code))
+        chosen.compact = dispatcher(f"{cname}_compact", pairs_first, one, note + also + ", the pairs first")
+        return chosen
+
+    def compact_tau_derivatives(self):
+        """The tau_derivatives of the forward derivatives: the sweeps in pairs wherever NAME.c
+        has them, whose code leaves room in the instruction cache for I and the bias. At
+        -O3 -march=native the xArm7's straight-line ∂τ/∂x (the analytical recursions, fewer
+        operations than its sweeps in pairs) took 604 ns alone against 663 for the sweeps in
+        pairs, but within its forward derivatives 1515-1529 ns against 1009-1058."""
+        chosen = self.tau_derivatives()
+        compact = getattr(chosen, "compact", None)
+        if compact is None:
+            return chosen
+        if compact.cname not in self.functions:
+            emitted_where(self.functions[f"{self.name}_tau_sweeps_paired"], SWEEP_LANES)
+            self.add(compact)
+        return compact
 
     def swept(self, cname, note, lanes, plan, condition):
         """The sweeps of ``plan`` (of tangent_sweeps or paired_sweeps) with ``lanes`` directions
@@ -775,17 +796,18 @@ class Unit:
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
         function = CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
                              operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False, guard=condition)
-        function.plan = plan
+        function.plan, function.pieces = plan, [primal] + kernels
         return self.add(function)
 
     def by_encoding(self, straight, cname, note):
-        """[∂τ/∂θ, ∂τ/∂θ̇] straight-line where the compiler has AVX, else by tangent sweeps
-        (in pairs where the C has pairs): with AVX's VEX encoding (three operands, about 9
-        bytes an operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations
-        fits the L1i, and it ran as fast as the sweeps in pairs or faster (the xArm7's 606
-        against 677 ns); the definitions not chosen are left out by the preprocessor. Batches
-        pair states on the straight-line code (lanes.py) with AVX or without sweeps in pairs
-        (see ``Unit.lanes``)."""
+        """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps (in pairs where the C has pairs) or straight-line
+        where the compiler has AVX: with AVX's VEX encoding (three operands, about 9 bytes an
+        operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations fits the
+        L1i, and for one state it wins where it takes fewer operations than the sweeps in pairs
+        (the xArm7's analytical recursions: 604 against 663 ns at -O3 -march=native), loses
+        where it takes more (the Panda's forward mode, 5926 against 4823: 558-564 against
+        499-500 ns). Batches pair states on the straight-line code (lanes.py) with AVX or
+        without sweeps in pairs (see ``Unit.lanes``): the Panda's 431 ns a state."""
         straight.guard = AVX
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)
@@ -795,7 +817,7 @@ class Unit:
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
         is known to be positive definite."""
         n = self.eom.n
-        inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
+        inertia_bias, stacked = self.mass_matrix_bias(), self.compact_tau_derivatives()
         factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
         body = self.forward_derivatives_body(1, stacked)
         operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
@@ -1016,6 +1038,23 @@ class Unit:
                                "X <- (L Lt)^-1 X for count columns, L in A's lower triangle", 2 * n * n, n,
                                exported=False))
         return self.functions[cname]
+
+
+def dispatcher(cname, branches, otherwise, note, code=None):
+    """A static function that returns the first of ``branches`` ((preprocessor condition,
+    CFunction) pairs) whose condition holds, else ``otherwise``, on the same arguments."""
+    call = f"({', '.join(helper_inputs(otherwise))}, out);"
+    body = [line for k, (condition, function) in enumerate(branches)
+            for line in (f"#{'el' if k else ''}if {condition}", f"return {function.cname}{call}")]
+    return CFunction(cname, otherwise.args, body + ["#else", f"return {otherwise.cname}{call}", "#endif"], note,
+                     otherwise.operations, otherwise.size, max(f.work for _, f in branches + [(None, otherwise)]),
+                     exported=False, code=code)
+
+
+def emitted_where(sweeps, condition):
+    """The preprocessor condition of a function of ``Unit.swept`` and of its primal pass and kernels."""
+    for function in [sweeps] + sweeps.pieces:
+        function.guard = condition
 
 
 def guarded(*conditions):
