@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..geometry.rotations import skew
-from .crba import Additive
+from .crba import Additive, Composite
 from .kinematics import joint_placement
 from .spatial import symmetric
 
@@ -48,19 +48,10 @@ def force_cross(m, f):
     return ca.vertcat(ca.cross(m[:3], f[:3]) + ca.cross(m[3:], f[3:]), ca.cross(m[:3], f[3:]))
 
 
-@dataclass(frozen=True)
-class Inertia(Additive):
-    """A spatial inertia on the world's axes at O: mass m, first moment h = m c and the
-    rotational inertia J about O (Y = [[J, [h]x], [[h]xᵀ, m 1]])."""
-
-    mass: ca.SX
-    moment: ca.SX
-    inertia: ca.SX
-
-    def __matmul__(self, m):
-        """Y m = [J ω + h × v; ω × h + m v]."""
-        return ca.vertcat(self.inertia @ m[:3] + ca.cross(self.moment, m[3:]),
-                          ca.cross(m[:3], self.moment) + self.mass * m[3:])
+def times(inertia, m):
+    """Y m = [J ω + h × v; ω × h + m v] of a spatial inertia (crba.Composite: m, h = m c and J
+    about the origin, here the world's) and a motion [ω; v]."""
+    return ca.vertcat(*inertia.wrench(m[:3], m[3:]))
 
 
 @dataclass(frozen=True)
@@ -84,7 +75,7 @@ class Body:
     axis: ca.SX
     parent_velocity: ca.SX
     parent_acceleration: ca.SX
-    inertia: Inertia
+    inertia: Composite
     rate: InertiaRate
     momentum: ca.SX
     wrench: ca.SX
@@ -95,7 +86,7 @@ def world_inertia(body, rotation, origin):
     J = R I_i Rᵀ + m [c]x [c]xᵀ (I_i about the mass centre)."""
     centre = rotation @ body.com + origin
     c = skew(centre)
-    return Inertia(body.mass, body.mass * centre, symmetric(rotation @ body.inertia @ rotation.T + body.mass * c @ c.T))
+    return Composite(body.mass, body.mass * centre, symmetric(rotation @ body.inertia @ rotation.T + body.mass * c @ c.T))
 
 
 def inertia_rate(inertia, velocity, momentum):
@@ -125,10 +116,10 @@ def forward_pass(chain, theta, dtheta, ddtheta):
         velocity = velocity + axis * dtheta[i]
         acceleration = acceleration + axis * ddtheta[i] + motion_cross(velocity, axis) * dtheta[i]
         inertia = world_inertia(body, rotation, origin)
-        momentum = inertia @ velocity
+        momentum = times(inertia, velocity)
         out.append(Body(axis, parent_velocity, parent_acceleration, inertia,
                         inertia_rate(inertia, velocity, momentum), momentum,
-                        inertia @ acceleration + force_cross(velocity, momentum)))
+                        times(inertia, acceleration) + force_cross(velocity, momentum)))
     return out
 
 
@@ -156,12 +147,12 @@ def columns(bodies):
     axes = [b.axis for b in bodies]
     # Vectors of a alone, so that each entry k ≤ a is two dot products: S_aᵀ Y_a = (Y_a S_a)ᵀ,
     # S_aᵀ Ẏ_a = (Ẏ_a S_a)ᵀ and S_aᵀ (m ×* H) = -mᵀ (S_a ×* H).
-    weighted = [Y @ S for S, (Y, _, _, _) in zip(axes, summed)]
+    weighted = [times(Y, S) for S, (Y, _, _, _) in zip(axes, summed)]
     turning = [rate @ S - force_cross(S, H) for S, (_, rate, H, _) in zip(axes, summed)]
     # The whole ∂F_k/∂θ_k and ∂F_k/∂θ̇_k, for the rows a < k.
-    moved = [force_cross(S, F) + Y @ c2 + rate @ c + force_cross(c, H)
+    moved = [force_cross(S, F) + times(Y, c2) + rate @ c + force_cross(c, H)
              for S, (c, c2), (Y, rate, H, F) in zip(axes, carried, summed)]
-    sped = [D + 2 * force_cross(S, H) + 2 * (Y @ c) for S, D, (c, _), (Y, _, H, _) in zip(axes, turning, carried, summed)]
+    sped = [D + 2 * force_cross(S, H) + 2 * times(Y, c) for S, D, (c, _), (Y, _, H, _) in zip(axes, turning, carried, summed)]
     wrt_theta, wrt_dtheta = ca.SX(n, n), ca.SX(n, n)
     for a in range(n):
         for k in range(n):
