@@ -116,11 +116,15 @@ def test_regressors_base_parameters_and_a_compiled_object_with_them_pickle(monke
 
     eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[3.0, 2.0], inertias=[0.3, 0.2]))
     reg = sd.regressor(eom, friction=True)
-    symbolic = sd.regressor(sd.derive(sd.planar(3))).base_at({"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81})
+    planar = sd.regressor(sd.derive(sd.planar(3)))
+    lengths = {"a1": 0.5, "a2": 0.4, "a3": 0.3, "g": 9.81}
     theta, dtheta, ddtheta = np.random.default_rng(8).uniform(-1, 1, (3, 4, 2))
-    for base in (reg.base, symbolic):
+    for base in (reg.base, planar.base_at(lengths), planar.base_symbolic.at(lengths)):
         back = pickle.loads(pickle.dumps(base))
-        assert back.names == base.names and np.array_equal(back.K, base.K)
+        assert back.names == base.names and np.array_equal(back.K, base.K) and back.indices == base.indices
+        n = base.regressor.eom.n
+        states = [np.random.default_rng(9).uniform(-1, 1, (4, n)) for _ in range(3)]
+        np.testing.assert_array_equal(back.evaluate(*states), base.evaluate(*states))
     back = pickle.loads(pickle.dumps(reg))
     np.testing.assert_array_equal(back.evaluate(theta, dtheta, ddtheta), reg.evaluate(theta, dtheta, ddtheta))
     monkeypatch.setattr(module, "compiler_command", lambda compiler=None: None)

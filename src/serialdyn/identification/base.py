@@ -71,7 +71,6 @@ class BaseParameters:
     indices: tuple
     values_at: np.ndarray = None
     fixed: tuple = None
-    params: object = None   # the values of the chain's symbols given to base_at, if any
 
     @property
     def b(self):
@@ -151,12 +150,25 @@ class BaseParameters:
         return "\n".join(self.combinations)
 
     def __reduce__(self):
-        """Pickled as its regressor and params: found again on the other side (the same
-        numbers, its random states being seeded), since Y holds the chain's SX."""
-        return base_parameters, (self.regressor, self.params)
+        """Pickled as its numbers, its regressor, and the names and values of the chain's
+        symbols fixed: Y, SX of the chain's symbols, is the regressor's columns again on the
+        other side (the QR not rerun, so that a base of reg.base_symbolic.at comes back as
+        itself)."""
+        fixed = None if self.fixed is None else ([x.name() for x in ca.vertsplit(self.fixed[0])],
+                                                 np.array(self.fixed[1]).ravel())
+        return _unpickled, (self.regressor, self.names, self.K, self.indices, self.values_at, fixed)
 
     def __repr__(self):
         return f"<serialdyn.BaseParameters: {self.b} of {self.regressor.p}>"
+
+
+def _unpickled(reg, names, K, indices, values_at, fixed):
+    """BaseParameters.__reduce__'s other side: ``fixed`` as (names of the chain's symbols, values)."""
+    if fixed is not None:
+        eom = reg.eom
+        fixed = (ca.vertcat(*(eom.chain.params[eom.param_names.index(name)] for name in fixed[0])),
+                 ca.DM(fixed[1]))
+    return BaseParameters(reg, names, K, fix(reg.Y, fixed)[:, list(indices)], indices, values_at, fixed)
 
 
 class _WithoutParams:
@@ -248,7 +260,7 @@ def base_parameters(reg, params=None):
     verify(sample, K, kept, rng, eom.n, count)
     names = tuple(reg.names[k] + ("R" if np.count_nonzero(row) > 1 else "") for k, row in zip(kept, K))
     base_values = K @ values if values is not None else None
-    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, fixed, params)
+    return BaseParameters(reg, names, K, Y[:, kept], tuple(kept), base_values, fixed)
 
 
 def combinations_matrix(scaled, norms, kept, dependent, p):
