@@ -182,6 +182,7 @@ class Compiled:
         if out is None:
             return tuple(_planes(self._call(suffix, params, None, *inputs), count, self.n))
         arrays, states = self._states(_inputs(suffix), inputs)
+        params = self._params(params)       # once: the chunks' calls then take all as given
         shape = ((states,) if states else ()) + (self.n, self.n)
         for k, target in enumerate(out):   # all checked first: an error in them writes none
             _checked_out(target, shape, arrays)

@@ -15,10 +15,11 @@ friction (of degrees 1, 2 and |·| in θ̇) vanish, Y_B β' = 0 and β' = 0. Wha
 model cannot see is what τ cannot: a column constant in the state (as V's of a body whose
 frame origin stays on the first axis), which every difference cancels.
 
-The integrals are by the trapezoid rule on the samples, in windows of ``window`` intervals
-one after the other; its error, O(h²) in the sampling step h, is what limits noise-free
-data. With independent noise of σ_j on joint j's torque, a window's ∫ θ̇ᵀ τ carries the
-variance Σ_i w_i² Σ_j θ̇_ij² σ_j² (w_i the trapezoid weights), and the windows are weighted
+The integrals are by the ``rule`` on the samples (the trapezoid rule, or Simpson's on an
+even number of intervals), in windows of ``window`` intervals one after the other; their
+error, O(h²) or O(h⁴) in the sampling step h, is what limits noise-free data. With
+independent noise of σ_j on joint j's torque, a window's ∫ θ̇ᵀ τ carries the variance
+Σ_i w_i² Σ_j θ̇_ij² σ_j² (w_i the rule's weights), and the windows are weighted
 by its inverse (neighbours share one end sample, whose small correlation is ignored).
 """
 
