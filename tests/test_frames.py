@@ -305,7 +305,7 @@ def test_compiled_frames_equal_the_python_for_one_state_and_batches(tmp_path):
         fast.frame_pose("link1", thetas[0], params)
     with pytest.raises(sd.SerialdynError, match=r"theta: shape \(2,\); expected \(3,\)"):
         fast.frame_jacobian("tool", [0.0, 0.0], params=params)
-    with pytest.raises(sd.SerialdynError, match=r"reference: \{'a1'.*; expected 'world' or 'local' \(params come after it"):
+    with pytest.raises(sd.SerialdynError, match=r"reference: \{'a1'.* is unknown; expected one of \('world', 'local'\) \(params come after it"):
         fast.frame_jacobian("tool", thetas[0], params)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, REGRESSORS, frame_identifiers, generate_c
 from ..errors import SerialdynError, describe
+from ..mechanics.frames import checked_reference
 from ..mechanics.regressor import parameter_names
 from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
 from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
@@ -222,10 +223,7 @@ class Compiled:
 
     @staticmethod
     def _local(reference):
-        if reference not in ("world", "local"):
-            raise SerialdynError(f"reference: {describe(reference)}; expected 'world' or 'local' "
-                                 "(params come after it, or as params=)")
-        return reference == "local"
+        return checked_reference(reference) == "local"
 
     def _rotation(self, frame, theta, params):
         """R_0f, (3, 3) or (N, 3, 3), from the frame's compiled pose."""

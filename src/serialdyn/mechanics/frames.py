@@ -109,5 +109,7 @@ def jacobian_dot_dtheta(joints, links, frame, reference, dtheta):
 
 def checked_reference(reference):
     if not isinstance(reference, str) or reference not in REFERENCES:
-        raise SerialdynError(f"reference: {describe(reference)} is unknown; expected one of {REFERENCES}")
+        # the numeric methods take (frame, theta, reference, params): params given second often land here
+        raise SerialdynError(f"reference: {describe(reference)} is unknown; expected one of {REFERENCES} "
+                             "(params come after it, or as params=)")
     return reference
