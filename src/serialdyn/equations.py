@@ -167,7 +167,7 @@ def _wrenches(wrenches):
 
 def _damping(damping):
     """λ of the damped Λ: a number from 0 to MAGNITUDE, so that λ² stays finite."""
-    if isinstance(damping, (bool, np.bool_)) or not isinstance(damping, numbers.Real) or not 0 <= damping <= MAGNITUDE:
+    if isinstance(damping, bool) or not isinstance(damping, numbers.Real) or not 0 <= damping <= MAGNITUDE:
         raise SerialdynError(f"damping: {describe(damping)}; expected a number from 0 to {MAGNITUDE:g}")
     return float(damping)
 

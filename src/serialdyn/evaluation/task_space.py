@@ -16,7 +16,7 @@ def task_rows(rows, field="rows"):
     if rows is None:
         return list(range(6))
     chosen = list(rows) if isinstance(rows, (list, tuple, range, np.ndarray)) else None
-    if not chosen or any(not isinstance(r, numbers.Integral) or isinstance(r, (bool, np.bool_)) or not 0 <= r < 6
+    if not chosen or any(not isinstance(r, numbers.Integral) or isinstance(r, bool) or not 0 <= r < 6
                          for r in chosen) or len(set(chosen)) != len(chosen):
         raise SerialdynError(f"{field}: {describe(rows)}; expected distinct row indices 0..5 of [ω; v]")
     return [int(r) for r in chosen]
