@@ -18,8 +18,9 @@ random states (relative 1e-9).
    them), compiled with each --flags, and the compile time of the two functions alone: with
    -DSD_NO_PAIRS, one state a call as Pinocchio computes them, and as generated, two states
    at a time (", batch"; c/lanes.py).
-3. Python: eom.compile()'s two methods on --states states in one call (-O2, the default, and
-   native=True with -O3),
+3. Python: eom.compile()'s two methods on --states states in one call, into new arrays and
+   into out= ones, as compiled by default (-O2 -march=native where the compiler takes it) and
+   with native=False (-O2 for any CPU of the architecture),
    against a Python loop over pin.computeRNEADerivatives / pin.computeABADerivatives on
    --loop states; the ratio is of the per-state medians.
 
@@ -129,10 +130,14 @@ def c_timer(dll, name, function, n, states, outputs):
     return run
 
 
-def python_timers(fast, native, oracle, states, loop):
+def python_timers(compiled, oracle, states, loop):
+    """Per-state timers of each Compiled in ``compiled`` (label -> object) on all of
+    ``states``, into new arrays and into out= ones, and of the loops over Pinocchio's."""
     theta, dtheta, ddtheta, tau = states
     model, data = oracle.model, oracle.data
     qs = [oracle.q(t) for t in theta[:loop]]
+    N, n = theta.shape
+    out = tuple(np.empty((N, n, n)) for _ in range(3))
 
     def per_state(f, count):
         def run():
@@ -149,17 +154,19 @@ def python_timers(fast, native, oracle, states, loop):
         for k in range(loop):
             pin.computeABADerivatives(model, data, qs[k], dtheta[k], tau[k])
 
-    N = len(theta)
-    return {
-        "inverse: serialdyn batch": per_state(lambda: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
-        "inverse: serialdyn batch, -O3 -march=native": per_state(
-            lambda: native.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N),
-        "inverse: loop over pin.computeRNEADerivatives": per_state(rnea_loop, loop),
-        "forward: serialdyn batch": per_state(lambda: fast.forward_dynamics_derivatives(theta, dtheta, tau), N),
-        "forward: serialdyn batch, -O3 -march=native": per_state(
-            lambda: native.forward_dynamics_derivatives(theta, dtheta, tau), N),
-        "forward: loop over pin.computeABADerivatives": per_state(aba_loop, loop),
-    }
+    timers = {}
+    for label, fast in compiled.items():
+        timers[f"inverse: serialdyn {label}"] = per_state(
+            lambda fast=fast: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta), N)
+        timers[f"inverse: serialdyn {label}, out="] = per_state(
+            lambda fast=fast: fast.inverse_dynamics_derivatives(theta, dtheta, ddtheta, out=out[:2]), N)
+        timers[f"forward: serialdyn {label}"] = per_state(
+            lambda fast=fast: fast.forward_dynamics_derivatives(theta, dtheta, tau), N)
+        timers[f"forward: serialdyn {label}, out="] = per_state(
+            lambda fast=fast: fast.forward_dynamics_derivatives(theta, dtheta, tau, out=out), N)
+    timers["inverse: loop over pin.computeRNEADerivatives"] = per_state(rnea_loop, loop)
+    timers["forward: loop over pin.computeABADerivatives"] = per_state(aba_loop, loop)
+    return timers
 
 
 def check(eom, oracle, rng):
@@ -236,10 +243,12 @@ def main():
 
             if robot != args.robots[0]:
                 continue
-            fast = eom.compile(cache=args.cache)
-            native = eom.compile(cache=args.cache, native=True, flags=("-O3",))
+            compiled = {}
+            for options in ({}, {"native": False}):
+                fast = eom.compile(cache=args.cache, **options)
+                compiled[f"eom.compile({', '.join(f'{k}={v}' for k, v in options.items())}) {' '.join(fast.flags)}"] = fast
             big = [rng.uniform(-2, 2, (args.states, eom.n)) for _ in range(4)]
-            timers = python_timers(fast, native, oracle, big, args.loop)
+            timers = python_timers(compiled, oracle, big, args.loop)
             samples = {k: [] for k in timers}
             for _ in range(max(3, args.repeats // 2)):
                 for key, run in timers.items():
@@ -247,13 +256,13 @@ def main():
             medians = {k: median(v) for k, v in samples.items()}
             print(f"Python, us per state (median), batch of {args.states} against a loop over {args.loop}:")
             for key, value in medians.items():
-                print(f"  {key:<50} {value:>9.3f}")
+                print(f"  {key:<66} {value:>9.3f}")
             for what in ("inverse", "forward"):
                 theirs = medians[f"{what}: loop over pin.{PEERS[what + '_dynamics_derivatives']}"]
-                for flags in ("", ", -O3 -march=native"):
-                    mine = medians[f"{what}: serialdyn batch{flags}"]
-                    print(f"  {what}{flags or ', -O2'}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
-
+                for label in compiled:
+                    for kind in ("", ", out="):
+                        mine = medians[f"{what}: serialdyn {label}{kind}"]
+                        print(f"  {what}, {label}{kind}: Pinocchio loop / serialdyn batch = {theirs / mine:.1f}x")
 
 if __name__ == "__main__":
     main()

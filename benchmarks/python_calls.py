@@ -9,8 +9,8 @@ friction=False)`` and Pinocchio's model reduced as in tests/pin_oracle.py. Befor
 is taken the two must agree at random states (relative 1e-9).
 
 1. One call: inverse dynamics against pin.rnea, the mass matrix against pin.crba, the
-   forward dynamics against pin.aba. serialdyn compiled with the default flags (-O2) and
-   with native=True (-march=native); the same C through ctypes (the path without Python's
+   forward dynamics against pin.aba. serialdyn compiled with native=False (-O2) and as
+   by default (-O2 -march=native, where the compiler takes it); the same C through ctypes (the path without Python's
    headers); lists instead of arrays (the validating path); CasADi (eom's own methods).
 2. A batch of --states states in one call, against a Python loop over the Pinocchio call.
 3. One call of the hand frame's pose and Jacobian and of the regressor (its inertial columns),
@@ -69,7 +69,7 @@ def load(args):
     eom = sd.derive(sd.from_urdf(PANDA, tip="panda_hand", friction=False))
     oracle = Oracle.from_urdf(PANDA, "panda_hand", friction=False)
     variants = {}
-    for label, options in (("-O2", {}), ("-O2 -march=native", {"native": True})):
+    for label, options in (("-O2", {"native": False}), ("-O2 -march=native", {"native": True})):
         start = time.perf_counter()
         variants[label] = eom.compile(cache=args.cache, **options)
         first = time.perf_counter() - start
@@ -200,7 +200,7 @@ def task_space_calls(eom, variants, model, data, args, rng):
 
 def summary(single, batch):
     """The issue's targets, from the medians."""
-    print("\nTargets (medians; -O2 is the default, native=True adds -march=native):\n")
+    print("\nTargets (medians; -O2 -march=native is the default, -O2 native=False):\n")
     for ours, theirs, _ in PAIRS:
         print(f"- {ours}: one call {single[ours, '-O2'] / single[ours, f'pin.{theirs}']:.2f} x pin.{theirs} "
               f"(target <= 1.5); batch {batch[ours, '-O2'] * 1e9:.0f} ns per state at -O2, "

@@ -255,6 +255,25 @@ def test_bad_options(tmp_path, monkeypatch):
     assert not [p for p in (tmp_path / "cache").iterdir() if p.name.startswith(".")]
 
 
+def test_native_by_default_unless_the_flags_choose_a_cpu_or_the_compiler_refuses_it(tmp_path):
+    eom = sd.derive(sd.planar(lengths=[1.0], masses=[1.0], inertias=[0.1]))
+    cache = tmp_path / "cache"
+    assert eom.compile(cache=cache).flags == ("-O2", "-march=native")
+    assert eom.compile(cache=cache, native=False).flags == ("-O2",)
+    assert eom.compile(cache=cache, flags=["-O1", "-march=x86-64"]).flags == ("-O1", "-march=x86-64")
+    with pytest.raises(sd.SerialdynError, match="^native: 'yes'; expected True, False or None"):
+        eom.compile(cache=cache, native="yes")
+    refusing = tmp_path / "cc"
+    refusing.write_text("#!/bin/sh\ncase \"$*\" in *-march=native*) echo 'unknown -march' >&2; exit 1;; esac\n"
+                        f"exec '{library_cache.compiler_command()[0]}' \"$@\"\n")
+    refusing.chmod(0o755)
+    fast = eom.compile(cache=cache, compiler=str(refusing))
+    assert fast.flags == ("-O2",) and fast.backend == "c"
+    assert_close(fast.mass_matrix([0.3]), eom.mass_matrix([0.3]))
+    with pytest.raises(sd.SerialdynError, match="(?s)^compiler: .*unknown -march"):
+        eom.compile(cache=cache, compiler=str(refusing), native=True)
+
+
 def test_options_are_named_in_help():
     text = sd.EquationsOfMotion.compile.__doc__
     assert all(f"{option}:" in text for option in ("cache", "native", "flags", "compiler", "formulation"))

@@ -87,13 +87,27 @@ def test_a_compiled_object_whose_library_is_gone_compiles_again(compiled, monkey
     monkeypatch.setattr(module, "valid_entry", lambda entry, key: False)
     monkeypatch.setattr(module, "compile_eom", lambda eom, **options: calls.append((eom.n, options)) or "again")
     assert pickle.loads(data) == "again"
-    assert calls == [(7, {"cache": compiled.path.parent.parent, "frames": [], "base": None})]
+    options = {"native": None, "flags": ("-O2",), "formulation": "recursive"}
+    assert calls == [(7, {"cache": compiled.path.parent.parent, "frames": [], "base": None, **options})]
     moved = tmp_path / "elsewhere"      # as on another machine, where that cache directory is not
     compiled.path.parent.parent.rename(moved)
     try:
-        assert pickle.loads(data) == "again" and calls[-1] == (7, {"cache": None, "frames": [], "base": None})
+        assert pickle.loads(data) == "again" and calls[-1] == (7, {"cache": None, "frames": [], "base": None, **options})
     finally:
         moved.rename(compiled.path.parent.parent)
+
+
+def test_native_code_on_another_cpu_compiles_again(compiled, monkeypatch):
+    """The library is intact in a shared cache, but -march=native code may not run here."""
+    from serialdyn.evaluation import compiled as module
+
+    assert "-march=native" in compiled.flags
+    data = pickle.dumps(compiled)
+    monkeypatch.setattr(module, "host_cpu", lambda: "model name: another CPU")
+    monkeypatch.setattr(module, "compile_eom", lambda eom, **options: options)
+    assert pickle.loads(data)["native"] is None
+    monkeypatch.undo()
+    assert pickle.loads(data).path == compiled.path
 
 
 def test_without_a_compiler_the_casadi_backed_object_pickles(monkeypatch):

@@ -124,14 +124,16 @@ class EquationsOfMotion(EulerLagrange):
         term, row, _ = parse(self, name)
         return customized(self, name, operations(self, term) if row is None else None)
 
-    def compile(self, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
+    def compile(self, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
                 frames=(), base=None):
         """The numeric methods (a ``serialdyn.Compiled``), backed by generated C compiled once
         and cached; see docs/compiled.md.
 
         cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn
         or ~/.cache/serialdyn); a read-only one serves the libraries it holds.
-        native: add -march=native (the host's CPU becomes part of the cache key).
+        native: True adds -march=native, the host's own vector instructions (the host's CPU
+        becomes part of the cache key); False builds code for any CPU of the architecture;
+        None (default): -march=native when the compiler takes it and flags name no -march=.
         flags: the compiler's flags as a list of strings (-fPIC -shared are always added);
         under -ffast-math, -Ofast and the like the results stay within 1e-12 (docs/c-code.md).
         compiler: the C compiler as a command (default $CC, else cc, gcc or clang on PATH);

@@ -88,7 +88,7 @@ def cache_key(command, flags, sources, identity=()):
     parts = [os.path.realpath(command[0]), str(executable.st_size), str(executable.st_mtime_ns), *command[1:],
              "\0", *flags, "\0", platform.machine(), *identity]
     if "-march=native" in flags:
-        parts.append(_host_cpu())
+        parts.append(host_cpu())
     for name, text in sorted(sources.items()):
         body = text.split(" */\n", 1)[1] if text.startswith("/*\n") else text
         parts += ["\0", name, "\0", body]
@@ -97,12 +97,22 @@ def cache_key(command, flags, sources, identity=()):
     return digest.hexdigest()
 
 
-def _host_cpu():
+def host_cpu():
+    """The CPU's model and instruction-set flags, which -march=native code depends on."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
         return platform.processor()
     return "\n".join(sorted({x for x in lines if x.startswith(("model name", "flags"))}))
+
+
+def accepts(command, flag):
+    """Whether the compiler takes ``flag`` (e.g. -march=native, which some compilers and
+    architectures refuse), on a translation unit of one declaration."""
+    with tempfile.TemporaryDirectory() as work:
+        (Path(work) / "probe.c").write_text("typedef int serialdyn_probe;\n")
+        step = [*command, flag, "-c", "probe.c", "-o", "probe.o"]
+        return subprocess.run(step, cwd=work, capture_output=True).returncode == 0
 
 
 def cached_library(directory, command, flags, sources, libraries=(), identity=()):

@@ -24,7 +24,8 @@ from ..errors import SerialdynError, describe
 from ..mechanics.frames import checked_reference
 from ..mechanics.regressor import parameter_names
 from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
-from .cache import DEFAULT_FLAGS, cache_directory, cached_library, compiler_command, flag_list, valid_entry, warn_once
+from .cache import (DEFAULT_FLAGS, CompileError, accepts, cache_directory, cached_library, compiler_command, flag_list,
+                    host_cpu, valid_entry, warn_once)
 from .caller import load_caller
 from .numeric import as_params, as_states, not_positive_definite
 
@@ -38,32 +39,60 @@ SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
 OUT_CHUNK = 256
 
 
-def compile_eom(eom, cache=None, native=False, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
+def compile_eom(eom, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
                 frames=(), base=None):
     """The numeric methods of ``eom`` backed by compiled C (see ``Compiled``).
 
     cache: the cache directory (default $SERIALDYN_CACHE, else $XDG_CACHE_HOME/serialdyn or
-    ~/.cache/serialdyn). native: add -march=native (the host's CPU is then part of the key).
-    flags: the compiler's optimization flags (-fPIC -shared are always added). compiler: a
-    command (default $CC, else cc, gcc or clang on PATH). formulation: as for generate_c.
-    frames: frames of eom.frames whose pose, Jacobian and J̇ θ̇ are compiled too.
+    ~/.cache/serialdyn). native: add -march=native, the host's own vector instructions (the
+    host's CPU is then part of the key); None, the default: when the compiler takes it and
+    ``flags`` choose no -march= or -mcpu= of their own; False: code for any CPU of the
+    architecture. flags: the compiler's optimization flags (-fPIC -shared are always added).
+    compiler: a command (default $CC, else cc, gcc or clang on PATH). formulation: as for
+    generate_c. frames: frames of eom.frames whose pose, Jacobian and J̇ θ̇ are compiled too.
     """
     frames = frame_identifiers(eom, frames)
+    native = checked_native(native)
+    options = {"native": native, "flags": tuple(flag_list(flags)), "formulation": formulation}
     command = compiler_command(compiler)
-    flags = flag_list(flags) + (["-march=native"] if native else [])
     if command is None:
         warn_once("serialdyn: no C compiler found (cc, gcc, clang or $CC); eom.compile() evaluates "
                    "with CasADi instead, tens of microseconds a call", stacklevel=4)
-        return Compiled(eom, None, {}, "casadi", frames=frames, base=base)
+        return Compiled(eom, None, {}, "casadi", frames=frames, base=base, options=options)
     directory = cache_directory(cache)
     with tempfile.TemporaryDirectory() as scratch:
         paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, frames=list(frames), base=base)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
-    path = cached_library(directory, command, flags + ["-fPIC", "-shared"], sources, ["-lm"])
-    return _bound(eom, path, directory, command, frames, base)
+    def library(chosen):
+        return cached_library(directory, command, chosen + ["-fPIC", "-shared"], sources, ["-lm"])
+
+    portable = list(options["flags"])
+    chosen = portable + ["-march=native"] if wants_native(native, portable) else portable
+    try:
+        path = library(chosen)
+    except CompileError:
+        # By default, a compiler that refuses -march=native (some do on some architectures)
+        # builds the portable code instead; native=True asked for it, so its failure stands.
+        if native is not None or chosen is portable or accepts(command, "-march=native"):
+            raise
+        chosen = portable
+        path = library(chosen)
+    return _bound(eom, path, directory, command, frames, base, options, chosen)
 
 
-def _bound(eom, path, directory, command, frames, base=None):
+def checked_native(native):
+    if not (native is None or isinstance(native, (bool, np.bool_))):
+        raise SerialdynError(f"native: {describe(native)}; expected True, False or None (the default: "
+                             "-march=native when the compiler takes it)")
+    return native if native is None else bool(native)
+
+
+def wants_native(native, flags):
+    """native=None: -march=native unless the flags choose a target CPU themselves."""
+    return native if native is not None else not any(f.startswith(("-march=", "-mcpu=")) for f in flags)
+
+
+def _bound(eom, path, directory, command, frames, base=None, options=None, flags=()):
     """A Compiled calling the library at ``path``, through the caller extension if it builds."""
     library = _load(path)
     functions = {s: _batch(library, f"{NAME}_{s}{'_planes' if s in DERIVATIVES else ''}_batch", len(_inputs(s)))
@@ -73,7 +102,7 @@ def _bound(eom, path, directory, command, frames, base=None):
     functions.update({s: _batch(library, f"{NAME}_{s}_batch", len(inputs)) for s, (inputs, _, _, _) in REGRESSORS.items()
                       if hasattr(library, f"{NAME}_{s}_batch")})   # the base regressor only with base=
     caller = load_caller(directory, command)
-    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base)
+    return Compiled(eom, path, functions, "c" if caller else "ctypes", caller, frames, base, options, flags)
 
 
 def _batch(library, name, inputs):
@@ -103,9 +132,13 @@ class Compiled:
     array in ``eom.param_names`` order (fastest) or a dict name -> value.
     """
 
-    def __init__(self, eom, path, functions, backend, caller=None, frames=None, base=None):
+    def __init__(self, eom, path, functions, backend, caller=None, frames=None, base=None, options=None, flags=()):
         self.eom, self.n, self.param_names, self.base = eom, eom.n, eom.param_names, base
         self.path, self.backend = path, backend     # backend: "c", "ctypes" or "casadi"
+        self.flags = tuple(flags)                   # the library's compiler flags, -fPIC -shared besides
+        # eom.compile's options, to compile again where the library cannot be used (pickles)
+        self._options = dict(options or {})
+        self._cpu = host_cpu() if "-march=native" in self.flags else None
         self.frames = tuple(frames or ())
         self._functions = functions
         self._sizes = {s: _size(s, self.n) for s in SUFFIXES}
@@ -349,21 +382,24 @@ class Compiled:
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
 
     def __reduce__(self):
-        """Pickled as its equations and the path of its library, which the other side loads."""
-        return Compiled._unpickled, (self.eom, self.path, self.backend, self.frames, self.base)
+        """Pickled as its equations, the path of its library and the options it was compiled
+        with; the other side loads that library or, failing that, compiles again."""
+        return Compiled._unpickled, (self.eom, self.path, self.backend, self.frames, self.base, self._options,
+                                     self.flags, self._cpu)
 
     @classmethod
-    def _unpickled(cls, eom, path, backend, frames=(), base=None):
-        """The same library if the cache still holds it intact; else ``eom.compile`` again,
-        with the default options, in the same cache directory if it is there (on another
-        machine: the default cache)."""
+    def _unpickled(cls, eom, path, backend, frames=(), base=None, options=None, flags=(), cpu=None):
+        """The same library if the cache still holds it intact and, for -march=native code,
+        this is the CPU it was built for; else ``eom.compile`` again with the same options, in
+        the same cache directory if it is there (on another machine: the default cache)."""
+        frames = list(frames)
         if backend == "casadi":
-            return cls(eom, None, {}, backend, frames=frame_identifiers(eom, list(frames)), base=base)
+            return cls(eom, None, {}, backend, frames=frame_identifiers(eom, frames), base=base, options=options)
         cache = path.parent.parent
         command = compiler_command()
-        if command is not None and valid_entry(path.parent, path.parent.name):
-            return _bound(eom, path, cache, command, frame_identifiers(eom, list(frames)), base)
-        return compile_eom(eom, cache=cache if cache.is_dir() else None, frames=list(frames), base=base)
+        if command is not None and valid_entry(path.parent, path.parent.name) and cpu in (None, host_cpu()):
+            return _bound(eom, path, cache, command, frame_identifiers(eom, frames), base, options, flags)
+        return compile_eom(eom, cache=cache if cache.is_dir() else None, frames=frames, base=base, **(options or {}))
 
 
 def _not_accepted(*args):
