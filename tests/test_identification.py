@@ -494,7 +494,7 @@ def test_identify_energy_refuses_what_it_cannot_use(random_arm, energy_motion):
         sd.identify_energy(base, t, theta, dtheta, tau[:-1])
     with pytest.raises(sd.SerialdynError, match="window: 0 is not a count"):
         sd.identify_energy(base, t, theta, dtheta, tau, window=0)
-    with pytest.raises(sd.SerialdynError, match="window: 5 is not a count; .*even for Simpson"):
+    with pytest.raises(sd.SerialdynError, match="window: 5 is odd; expected an even count of sample intervals for Simpson's rule"):
         sd.identify_energy(base, t, theta, dtheta, tau, window=5, rule="simpson")
     with pytest.raises(sd.SerialdynError, match="rule: 'midpoint' is not a quadrature rule"):
         sd.identify_energy(base, t, theta, dtheta, tau, rule="midpoint")

@@ -1,5 +1,7 @@
 """The one exception users catch, and the one warning they may choose to make an error."""
 
+import numbers
+
 
 class SerialdynError(ValueError):
     """Bad input: the message names the field, the value and what was expected."""
@@ -27,3 +29,12 @@ def describe(value, limit=60):
     except ValueError:  # an integer beyond Python's limit for converting integers to text
         text = f"<an integer of {value.bit_length()} bits>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def checked_count(value, field, low, high=None):
+    """``value`` if it is an integer >= ``low`` (and <= ``high``), else an error naming ``field``."""
+    if (isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low
+            or (high is not None and value > high)):
+        bound = f">= {low}" if high is None else f"from {low} to {high}"
+        raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer {bound}")
+    return int(value)

@@ -204,6 +204,22 @@ def preference(names, n):
     return order
 
 
+def sample_count(reg):
+    """States sampled for W: enough rows (N·n) for three times the p columns, 20 at least."""
+    return max(20, 3 * reg.p // reg.eom.n + 10)
+
+
+def used_symbols(reg):
+    """The indices in eom.chain.params of the chain's symbols that Y depends on."""
+    return [k for k, symbol in enumerate(reg.eom.chain.params) if ca.depends_on(reg.Y, symbol)]
+
+
+def grouping_error(W, W_B, K, of=None):
+    """max |W - W_B K| relative to the largest entry of ``of`` (W by default): how far the
+    grouping W_B K is from W."""
+    return np.abs(W - W_B @ K).max() / max(np.abs(W if of is None else of).max(), 1e-300)
+
+
 def sample_states(rng, n, count):
     """count random states: θ in (-π, π), θ̇ and θ̈ in (-3, 3)."""
     return (rng.uniform(-np.pi, np.pi, (count, n)), rng.uniform(-3, 3, (count, n)), rng.uniform(-3, 3, (count, n)))
@@ -242,7 +258,7 @@ def base_parameters(reg, params=None):
     Y = fix(reg.Y, fixed)
     sample = ca.Function("W", [eom.theta, eom.dtheta, eom.ddtheta], [Y])
     rng = np.random.default_rng(0)
-    count = max(20, 3 * reg.p // eom.n + 10)
+    count = sample_count(reg)
     W = stacked(sample, sample_states(rng, eom.n, count))
     norms = np.linalg.norm(W, axis=0)
     nonzero = norms > ZERO_COLUMN * norms.max() if norms.max() > 0 else np.zeros(reg.p, bool)
@@ -285,7 +301,7 @@ def stacked(function, states):
 def verify(sample, K, kept, rng, n, count):
     """W = W_B K at fresh states, to VERIFIED relative to W's largest entry."""
     W = stacked(sample, sample_states(rng, n, count))
-    error = np.abs(W - W[:, kept] @ K).max() / max(np.abs(W).max(), 1e-300)
+    error = grouping_error(W, W[:, kept], K)
     if not error <= VERIFIED:
         raise SerialdynError(f"base parameters: W - W_B K is {error:.1e} of W at fresh states; expected at "
                              f"most {VERIFIED:.0e} (a chain near a singular geometry?)")
@@ -301,7 +317,7 @@ def geometry_fixed(reg, params):
     eom = reg.eom
     if not eom.param_names:
         return None, reg.values
-    used = [name for name, symbol in zip(eom.param_names, eom.chain.params) if ca.depends_on(reg.Y, symbol)]
+    used = [eom.param_names[k] for k in used_symbols(reg)]
     if params is None:
         if used:
             raise SerialdynError(f"params: missing; the regressor depends on the chain's symbols {used}, "

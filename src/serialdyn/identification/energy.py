@@ -26,7 +26,7 @@ by its inverse (neighbours share one end sample, whose small correlation is igno
 import numpy as np
 
 from ..descriptions.symbols import MAGNITUDE
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, checked_count, describe
 from .estimation import Estimate, base_of, joint_noise, row_fit, sampled
 
 
@@ -79,10 +79,9 @@ def window_edges(window, count, b, rule):
     """The sample indices where windows of ``window`` intervals begin and end."""
     if rule not in RULES:
         raise SerialdynError(f"rule: {describe(rule)} is not a quadrature rule; expected one of {list(RULES)}")
-    even = rule == "simpson"
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1 or (even and window % 2):
-        raise SerialdynError(f"window: {describe(window)} is not a count; expected an integer >= 1 (sample "
-                             f"intervals per window){', even for Simpson' if even else ''}")
+    window = checked_count(window, "window", 1)
+    if rule == "simpson" and window % 2:
+        raise SerialdynError(f"window: {window} is odd; expected an even count of sample intervals for Simpson's rule")
     edges = np.arange(0, count, window)
     if len(edges) - 1 < b:
         raise SerialdynError(f"theta: {count} samples make {max(len(edges) - 1, 0)} windows of {window} intervals "

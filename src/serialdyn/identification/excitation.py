@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, checked_count, describe
 
 # The power k of the condition number's smooth bound (_log_condition), at most b^(1/k) times
 # cond W: 1.66 for the Panda's 57 base parameters at k = 8. A larger k bounds more tightly but
@@ -121,14 +121,6 @@ def excitation(base, lower, upper, velocity, harmonics=5, period=10.0, samples=6
     trajectory = FourierTrajectory(result[:split].reshape(harmonics, n).T, result[split:2 * split].reshape(harmonics, n).T,
                                    result[2 * split:], float(period))
     return trajectory, before, after
-
-
-def checked_count(value, field, low, high=None):
-    """``value`` if it is an integer >= ``low`` (and <= ``high``), else an error naming ``field``."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < low or (high is not None and value > high):
-        bound = f">= {low}" if high is None else f"from {low} to {high}"
-        raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer {bound}")
-    return value
 
 
 def _log_det(A):

@@ -26,10 +26,9 @@ import casadi as ca
 import numpy as np
 
 from ..descriptions.symbols import MAGNITUDE
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, checked_count, describe
 from .base import BaseParameters
 from .estimation import Estimate
-from .excitation import checked_count
 
 JOINT_KEYS = ("FV", "FC", "IA")
 

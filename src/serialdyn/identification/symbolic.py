@@ -29,7 +29,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SerialdynError
-from .base import VERIFIED, BaseParameters, base_parameters, fix, geometry_fixed, sample_states
+from .base import (VERIFIED, BaseParameters, base_parameters, fix, geometry_fixed, grouping_error, sample_count,
+                   sample_states, used_symbols)
 from .stacking import stack_rows
 
 # The total degrees in the lengths tried, in turn.
@@ -100,7 +101,7 @@ class SymbolicBaseParameters:
 def symbolic_base(reg, seed=0):
     """The base parameters of ``reg`` with K exact in the symbols Y depends on."""
     eom = reg.eom
-    used = [k for k, symbol in enumerate(eom.chain.params) if ca.depends_on(reg.Y, symbol)]
+    used = used_symbols(reg)
     names = tuple(eom.param_names[k] for k in used)
     symbols = ca.vertcat(*(eom.chain.params[k] for k in used)) if used else ca.SX(0, 1)
     rng = np.random.default_rng(seed)
@@ -108,7 +109,7 @@ def symbolic_base(reg, seed=0):
     kept = list(structure.indices)
     dependent = [k for k in range(reg.p) if k not in kept and np.any(structure.K[:, k])]
     sample = ca.Function("W", [eom.theta, eom.dtheta, eom.ddtheta, symbols], [reg.Y])
-    count = max(20, 3 * reg.p // eom.n + 10)
+    count = sample_count(reg)
     states = sample_states(rng, eom.n, count)
     angle = angles(sample, states, rng, kept, dependent, len(used))
     fitted = next((f for f in (polynomial_fit(sample, states, rng, kept, dependent, angle, degree)
@@ -203,7 +204,7 @@ def coefficients(W, geometry, kept, dependent):
     """X with W_D = W_B X at one numeric geometry (b x d)."""
     W_B, W_D = W[:, kept], W[:, dependent]
     X = np.linalg.lstsq(W_B, W_D, rcond=None)[0]
-    if np.abs(W_B @ X - W_D).max() > VERIFIED * max(np.abs(W).max(), 1e-300):
+    if not grouping_error(W_D, W_B, X, of=W) <= VERIFIED:
         raise SerialdynError(f"base parameters: at the geometry {geometry.tolist()} the grouping found at another "
                              "one does not hold; expected a generic structure (a chain near a singular geometry?)")
     return X
@@ -247,7 +248,7 @@ def verified(sample, K, kept, rng, n, count, symbols):
     K_of = ca.Function("K", [sample.sx_in(3)], [K])
     for g, W in zip(geometry, regressors_at(sample, sample_states(rng, n, count), geometry)):
         K_at = K_of(g).full()
-        if not np.abs(W - W[:, kept] @ K_at).max() <= VERIFIED * max(np.abs(W).max(), 1e-300):
+        if not grouping_error(W, W[:, kept], K_at) <= VERIFIED:
             return False
     return True
 
