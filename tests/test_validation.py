@@ -359,7 +359,7 @@ def test_hostile_files(tmp_path, content, suffix, message):
 
 
 def test_oversized_files(tmp_path, monkeypatch):
-    monkeypatch.setattr(sys.modules["serialdyn.descriptions.files"], "MAX_FILE_BYTES", 100)
+    monkeypatch.setattr(sys.modules["serialdyn.descriptions.xmlfile"], "MAX_FILE_BYTES", 100)
     path = tmp_path / "big.toml"
     path.write_text('type = "planar"\nn = 2\n' + "#" * 100)
     with raises(r"big\.toml: larger than 100 bytes; expected a chain file"):
@@ -367,8 +367,8 @@ def test_oversized_files(tmp_path, monkeypatch):
 
 
 def test_oversized_robot_files_and_includes(tmp_path, monkeypatch):
-    """At most MAX_XML_BYTES for a URDF, and for an MJCF with its includes together."""
-    monkeypatch.setattr(sys.modules["serialdyn.descriptions.xmlfile"], "MAX_XML_BYTES", 300)
+    """At most MAX_FILE_BYTES for a URDF, and for an MJCF with its includes together."""
+    monkeypatch.setattr(sys.modules["serialdyn.descriptions.xmlfile"], "MAX_FILE_BYTES", 300)
     urdf = tmp_path / "big.urdf"
     urdf.write_text('<robot name="r"><link name="a"/></robot>' + "<!--" + "x" * 300 + "-->")
     with raises(r"big\.urdf: larger than 300 bytes \(with the files that include it: at most 300 together\)"):

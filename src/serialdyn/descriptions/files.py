@@ -35,7 +35,7 @@ from .chain import Body
 from .dh import dh_chain
 from .planar import planar
 from .symbols import MAGNITUDE
-from .xmlfile import regular_file
+from . import xmlfile
 
 try:
     import tomllib
@@ -46,9 +46,6 @@ _DH_TOP = {"name", "type", "convention", "gravity", "base", "links"}
 _PLANAR_TOP = {"name", "type", "n", "lengths", "masses", "inertias", "com", "gravity",
                "viscous", "coulomb", "armature"}
 _BODY_KEYS = ("mass", "com", "inertia")
-# A 1000-link DH file is 300 kB; a larger file is not a chain description.
-MAX_FILE_BYTES = 16 * 2**20
-
 
 def load(path, tip=None, snap=None, strict=False):
     """The Chain described by a .toml, .json, .urdf or MJCF .xml file (``tip``: URDF and MJCF;
@@ -78,15 +75,10 @@ def load(path, tip=None, snap=None, strict=False):
 
 
 def _text(path):
-    """The file's text: UTF-8, at most MAX_FILE_BYTES."""
-    regular_file(path, "a chain file")
-    try:
-        with path.open("rb") as file:
-            raw = file.read(MAX_FILE_BYTES + 1)
-    except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected a readable file") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise SerialdynError(f"{path.name}: larger than {MAX_FILE_BYTES} bytes; expected a chain file")
+    """The file's text: UTF-8, at most xmlfile.MAX_FILE_BYTES."""
+    raw = xmlfile.bounded_read(path, xmlfile.MAX_FILE_BYTES, "a chain file")
+    if raw is None:
+        raise SerialdynError(f"{path.name}: larger than {xmlfile.MAX_FILE_BYTES} bytes; expected a chain file")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as error:

@@ -26,7 +26,7 @@ Actuators, tendons, contacts, sensors and visual elements are ignored.
 
 import math
 from dataclasses import dataclass
-from pathlib import PurePosixPath, PureWindowsPath
+from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import casadi as ca
 import numpy as np
@@ -368,8 +368,8 @@ def read_model(path):
             f"{path.name}: the top element is <{root.tag}>; expected <mujoco> (an MJCF file"
             + ("; a URDF is read by sd.from_urdf)" if root.tag == "robot" else ")")
         )
-    _expand_includes(root, _resolved(path.parent, "path"), {_resolved(path, "path")}, 1,
-                     [xmlfile.MAX_XML_BYTES - size])
+    _expand_includes(root, Inclusion(_resolved(path.parent, "path"), {_resolved(path, "path")},
+                                     xmlfile.MAX_FILE_BYTES - size), 1)
     _check_nesting(root, path.name)
     reader = _Reader(_compiler(root.findall("compiler")), _defaults(root.findall("default")))
     for worldbody in root.findall("worldbody"):
@@ -379,13 +379,21 @@ def read_model(path):
                  equalities, _tendons(root), reader.sites)
 
 
-def _expand_includes(root, directory, seen, depth, left):
+@dataclass
+class Inclusion:
+    """What the includes of one model share: its directory, the files read, the bytes left."""
+    directory: Path
+    seen: set
+    left: int
+
+
+def _expand_includes(root, inclusion, depth):
     """Every <include file> replaced by the children of the included file's <mujoco>.
 
     As MuJoCo does, the file is relative to the main model's directory; serialdyn also
     confines it there (no absolute path, no .., no link out of it), includes each file
-    once, nests includes at most MAX_INCLUDE_DEPTH deep, and reads at most MAX_XML_BYTES
-    in all (``left``: [the bytes still allowed], shared by every include).
+    once, nests includes at most MAX_INCLUDE_DEPTH deep, and reads at most MAX_FILE_BYTES
+    in all.
     """
     stack = [root]
     while stack:
@@ -393,7 +401,7 @@ def _expand_includes(root, directory, seen, depth, left):
         children = []
         for child in list(element):
             if child.tag == "include":
-                children.extend(_included(child, directory, seen, depth, left))
+                children.extend(_included(child, inclusion, depth))
             else:
                 stack.append(child)
                 children.append(child)
@@ -411,7 +419,7 @@ def _check_nesting(root, field):
         stack.extend((child, depth + 1) for child in element)
 
 
-def _included(element, directory, seen, depth, left):
+def _included(element, inclusion, depth):
     name = element.get("file")
     field = f"<include file={describe(name)}>"
     if not name:
@@ -421,19 +429,20 @@ def _included(element, directory, seen, depth, left):
     relative = PurePosixPath(name.replace("\\", "/"))
     if relative.is_absolute() or PureWindowsPath(name).drive or ".." in relative.parts:
         raise SerialdynError(f"{field}: not a path inside the model's directory; expected a relative path without ..")
-    path = _resolved(directory / relative, field)
-    if not path.is_relative_to(directory):
-        raise SerialdynError(f"{field}: leads out of the model's directory {str(directory)!r}; expected a file inside it")
-    if path in seen:
+    path = _resolved(inclusion.directory / relative, field)
+    if not path.is_relative_to(inclusion.directory):
+        raise SerialdynError(f"{field}: leads out of the model's directory {str(inclusion.directory)!r}; expected a "
+                             "file inside it")
+    if path in inclusion.seen:
         raise SerialdynError(f"{field}: {str(path)!r} is included twice; expected each file once")
-    if len(seen) >= MAX_FILES:
+    if len(inclusion.seen) >= MAX_FILES:
         raise SerialdynError(f"{field}: more than {MAX_FILES} files; expected at most {MAX_FILES}")
-    seen.add(path)
-    root, size = read_xml(path, "an MJCF file to include", left[0])
-    left[0] -= size
+    inclusion.seen.add(path)
+    root, size = read_xml(path, "an MJCF file to include", inclusion.left)
+    inclusion.left -= size
     if root.tag != "mujoco":
         raise SerialdynError(f"{field}: the top element is <{root.tag}>; expected <mujoco>")
-    _expand_includes(root, directory, seen, depth + 1, left)
+    _expand_includes(root, inclusion, depth + 1)
     return list(root)
 
 

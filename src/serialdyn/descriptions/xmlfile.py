@@ -18,11 +18,12 @@ from ..errors import SerialdynError, describe
 # Deeper than any robot file (a chain of n MJCF bodies nests about n + 3 elements), and far
 # inside Python's stack for a reader that recurses once per level.
 MAX_NESTING = 128
-# As for a chain file, for a file and its includes together: 80 times the largest published
+# Any description file, and an MJCF with its includes together: 80 times the largest published
 # robot file at hand (example-robot-data's tiago_dual.urdf, 206 KiB), room for the 32,000-link
-# rows of benchmarks/urdf_parse.py. Reading is linear; the slowest kind, an MJCF of nothing but
-# sites, costs about 12 µs a byte (its frames): about three minutes at the limit.
-MAX_XML_BYTES = 16 * 2**20
+# rows of benchmarks/urdf_parse.py (a 1000-link DH file is 300 kB). Reading is linear; the
+# slowest kind, an MJCF of nothing but sites, costs about 12 µs a byte (its frames): about
+# three minutes at the limit.
+MAX_FILE_BYTES = 16 * 2**20
 
 
 def file_path(path, kind):
@@ -45,11 +46,26 @@ def regular_file(path, kind):
     return path
 
 
+def bounded_read(path, limit, kind):
+    """The bytes of the regular file ``path`` (``kind``, for messages), or None if it holds
+    more than ``limit``: the read stops there."""
+    regular_file(path, kind)
+    try:
+        with open(path, "rb") as file:
+            data = file.read(limit + 1)
+    except OSError as error:
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected {kind} that can be read") from None
+    return data if len(data) <= limit else None
+
+
 def read_xml(path, kind, budget=None):
     """The root element of the XML file ``path``, which should be ``kind`` (for messages), and
-    its size; at most ``budget`` bytes (what its includer left of MAX_XML_BYTES, else all)."""
-    regular_file(path, kind)
-    budget = MAX_XML_BYTES if budget is None else budget
+    its size; at most ``budget`` bytes (what its includer left of MAX_FILE_BYTES, else all)."""
+    budget = MAX_FILE_BYTES if budget is None else budget
+    data = bounded_read(path, budget, kind)
+    if data is None:
+        raise SerialdynError(f"{path.name}: larger than {budget} bytes (with the files that include it: at most "
+                             f"{MAX_FILE_BYTES} together); expected {kind} of robot size")
     builder = ET.TreeBuilder()
     parser = expat.ParserCreate()
     depth = [0]
@@ -70,14 +86,7 @@ def read_xml(path, kind, budget=None):
     parser.StartElementHandler, parser.EndElementHandler = start, end
     parser.EntityDeclHandler = entity
     try:
-        with open(path, "rb") as file:
-            data = file.read(budget + 1)
-        if len(data) > budget:
-            raise SerialdynError(f"{path.name}: larger than {budget} bytes (with the files that include it: at most "
-                                 f"{MAX_XML_BYTES} together); expected {kind} of robot size")
         parser.Parse(data, True)
-    except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected {kind} that can be read") from None
     except SerialdynError:
         raise
     except (expat.ExpatError, LookupError, ValueError) as error:   # the last two: an unknown or multi-byte encoding

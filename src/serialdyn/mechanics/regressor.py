@@ -169,13 +169,13 @@ def kinetic_regressor(chain, links, dtheta, friction=False, armature=False):
     """
     bodies = [ca.horzcat(0.5 * ca.sumsqr(link.velocity), ca.cross(link.velocity, link.omega).T,
                          0.5 * link.omega.T @ inertia_columns(link.omega)) for link in links]
-    return ca.horzcat(*bodies, *_joint_entries(chain, (0, 0), 0.5 * dtheta ** 2, friction, armature))
+    return ca.horzcat(*bodies, *_joint_entries(chain, no_friction, 0.5 * dtheta ** 2, friction, armature))
 
 
 def potential_regressor(chain, links, friction=False, armature=False):
     """y_V, 1 x p, with V = y_V π: V_i = -m g·o_i - g_iᵀ h (``Link.height`` = g·o_i, g_i in frame i)."""
     bodies = [ca.horzcat(-link.height, -link.gravity.T, ca.SX(1, 6)) for link in links]
-    return ca.horzcat(*bodies, *_joint_entries(chain, (0, 0), ca.SX.zeros(chain.n), friction, armature))
+    return ca.horzcat(*bodies, *_joint_entries(chain, no_friction, ca.SX.zeros(chain.n), friction, armature))
 
 
 def dissipation_regressor(chain, dtheta, friction=False, armature=False):
@@ -186,12 +186,16 @@ def dissipation_regressor(chain, dtheta, friction=False, armature=False):
                                       friction, armature))
 
 
+def no_friction(j):
+    """The friction parameters' entries of T and V: friction stores no energy."""
+    return 0, 0
+
+
 def _joint_entries(chain, friction_entries, armature_entries, friction, armature):
     """The joints' entries of an energy regressor, in π's order (FV_j, FC_j, IA_j);
-    friction_entries: (FV_j's, FC_j's), or a function of j giving them."""
+    friction_entries: a function of j giving (FV_j's, FC_j's)."""
     out = []
     for j in range(chain.n):
-        entries = friction_entries(j) if callable(friction_entries) else friction_entries
-        out += [ca.SX(x) for x in entries] if friction else []
+        out += [ca.SX(x) for x in friction_entries(j)] if friction else []
         out += [armature_entries[j]] if armature else []
     return out
