@@ -21,7 +21,6 @@ import pytest
 
 import serialdyn as sd
 from serialdyn.c import codegen
-from serialdyn.evaluation.compiled import OUT_CHUNK
 from serialdyn.mechanics import analytical_derivatives
 from cbuild import CC, SANITIZE, compile_c, symbols
 from pin_oracle import EXAMPLE_ROBOTS, Oracle, relative_error
@@ -501,11 +500,11 @@ def test_compiled_equals_casadi_for_one_state_and_batches(arms, compiled):
         single = tuple(np.empty((eom.n, eom.n)) for _ in expected)
         assert getattr(compiled, method)(theta[1], dtheta[1], third[1], out=single) is single
         assert all(np.array_equal(o, g) for o, g in zip(single, one))
-        # out= fills OUT_CHUNK states a call: two whole chunks, a part, and a state shared by all
-        many = [rng.uniform(-1, 1, (2 * OUT_CHUNK + 3, eom.n)) for _ in range(3)]
+        # an odd count (the last state without a pair of lanes) and a state shared by all, into out=
+        many = [rng.uniform(-1, 1, (301, eom.n)) for _ in range(3)]
         many[1] = many[1][0]
-        out = tuple(np.empty((2 * OUT_CHUNK + 3, eom.n, eom.n)) for _ in expected)
-        getattr(compiled, method)(*many, out=out)
+        out = tuple(np.empty((301, eom.n, eom.n)) for _ in expected)
+        assert getattr(compiled, method)(*many, out=out) is out
         assert all(np.array_equal(o, g) for o, g in zip(out, getattr(compiled, method)(*many)))
 
 
@@ -587,3 +586,6 @@ def test_the_ctypes_and_casadi_paths_agree_with_the_caller(arms, compiled):
         assert_close(other.forward_dynamics_derivatives(theta, dtheta, tau), expected, backend, 1e-12)
         assert_close(other.inverse_dynamics_derivatives(theta[0], dtheta[0], tau[0]),
                      compiled.inverse_dynamics_derivatives(theta[0], dtheta[0], tau[0]), backend, 1e-12)
+        out = tuple(np.empty((3, eom.n, eom.n)) for _ in range(3))
+        assert other.forward_dynamics_derivatives(theta, dtheta, tau, out=out) is out
+        assert_close(out, expected, f"{backend}, out=", 1e-12)

@@ -95,8 +95,9 @@ def test_the_derivatives_planes_equal_the_stacked_singles(libraries, on):
         expected, size = singles(dll, f"arm_{suffix}_stacked", arrays, None)
         assert size == count * n * n
         out = np.empty((count, N, n, n))
+        planes = (ctypes.c_void_p * count)(*(plane.ctypes.data for plane in out))
         assert getattr(dll, f"arm_{suffix}_planes_batch")(N, *(ctypes.c_void_p(a.ctypes.data) for a in arrays), None,
-                                                          ctypes.c_void_p(out.ctypes.data)) == 0
+                                                          planes) == 0
         columns = expected.reshape(N, count, n, n)      # each matrix column-major: [state, j, column, row]
         assert np.array_equal(out, columns.transpose(1, 0, 3, 2))
 

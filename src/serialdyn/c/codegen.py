@@ -1145,10 +1145,10 @@ def lanes_function(function, n, condition=LANES):
 
 
 def planes_batch_function(stacked, n, count, lanes=None):
-    """NAME_<f>_planes_batch(states, inputs..., params, out): ``stacked``'s ``count`` matrices
-    for each state, in numpy's layout: out holds matrix j of every state, then matrix j + 1,
-    each row-major, so that each is one C-order (states, n, n) array (eom.compile()'s). Two
-    states at a time by ``lanes`` where the C has lanes."""
+    """NAME_<f>_planes_batch(states, inputs..., params, planes): ``stacked``'s ``count``
+    matrices for each state, in numpy's layout: planes[j] holds matrix j of every state, each
+    row-major, so that each is one C-order (states, n, n) array (eom.compile()'s, new or the
+    caller's out=). Two states at a time by ``lanes`` where the C has lanes."""
     inputs, size = helper_inputs(stacked), count * n * n
     args = ", ".join(x if x == "params" else f"{x} + (long)k * {n}" for x in inputs)
     body = [f"double m[{2 * size}];", "int k, got, l, j, r, c, status;",
@@ -1162,12 +1162,12 @@ def planes_batch_function(stacked, n, count, lanes=None):
              f"        for (j = 0; j < {count}; ++j)",
              f"            for (r = 0; r < {n}; ++r)",
              f"                for (c = 0; c < {n}; ++c)",
-             f"                    out[((long)j * states + k + l) * {n * n} + r * {n} + c] = "
-             f"m[l * {size} + j * {n * n} + c * {n} + r];",
+             f"                    planes[j][((long)(k + l) * {n} + r) * {n} + c] = m[l * {size} + j * {n * n} + c * {n} + r];",
              "}", "return 0;"]
-    return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch", ["int states"] + stacked.args, body,
+    return CFunction(f"{stacked.cname[:-len('_stacked')]}_planes_batch",
+                     ["int states"] + stacked.args[:-1] + ["double *const *planes"], body,
                      f"{stacked.cname} for states states, params shared, as {count} arrays (states, NDOF, NDOF) "
-                     "one after the other, each row-major", stacked.operations, size,
+                     "at planes[0..], each row-major", stacked.operations, size,
                      2 * size + (2 if lanes else 1) * stacked.work)
 
 

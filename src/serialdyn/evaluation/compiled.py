@@ -31,12 +31,9 @@ from .numeric import as_params, as_states, not_positive_definite
 
 NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
-# Every compiled function: one output each; the derivatives' k matrices as k blocks of one
-# array (_planes_batch), each block a row-major (N, n, n).
+# Every compiled function: one output each, but the derivatives' k matrices, which their
+# _planes_batch writes into k row-major arrays (N, n, n).
 SUFFIXES = tuple(FUNCTIONS) + tuple(DERIVATIVES)
-# States a call of the C fills before their matrices are copied into out= (derivatives): the
-# Panda's 256 take 200 KB (forward) of blocks, which stay in the L2 cache.
-OUT_CHUNK = 256
 
 
 def compile_eom(eom, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None, formulation="recursive",
@@ -145,8 +142,15 @@ class Compiled:
         self._sizes.update({(kind, frame): size for kind, size in _frame_sizes(self.n).items() for frame in self.frames})
         self._sizes.update({s: (self.n, self._columns(s), 2) for s in REGRESSORS if s in functions})
         p = len(eom.param_names)
-        self._fast = {s: (partial(caller.call, ctypes.cast(functions[s], ctypes.c_void_p).value, self.n, p,
-                                  *self._sizes[s]) if caller else _not_accepted) for s in self._sizes}
+        self._fast = {s: self._entry(caller, s, p) if caller else _not_accepted for s in self._sizes}
+
+    def _entry(self, caller, suffix, p):
+        """The caller extension's call of ``suffix``'s C: call_planes, which takes the number of
+        matrices, for the derivatives; call, which takes (rows, cols, rank), for the rest."""
+        address = ctypes.cast(self._functions[suffix], ctypes.c_void_p).value
+        if suffix in DERIVATIVES:
+            return partial(caller.call_planes, address, self.n, p, len(GROUPS[DERIVATIVES[suffix][0]]))
+        return partial(caller.call, address, self.n, p, *self._sizes[suffix])
 
     def inverse_dynamics(self, theta, dtheta, ddtheta, params=None, out=None):
         """τ = I θ̈ + h - ½ γ + ∂V/∂θ + friction."""
@@ -198,37 +202,12 @@ class Compiled:
 
     def inverse_dynamics_derivatives(self, theta, dtheta, ddtheta, params=None, out=None):
         """(∂τ/∂θ, ∂τ/∂θ̇), each (n, n) or (N, n, n); ``out``: a tuple of two such arrays."""
-        return self._split("inverse_dynamics_derivatives", params, out, theta, dtheta, ddtheta)
+        return self._call("inverse_dynamics_derivatives", params, out, theta, dtheta, ddtheta)
 
     def forward_dynamics_derivatives(self, theta, dtheta, tau, params=None, out=None):
         """(∂θ̈/∂θ, ∂θ̈/∂θ̇, ∂θ̈/∂τ = I⁻¹) at θ̈ = FD(θ, θ̇, τ), each (n, n) or (N, n, n);
         ``out``: a tuple of three such arrays."""
-        return self._split("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
-
-    def _split(self, suffix, params, out, *inputs):
-        """The C's k matrices, written as k blocks of one array (see _planes), as k arrays
-        (..., n, n): new ones (views of that array), or ``out``'s, filled ``OUT_CHUNK`` states
-        at a time through one block array that stays in the cache (a whole block array of N
-        states would be allocated, faulted in and streamed through memory once more)."""
-        count = len(GROUPS[DERIVATIVES[suffix][0]])
-        if out is not None and not (isinstance(out, tuple) and len(out) == count):
-            raise SerialdynError(f"out: {describe(out)}; expected a tuple of {count} arrays")
-        if out is None:
-            return tuple(_planes(self._call(suffix, params, None, *inputs), count, self.n))
-        arrays, states = self._states(_inputs(suffix), inputs)
-        params = self._params(params)       # once: the chunks' calls then take all as given
-        shape = ((states,) if states else ()) + (self.n, self.n)
-        for k, target in enumerate(out):   # all checked first: an error in them writes none
-            _checked_out(target, shape, arrays)
-            shared = [j for j in range(k) if np.may_share_memory(target, out[j])]
-            if shared:
-                raise SerialdynError(f"out: out[{shared[0]}] and out[{k}] share memory; expected a separate "
-                                     "array for each output")
-        for rows in [slice(k, k + OUT_CHUNK) for k in range(0, states, OUT_CHUNK)] if states else [...]:
-            blocks = self._call(suffix, params, None, *(x[rows] for x in arrays))
-            for target, part in zip(out, _planes(blocks, count, self.n)):
-                target[rows] = part
-        return out
+        return self._call("forward_dynamics_derivatives", params, out, theta, dtheta, tau)
 
     def frame_pose(self, frame, theta, params=None):
         """T_0f: (4, 4), or (N, 4, 4), of a frame compiled with compile(frames=[...])."""
@@ -345,10 +324,28 @@ class Compiled:
         params = self._params(params)
         rows, cols, rank = self._sizes[suffix]
         shape = ((count,) if count else ()) + (rows, cols)[:rank]
-        target = np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params])
+        target = (self._planes_out(suffix, shape, out, arrays + [params]) if suffix in DERIVATIVES else
+                  np.empty(shape) if out is None else _checked_out(out, shape, arrays + [params]))
         if self._run(suffix, arrays, count, params, target):
             raise not_positive_definite(arrays[0], count)
         return float(target) if out is None and not shape else target
+
+    @staticmethod
+    def _planes_out(suffix, shape, out, arrays):
+        """The k arrays a _planes_batch fills: new, or ``out``'s, checked (all of them before
+        any is written)."""
+        planes = len(GROUPS[DERIVATIVES[suffix][0]])
+        if out is None:
+            return tuple(np.empty(shape) for _ in range(planes))
+        if not (isinstance(out, tuple) and len(out) == planes):
+            raise SerialdynError(f"out: {describe(out)}; expected a tuple of {planes} arrays")
+        for k, target in enumerate(out):
+            _checked_out(target, shape, arrays)
+            shared = [j for j in range(k) if np.may_share_memory(target, out[j])]
+            if shared:
+                raise SerialdynError(f"out: out[{shared[0]}] and out[{k}] share memory; expected a separate "
+                                     "array for each output")
+        return out
 
     def _states(self, names, inputs):
         """(C-order float64 arrays, all (N, n) or all (n,), and N or 0), from as_states."""
@@ -375,8 +372,10 @@ class Compiled:
             return _ctypes_call(self._functions[suffix], arrays, count, params, out, self._sizes[suffix][1] > 1)
         term = DERIVATIVES[suffix][0] if suffix in DERIVATIVES else FUNCTIONS[suffix][0]
         value = self.eom.evaluate(term, **dict(zip(_inputs(suffix), arrays)), params=params)
-        out[...] = np.stack(value).reshape(out.shape) if suffix in DERIVATIVES else value
-        return int(suffix.startswith("forward_dynamics") and not np.all(np.isfinite(out)))
+        targets, values = (out, value) if suffix in DERIVATIVES else ((out,), (value,))
+        for target, v in zip(targets, values):
+            target[...] = v
+        return int(suffix.startswith("forward_dynamics") and not all(np.all(np.isfinite(t)) for t in targets))
 
     def __repr__(self):
         return f"<serialdyn.Compiled ({self.backend}) of {self.eom.chain!r}>"
@@ -407,19 +406,12 @@ def _not_accepted(*args):
 
 
 def _size(suffix, n):
-    """(rows, cols) of a function's output in C, and the rank of its numpy value; the
-    derivatives' k matrices as one vector a state (the caller's shape; the C writes them as
-    blocks, see _planes)."""
+    """(rows, cols) of a function's output in C, and the rank of its numpy value (for the
+    derivatives: of each of their matrices)."""
     if suffix in DERIVATIVES:
-        return len(GROUPS[DERIVATIVES[suffix][0]]) * n * n, 1, 1
+        return n, n, 2
     term = FUNCTIONS[suffix][0]
     return (1, 1, 0) if term in SCALARS else (n, n, 2) if term in MATRICES else (n, 1, 1)
-
-
-def _planes(blocks, count, n):
-    """The ``count`` C-order arrays (N, n, n), or (n, n), that NAME_<f>_planes_batch writes one
-    after the other into ``blocks`` (shaped (N, count n²) or (count n²,) by the caller)."""
-    return blocks.reshape((count,) + blocks.shape[:-1] + (n, n))
 
 
 def _frame_sizes(n):
@@ -443,9 +435,12 @@ def _checked_out(out, shape, arrays):
 
 
 def _ctypes_call(function, arrays, count, params, out, matrix):
-    """NAME_f_batch through ctypes, then C's column-major matrices transposed."""
-    status = function(max(count, 1), *(a.ctypes.data for a in arrays),
-                      None if params is None else params.ctypes.data, out.ctypes.data)
-    if matrix:
+    """NAME_f_batch through ctypes, then C's column-major matrices transposed; ``out`` a
+    tuple: a _planes_batch's arrays, row-major already."""
+    planes = isinstance(out, tuple)
+    target = (ctypes.c_void_p * len(out))(*(t.ctypes.data for t in out)) if planes else out.ctypes.data
+    status = function(max(count, 1), *(a.ctypes.data for a in arrays), None if params is None else params.ctypes.data,
+                      target)
+    if matrix and not planes:
         out[...] = np.swapaxes(out, -1, -2).copy()
     return status
