@@ -508,6 +508,23 @@ def test_compiled_equals_casadi_for_one_state_and_batches(arms, compiled):
         assert all(np.array_equal(o, g) for o, g in zip(out, getattr(compiled, method)(*many)))
 
 
+def test_compiled_evaluate_takes_the_derivatives_names(arms, compiled):
+    """fast.evaluate names them as eom.evaluate does: a group, or one of its matrices."""
+    eom = arms["odd"]
+    theta, dtheta, ddtheta = np.random.default_rng(5).uniform(-1, 1, (3, 4, eom.n))
+    both = compiled.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
+    group = compiled.evaluate("inverse_dynamics_derivatives", theta=theta, dtheta=dtheta, ddtheta=ddtheta)
+    assert all(np.array_equal(a, b) for a, b in zip(group, both))
+    one = compiled.evaluate("tau_wrt_dtheta", theta=theta, dtheta=dtheta, ddtheta=ddtheta)
+    assert np.array_equal(one, both[1])
+    assert_close(one, eom.evaluate("tau_wrt_dtheta", theta=theta, dtheta=dtheta, ddtheta=ddtheta), "evaluate", 1e-12)
+    out = np.empty((4, eom.n, eom.n))
+    assert compiled.evaluate("ddtheta_wrt_tau", theta=theta, dtheta=dtheta, tau=ddtheta, out=out) is out
+    assert np.array_equal(out, compiled.forward_dynamics_derivatives(theta, dtheta, ddtheta)[2])
+    with pytest.raises(sd.SerialdynError, match="^name: 'tau_wrt_tau' is not compiled; expected one of .*'tau_wrt_theta'"):
+        compiled.evaluate("tau_wrt_tau", theta=theta, dtheta=dtheta, ddtheta=ddtheta)
+
+
 def test_compiled_validation(arms, compiled):
     n = arms["odd"].n
     zero = np.zeros(n)

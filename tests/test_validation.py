@@ -244,6 +244,7 @@ def arm():
     (lambda e: e.mass_matrix(["a", "b"]), r"theta: \['a', 'b'\] is not numeric"),
     (lambda e: e.mass_matrix([0, np.nan]), r"theta: .* holds NaN or infinity"),
     (lambda e: e.mass_matrix([0, 1j]), r"theta: \[0, 1j\] is not numeric; expected an array of 2 floats"),
+    (lambda e: e.mass_matrix([True, False]), r"theta: \[True, False\] is not numeric"),
     (lambda e: e.mass_matrix(np.array([0, 1], dtype=object)), r"theta: .* is not numeric"),
     (lambda e: e.inverse_dynamics(np.zeros((3, 2)), np.zeros((4, 2)), np.zeros((3, 2))),
      r"dtheta: 4 states where the other inputs have 3"),

@@ -306,11 +306,24 @@ class Compiled:
         return Y[0].copy() if not count else Y.reshape(count * self.n, -1)
 
     def evaluate(self, name, theta=None, dtheta=None, ddtheta=None, tau=None, params=None, out=None):
-        """A term by its name in numeric.TERMS ("tau", "I", "C", ...), as eom.evaluate."""
-        if name not in SUFFIX:
-            raise SerialdynError(f"name: {describe(name)} is not compiled; expected one of {sorted(SUFFIX)}")
+        """A term by its name in numeric.TERMS ("tau", "I", "C", ...), or a derivative's or a group
+        of them ("tau_wrt_theta", "inverse_dynamics_derivatives", ...), as eom.evaluate."""
+        group = next((g for g, members in GROUPS.items() if name == g or name in members), None)
+        if name not in SUFFIX and group is None:
+            raise SerialdynError(f"name: {describe(name)} is not compiled; expected one of "
+                                 f"{sorted(SUFFIX) + sorted(GROUPS) + sorted(sum(GROUPS.values(), ()))}")
         given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}
-        return self._call(SUFFIX[name], params, out, *(given[x] for x in TERMS[name]))
+        if group is None:
+            return self._call(SUFFIX[name], params, out, *(given[x] for x in TERMS[name]))
+        arguments = [given[x] for x in inputs(group)]
+        if name == group:
+            return self._call(group, params, out, *arguments)
+        value = self._call(group, params, None, *arguments)[GROUPS[group].index(name)]
+        if out is None:
+            return value
+        _checked_out(out, value.shape, [])      # the inputs are read already
+        out[...] = value
+        return out
 
     def _call(self, suffix, params, out, *inputs):
         result = self._fast[suffix](params, out, *inputs)

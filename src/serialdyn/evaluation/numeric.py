@@ -50,11 +50,12 @@ class Evaluator:
 
 def not_positive_definite(theta, count):
     """The error of a forward dynamics at ``theta`` (or one of ``count`` states) where the
-    Cholesky factorization of I meets a pivot <= 0."""
+    Cholesky factorization of I meets a pivot <= 0, or θ̈ is not finite: I so near singular
+    (masses of 1e-300) that its inverse overflows."""
     at = f"one of the {count} states" if count else f"theta={describe(np.asarray(theta).tolist())}"
-    return SerialdynError(f"forward_dynamics: I(theta) is not positive definite at {at}; expected a chain "
-                          "(and params) in which every joint moves some mass or rotational inertia "
-                          "(a massless tip body moves none)")
+    return SerialdynError(f"forward_dynamics: I(theta) is not positive definite at {at} (or so near singular that "
+                          "theta'' is not finite); expected a chain (and params) in which every joint moves some mass "
+                          "or rotational inertia (a massless tip body moves none)")
 
 
 def arguments(eom, states, params):
@@ -81,7 +82,7 @@ def as_states(value, n, field):
         raise SerialdynError(f"{field}: missing; expected an array of {n} values or of shape (N, {n})")
     try:
         array = np.asarray(value)
-        if array.dtype.kind not in "fiub":
+        if array.dtype.kind not in "fiu":     # booleans are not angles or rates
             raise TypeError
         array = array.astype(float, copy=False)
     except (TypeError, ValueError):
