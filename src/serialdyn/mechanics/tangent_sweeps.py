@@ -96,17 +96,56 @@ def planned(chain, theta, dtheta, ddtheta, lanes):
     """Sweeps of ``lanes``: per sweep the column (direction) of each lane, None for none."""
     n = chain.n
     P0, T = ca.SX.sym("P", PRIMAL * n), ca.SX.sym("T", BLOCK * n)
-    kernels, hoist, chosen = body_kernels(chain, theta, dtheta, ddtheta, P0, T), Hoist(P0, T), {}
-    directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     primal = primal_pass(chain, theta, dtheta, ddtheta)
-    symbols, values, seconds = hoist.hoisted()
+    kernels, hoist, chosen = known(body_kernels(chain, theta, dtheta, ddtheta, P0, T), P0, primal), Hoist(P0, T), {}
+    directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
-    pairs = [k for k, (first, second) in enumerate(zip(values, seconds)) if second is not first]
-    lane0 = ca.vertcat(*values) if values else ca.SX(0, 1)
-    lane1 = ca.vertcat(*(seconds[k] for k in pairs)) if pairs else ca.SX(0, 1)
-    return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(lane0, lane1), P0, primal))),
-                  tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
+    symbols, values, pairs, merged, into = distinct(P0, primal, *hoist.hoisted())
+    return Sweeps(ca.vertcat(P0, symbols), T, values,
+                  tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset) for kernel in used),
+                  tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
                   tuple(P0.numel() + k for k in pairs), tuple(lanes))
+
+
+def distinct(P0, primal, symbols, firsts, seconds):
+    """(the hoisted symbols kept, the values of P (``primal``, then the kept entries' in lane
+    0, then in lane 1 of those whose lanes differ, in terms of θ, θ̇, θ̈ and params), the
+    indices among the kept of those, the symbols of the others, what replaces them): an entry
+    whose lanes hold the values of an entry of P0 or of an earlier one is merged into it (the
+    specialisations of one kernel each hoist its coefficients, through nodes of their own: the
+    Panda's 419 entries hold 283 values), one whose lanes hold one constant becomes it."""
+    m, h = P0.numel(), symbols.numel()
+    if not h:
+        return symbols, primal, [], ca.SX(0, 1), ca.SX(0, 1)
+    values = ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(*firsts, *seconds), P0, primal)))
+    first, second = (lambda k: values[m + k]), (lambda k: values[m + h + k])
+    seen, kept, merged, into = {}, [], [], []
+    for i in range(m):
+        seen.setdefault((values[i].element_hash(),) * 2, P0[i])
+    for k in range(h):
+        a, b = first(k), second(k)
+        key = (a.element_hash(), b.element_hash())
+        if a.is_constant() and b.is_constant() and float(a) == float(b):
+            merged.append(symbols[k]), into.append(a)
+        elif key in seen:
+            merged.append(symbols[k]), into.append(seen[key])
+        else:
+            seen[key] = symbols[k]
+            kept.append(k)
+    pairs = [j for j, k in enumerate(kept) if not ca.is_equal(first(k), second(k))]
+    return (ca.vertcat(*(symbols[k] for k in kept)), ca.vertcat(values[:m], *(first(k) for k in kept),
+                                                               *(second(kept[j]) for j in pairs)),
+            pairs, ca.vertcat(*merged), ca.vertcat(*into))
+
+
+def known(kernels, P, primal):
+    """``kernels`` with the entries of P that are structurally constant (the base's ω_x, ω_y,
+    its -g, ...) as those constants, so that they leave out their products by them."""
+    constant = [i for i in range(P.numel()) if primal[i].is_constant()]
+    if not constant:
+        return kernels
+    symbols, values = ca.vertcat(*(P[i] for i in constant)), ca.vertcat(*(primal[i] for i in constant))
+    return {key: (ca.substitute(values_, symbols, values), offset) for key, (values_, offset) in kernels.items()}
 
 
 def direction(chain, kernels, steps, hoist, chosen):
