@@ -40,6 +40,9 @@ LANES_SOURCE = r"""/* Two states at once in the _batch functions (see serialdyn'
  * -DSD_NO_PAIRED_SWEEPS turns them off. */
 #if SD_LANES == 2 && !defined(SD_NO_PAIRED_SWEEPS)
 #define SD_PAIRED_SWEEPS 1
+/* Their kernels read each literal as a pair from a table, through a pointer the compiler
+ * cannot see through: else GCC builds the pair from a scalar load and an unpack at each use. */
+#define SD_UNFOLDED(pointer) __asm__("" : "+r"(pointer))
 #else
 #define SD_PAIRED_SWEEPS 0
 #endif
@@ -170,22 +173,30 @@ class _Pairing:
         return self.input.sub(lambda m: f"{m[1]}[{self.n} + {m[2]}]", text)
 
 
-# A kernel's output row that is a literal (a structural zero, a constant): not yet a pair.
-_LITERAL_ROW = re.compile(r"^(out\[\d+\]) = ((?!w\d|P\[|T\[)[^;]+);$")
+# A literal of a kernel (statements.literal's, finite), not a digit of a name or an index.
+_LITERAL = re.compile(r"(?<![\w.\[])(\(-\d[\d.]*(?:e[-+]?\d+)?\)|\d[\d.]*(?:e[-+]?\d+)?)(?![\w.\]])")
 _PRIMAL_ROW = re.compile(r"^P\[(\d+)\] = ([^;]+);$")
 
 
 def paired_kernel(lines):
     """The body lines of a kernel of the paired tangent sweeps (Unit.whole on P and T, both
-    arrays of pairs): its locals and its output's pointer pairs, its literal rows written to
-    both lanes."""
-    out = []
+    arrays of pairs): its locals and its output's pointer pairs, its literals pairs of a
+    static table read through SD_UNFOLDED (one memory operand each: the Panda's kernels took
+    6329 instructions a call with a scalar load and an unpack per literal, 5905 so)."""
+    out, table = [], {}
     for line in lines:
         if line.startswith(("double w", "double *const out")):
             line = "sd_vec" + line[len("double"):]
-        row = _LITERAL_ROW.match(line)
-        out.append(f"{row[1]} = SD_PAIR({row[2]}, {row[2]});" if row else line)
-    return out
+        elif line.startswith(("w", "out[")):
+            target, value = line.split(" = ", 1)
+            line = f"{target} = {_LITERAL.sub(lambda m: f'K[{table.setdefault(m[1], len(table))}]', value)}"
+        out.append(line)
+    if not table:
+        return out
+    pairs = ", ".join(f"{{{x}, {x}}}" for x in table)
+    declared = sum(1 for line in out if line.startswith("sd_vec"))     # the declarations come first
+    return ([f"static const sd_vec constants[{len(table)}] = {{{pairs}}};", "const sd_vec *K = constants;"]
+            + out[:declared] + ["SD_UNFOLDED(K);"] + out[declared:])
 
 
 def paired_primal(lines, size, seconds):
