@@ -101,10 +101,12 @@ def planned(chain, theta, dtheta, ddtheta, lanes):
     directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
     symbols, values, pairs, merged, into = distinct(P0, primal, *hoist.hoisted())
-    return Sweeps(ca.vertcat(P0, symbols), T, values,
-                  tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset) for kernel in used),
+    kernels = tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset) for kernel in used)
+    # the primal quantities that no kernel reads (their coefficients are read instead) stay out of P
+    read = [i for i, d in enumerate(ca.which_depends(ca.vertcat(*(k.values for k in kernels)), P0, 1, False)) if d]
+    return Sweeps(ca.vertcat(P0[read], symbols), T, ca.vertcat(values[read], values[P0.numel():]), kernels,
                   tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
-                  tuple(P0.numel() + k for k in pairs), tuple(lanes))
+                  tuple(len(read) + k for k in pairs), tuple(lanes))
 
 
 def distinct(P0, primal, symbols, firsts, seconds):
