@@ -49,6 +49,10 @@ SWEEPS_FROM = 5000
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
+# With AVX one state takes straight-line code (that fits the instruction cache) over the sweeps in
+# pairs where it has less than this many times their operations: it runs about a tenth more a ns
+# (-O3 -march=native: the xArm7's 5968 in 605-612 ns against 624-642 for its 5929 in pairs).
+STRAIGHT_AVX_PER_PAIRED = 1.1
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
@@ -717,8 +721,9 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
         pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one
         sweep, else one direction at a time; ``straight`` (see ``by_encoding``) where the
-        compiler has AVX and it takes fewer operations than the sweeps in pairs, or has no
-        pairs. Each definition is emitted only where a call reaches it."""
+        compiler has AVX and it takes less than ``STRAIGHT_AVX_PER_PAIRED`` times the operations
+        of the sweeps in pairs, or has no pairs. Each definition is emitted only where a call
+        reaches it."""
         eom = self.eom
         one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps(
             eom.chain, eom.theta, eom.dtheta, eom.ddtheta),
@@ -732,7 +737,7 @@ class Unit:
             return self.add(dispatcher(cname, [(SWEEP_LANES, paired)], one, note))
         also = f"; straight-line with AVX ({straight.operations} operations)"
         pairs_first = [(SWEEP_LANES, paired), (AVX, straight)]
-        if straight.operations >= paired.operations:
+        if straight.operations >= STRAIGHT_AVX_PER_PAIRED * paired.operations:
             straight.guard = guarded(AVX, f"!{SWEEP_LANES}")
             return self.add(dispatcher(f"{cname}_or_straight", pairs_first, one, note + also + " without pairs",
                                        straight.code))
@@ -803,11 +808,11 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps (in pairs where the C has pairs) or straight-line
         where the compiler has AVX: with AVX's VEX encoding (three operands, about 9 bytes an
         operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations fits the
-        L1i, and for one state it wins where it takes fewer operations than the sweeps in pairs
-        (the xArm7's analytical recursions: 604 against 663 ns at -O3 -march=native), loses
-        where it takes more (the Panda's forward mode, 5926 against 4823: 558-564 against
-        499-500 ns). Batches pair states on the straight-line code (lanes.py) with AVX or
-        without sweeps in pairs (see ``Unit.lanes``): the Panda's 431 ns a state."""
+        L1i, and for one state it wins where it takes not much more operations than the sweeps
+        in pairs (``STRAIGHT_AVX_PER_PAIRED``: the xArm7's analytical recursions, 5968 against
+        5929), loses where it takes many more (the Panda's forward mode, 5926 against 4823:
+        558-564 against 499-500 ns). Batches pair states on the straight-line code (lanes.py)
+        with AVX or without sweeps in pairs (see ``Unit.lanes``): the Panda's 431 ns a state."""
         straight.guard = AVX
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)

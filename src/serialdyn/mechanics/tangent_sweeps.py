@@ -279,10 +279,10 @@ class Hoist:
     that no address is reused while the table refers to it.
     """
 
-    def __init__(self, P, T):
-        self.kept = {P[i].element_hash() for i in range(P.numel())}
-        self.tangent = {T[i].element_hash() for i in range(T.numel())}
-        self.P, self.T, self.entries, self.memo, self.alive = P, T, {}, {}, []
+    def __init__(self, P, T, kept=None, tangent=None):
+        self.kept = {P[i].element_hash() for i in range(P.numel())} if kept is None else kept
+        self.tangent = {T[i].element_hash() for i in range(T.numel())} if tangent is None else tangent
+        self.P, self.T, self.entries, self.memo, self.varying, self.alive = P, T, {}, {}, {}, []
 
     def __call__(self, expression):
         out = []
@@ -313,18 +313,44 @@ class Hoist:
         return self.entries[key][0]
 
     def cheaper(self, values):
-        """``values`` or its matrix form values(T = 0) + (∂values/∂T) T, whichever takes fewer
-        operations per call once hoisted (a trial hoist, thrown away)."""
+        """``values``, its matrix form values(T = 0) + (∂values/∂T) T, or, where it is linear in
+        the tangents of several bodies, the sum of its parts in each body's block of T each in
+        its cheaper form (a wrench kernel's body wrench as a matrix, the carry of the child's
+        wrench as a rotation: the xArm7's wrench kernels 718 operations whole, 684 in parts),
+        whichever takes fewest operations per call once hoisted (a trial hoist, thrown away)."""
         T = self.T
-        matrix = ca.substitute(values, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(values, T), T)
-        return min((values, matrix), key=self.cost)
+        free = ca.substitute(values, T, ca.SX.zeros(T.shape))
+        matrix = lambda x: ca.substitute(x, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(x, T), T)
+        forms = [values, matrix(values)]
+        reads = [i for i, d in enumerate(ca.which_depends(values, T, 1, False)) if d]
+        blocks = sorted({i // BLOCK for i in reads})
+        if len(blocks) > 1 and ca.densify(free).is_zero():
+            others = [[i for i in reads if i // BLOCK != b] for b in blocks]
+            parts = [ca.substitute(values, T[zero], ca.SX.zeros(len(zero))) for zero in others]
+            forms.append(sum((min((part, matrix(part)), key=self.cost) for part in parts), ca.SX.zeros(values.shape)))
+        return min(forms, key=self.cost)
 
     def cost(self, values):
-        """Operations per call of ``values`` once hoisted."""
-        hoisted = Hoist(self.P, self.T)(values)
-        function = ca.Function("f", ca.symvar(hoisted), [hoisted])
-        return sum(1 for k in range(function.n_instructions())
-                   if function.instruction_id(k) not in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
+        """Operations per call of ``values`` once hoisted: its distinct operations that depend on T."""
+        seen, stack, count = set(), [values[r] for r in range(values.numel())], 0
+        while stack:
+            node = stack.pop()
+            key = node.element_hash()
+            if key in seen or node.is_symbolic() or node.is_constant() or not self.varies(node):
+                continue
+            seen.add(key)
+            count += 1
+            stack.extend(node.dep(i) for i in range(node.n_dep()))
+        return count
+
+    def varies(self, node):
+        """Whether ``node`` depends on T."""
+        key = node.element_hash()
+        if key not in self.varying:
+            self.varying[key] = (key in self.tangent if node.is_symbolic() else
+                                 any(self.varies(node.dep(i)) for i in range(node.n_dep())))
+            self.alive.append(node)
+        return self.varying[key]
 
     def entry(self, value):
         if value.is_constant() or (value.is_symbolic() and value.element_hash() in self.kept):
