@@ -50,8 +50,8 @@ def arms():
 
 @pytest.fixture(scope="module")
 def library(arms, tmp_path_factory):
-    """The two derivative functions of every arm (the Panda's and the xArm's by tangent
-    sweeps, the others straight-line), of the odd arm also with loops (the Cholesky factor,
+    """The two derivative functions of every arm (the Panda's, the Kinova's and the xArm's by
+    tangent sweeps, the others straight-line), of the odd arm also with loops (the Cholesky factor,
     I⁻¹ and the products of the forward ones too, as beyond codegen.UNROLLED_UP_TO joints) and
     by tangent sweeps, and of the symbolic planar 3R, also by tangent sweeps, in one shared
     object (-O0: the test is of correctness). Sweeps run in pairs (SD_PAIRED_SWEEPS) but in
@@ -83,11 +83,14 @@ def generated(eom, directory, name, loops=False):
 def test_batches_agree_with_single_states(arms, library):
     """Batches of the tangent sweeps' units (the Panda here, without AVX; every function of
     *_sweeps) run the sweeps in pairs state by state; with the sweeps one direction at a time
-    (SD_NO_PAIRED_SWEEPS, *_one) they pair the straight-line code two states at a time
-    (c/lanes.py): the same derivatives to rounding, for an odd number of states."""
+    (SD_NO_PAIRED_SWEEPS, *_one), and the Kinova's (whose straight-line code is under
+    codegen.STATES_PAIRED_UP_TO operations) beside the sweeps in pairs, they pair the
+    straight-line code two states at a time (c/lanes.py): the same derivatives to rounding,
+    for an odd number of states."""
     dll, units = library
     rng = np.random.default_rng(12)
-    for name in ("panda", "odd_sweeps", "planar_sweeps", "panda_one", "odd_sweeps_one", "planar_sweeps_one"):
+    for name in ("panda", "kinova", "odd_sweeps", "planar_sweeps", "panda_one", "odd_sweeps_one",
+                 "planar_sweeps_one"):
         eom = units[name]
         n, params = eom.n, (rng.uniform(0.5, 1.5, len(eom.param_names)) if eom.param_names else None)
         states = [np.ascontiguousarray(rng.uniform(-1, 1, (3, n))) for _ in range(3)]

@@ -11,23 +11,24 @@ from cbuild import compile_c
 from random_chains import random_chain
 
 import serialdyn as sd
-from serialdyn.c import lanes
+from serialdyn.c import codegen, lanes
 
 N = 5   # two pairs and one state alone
 
 
 @pytest.fixture(scope="module")
 def libraries(tmp_path_factory):
-    """{(chain, lanes on): (ctypes library, header text, n)}, every function paired (LANES_FROM 0)."""
+    """{(chain, lanes on): (ctypes library, header text, n)}, every function paired (LANES_FROM 0),
+    the random chain's derivatives (4169 operations) straight-line, not tangent sweeps (whose
+    batches are tests/test_derivatives.py's)."""
     directory = tmp_path_factory.mktemp("lanes")
     chains = {"random": sd.derive(random_chain(4, np.random.default_rng(3), friction=True)),
               "symbolic": sd.derive(sd.planar(3))}
-    saved, lanes.LANES_FROM = lanes.LANES_FROM, 0
-    try:
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(lanes, "LANES_FROM", 0)
+        patch.setattr(codegen, "SWEEPS_FROM", codegen.STATES_PAIRED_UP_TO)
         paths = {key: sd.generate_c(eom, directory / key, "arm", batch=True, frames=["tool"])
                  for key, eom in chains.items()}
-    finally:
-        lanes.LANES_FROM = saved
     built = {}
     for key, (header, source) in paths.items():
         for on in (True, False):
@@ -102,9 +103,13 @@ def test_the_derivatives_planes_equal_the_stacked_singles(libraries, on):
 
 
 def test_at_the_default_threshold_long_code_is_paired_and_short_code_is_not(libraries, tmp_path):
+    """The random chain's derivatives, tangent sweeps for one state, pair states on their
+    straight-line code (under STATES_PAIRED_UP_TO operations) with or without AVX."""
     long, short = (open(sd.generate_c(libraries[key, True][2], tmp_path / key, "arm", batch=True)[1]).read()
                    for key in ("random", "symbolic"))
-    assert "static int arm_tau_derivatives_lanes(" in long and "!defined(SD_NO_PAIRS)" in long
+    assert "static int arm_tau_sweeps_or_straight_lanes(" in long and "!defined(SD_NO_PAIRS)" in long
+    before = long[:long.index("static int arm_tau_sweeps_or_straight_lanes(")]
+    assert before[before.rindex("#if"):].startswith("#if SD_PAIRS\n")     # not only with AVX
     assert "_lanes(" not in short     # the planar 3R: every function under LANES_FROM operations
 
 

@@ -42,10 +42,15 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
-# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at about 13
-# bytes an operation (GCC -O2, SSE2) its object code would pass a 64 KB L1 instruction cache,
-# beyond which it ran at a third of the speed (docs/derivatives.md, "Measurements").
-SWEEPS_FROM = 5000
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: the sweeps in
+# pairs took 450 ns for the Kinova against 520 for its 4057 straight-line operations (53 KB at
+# -O2, most of a 64 KB L1 instruction cache), 341 for the UR5 against 325 for its 2700
+# (docs/derivatives.md, "Measurements").
+SWEEPS_FROM = 3500
+# ... but batches pair two states on the straight-line code up to this many operations even
+# without AVX: at about 13 bytes an operation (GCC -O2, SSE2) it fits the instruction cache
+# (the Kinova's 265 ns a state against 414 for the sweeps in pairs state by state).
+STATES_PAIRED_UP_TO = 5000
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
@@ -393,8 +398,10 @@ class Unit:
             if owner.cname == f"{self.name}_forward_dynamics_derivatives_stacked":
                 kernel = self.forward_lanes(owner, cname)
             else:
-                # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding)
-                by_encoding = owner.cname == f"{self.name}_tau_sweeps_or_straight"
+                # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding),
+                # or where it fits the instruction cache
+                by_encoding = (owner.cname == f"{self.name}_tau_sweeps_or_straight"
+                               and owner.code.operations > STATES_PAIRED_UP_TO)
                 kernel = lanes_function(owner, self.eom.n,
                                         guarded(LANES, f"{AVX} || !{SWEEP_LANES}") if by_encoding else LANES)
             if kernel is None:
@@ -812,7 +819,8 @@ class Unit:
         in pairs (``STRAIGHT_AVX_PER_PAIRED``: the xArm7's analytical recursions, 5968 against
         5929), loses where it takes many more (the Panda's forward mode, 5926 against 4823:
         558-564 against 499-500 ns). Batches pair states on the straight-line code (lanes.py)
-        with AVX or without sweeps in pairs (see ``Unit.lanes``): the Panda's 431 ns a state."""
+        with AVX, without sweeps in pairs, or up to ``STATES_PAIRED_UP_TO`` operations (see
+        ``Unit.lanes``): the Panda's 431 ns a state."""
         straight.guard = AVX
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)
