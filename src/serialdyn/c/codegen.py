@@ -784,6 +784,8 @@ class Unit:
         kernels = [self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
                               f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
                    for k, kernel in enumerate(plan.kernels)]
+        for function, kernel in zip(kernels, plan.kernels):
+            function.body = into_rows(function.body, kernel.rows)
         kind, lane = ("double", lambda k: "") if lanes == 1 else ("sd_vec", lambda k: f"[{k}]")
         if lanes == 2:
             primal.args[-1], primal.body = "sd_vec *P", paired_primal(primal.body, viscous_at, plan.seconds)
@@ -1062,6 +1064,11 @@ def dispatcher(cname, branches, otherwise, note, code=None):
     return CFunction(cname, otherwise.args, body + ["#else", f"return {otherwise.cname}{call}", "#endif"], note,
                      otherwise.operations, otherwise.size, max(f.work for _, f in branches + [(None, otherwise)]),
                      exported=False, code=code)
+
+
+def into_rows(lines, rows):
+    """The body lines of a kernel of the tangent sweeps, its output j written to out[rows[j]]."""
+    return [re.sub(r"^out\[(\d+)\]", lambda m: f"out[{rows[int(m[1])]}]", line) for line in lines]
 
 
 def emitted_where(sweeps, condition):

@@ -52,10 +52,11 @@ PRIMAL = 15     # a body's block of P: ω, ω̇, v̇, n, f
 @dataclass(frozen=True, eq=False)   # told apart by identity: one per specialisation
 class Kernel:
     """One specialised kernel: its values (an SX of ``Sweeps.P`` and ``Sweeps.T``), written
-    to T from ``offset`` on."""
+    to T[offset + r] for r in ``rows``."""
 
     values: ca.SX
     offset: int
+    rows: tuple
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ def planned(chain, theta, dtheta, ddtheta, lanes):
     directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
     symbols, values, pairs, merged, into = distinct(P0, primal, *hoist.hoisted())
-    kernels = tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset) for kernel in used)
+    kernels = tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset, kernel.rows) for kernel in used)
     # the primal quantities that no kernel reads (their coefficients are read instead) stay out of P
     read = [i for i, d in enumerate(ca.which_depends(ca.vertcat(*(k.values for k in kernels)), P0, 1, False)) if d]
     return Sweeps(ca.vertcat(P0[read], symbols), T, ca.vertcat(values[read], values[P0.numel():]), kernels,
@@ -153,24 +154,34 @@ def known(kernels, P, primal):
 def direction(chain, kernels, steps, hoist, chosen):
     """(the kernels one sweep calls, whether each τ'_k is structurally nonzero in some lane):
     each step (body k, the kind of each lane) specialised to the entries of T the sweep has
-    made nonzero so far in any lane (``chosen`` holds the specialisations made, shared by all
-    sweeps)."""
-    T, nonzero, calls = hoist.T, set(), []
+    made nonzero so far in any lane, and to the rows of its output that a later step or τ'
+    reads (at the base only τ'_0 is: the wrench there is not carried further), ``chosen``
+    holding the specialisations made, shared by all sweeps."""
+    T, nonzero, made = hoist.T, set(), []
     for k, kinds in steps:
         motion = kinds[0] in MOTION_KINDS
         common, own = lane_parts(kernels, kinds, k)
         offset = BLOCK * k + (0 if motion else MOTION)
         reads = [i for i, d in enumerate(ca.which_depends(common, T, 1, False)) if d]
-        key = (kinds, k, tuple(i for i in reads if i in nonzero))
-        if key not in chosen:
-            chosen[key] = specialised(common, own, T, [i for i in reads if i not in nonzero], hoist,
-                                      chain.joints[k], motion, offset)
-        written, kernel = chosen[key]
+        zero = [i for i in reads if i not in nonzero]
+        made.append((kinds, k, tuple(i for i in reads if i in nonzero), common, own, zero, motion, offset))
+        written = structural(common, own, T, zero, motion)[0]
         nonzero -= set(range(offset, offset + (MOTION if motion else BLOCK - MOTION)))
         nonzero |= {offset + r for r in written}
+    taus = tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
+    live, calls = {BLOCK * k + TAU for k in range(chain.n)}, []
+    for kinds, k, key, common, own, zero, motion, offset in reversed(made):
+        block = set(range(offset, offset + (MOTION if motion else BLOCK - MOTION)))
+        rows = tuple(sorted(i - offset for i in live & block))
+        if (kinds, k, key, rows) not in chosen:
+            chosen[kinds, k, key, rows] = specialised(common, own, T, zero, hoist, chain.joints[k], motion, offset,
+                                                      rows)
+        kernel = chosen[kinds, k, key, rows]
+        live -= block
         if kernel is not None:
+            live |= {i for i, d in enumerate(ca.which_depends(kernel.values, T, 1, False)) if d}
             calls.append(kernel)
-    return tuple(calls), tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
+    return tuple(reversed(calls)), taus
 
 
 def lane_parts(kernels, kinds, k):
@@ -248,26 +259,36 @@ def body_kernels(chain, theta, dtheta, ddtheta, P, T):
     return out
 
 
-def specialised(common, own, T, zero, hoist, joint, motion, offset):
-    """(the rows of the kernel that are structurally nonzero in some lane, Kernel or None when
-    all are zero): ``common`` (the lanes' T-linear part) with the T entries ``zero`` set to 0,
-    in its cheaper form, its state-only parts hoisted, plus each lane's T-free part ``own``
-    (a pair of P where the lanes differ); a wrench kernel (not ``motion``) also gets
-    τ' = a · n' (or a · f') as its last row."""
+def structural(common, own, T, zero, motion):
+    """(the rows of a kernel that are structurally nonzero in some lane, ``common`` with the T
+    entries ``zero`` set to 0, ``own``), both dense: a wrench kernel's (not ``motion``) row 6 is
+    τ' (see ``specialised``)."""
     if zero:
         common = ca.substitute(common, ca.vertcat(*(T[i] for i in zero)), ca.SX.zeros(len(zero)))
     common, own = ca.densify(common), [ca.densify(x) for x in own]
     written = [r for r in range(common.numel()) if not (common[r].is_zero() and all(x[r].is_zero() for x in own))]
-    if not written:
-        return written, None
-    form = hoist.cheaper(common)
-    if not motion:
-        rows = slice(0, 3) if joint.kind == "revolute" else slice(3, 6)
-        form = ca.vertcat(form, ca.dot(joint.axis, form[rows]))
-        own = [ca.vertcat(x, ca.dot(joint.axis, x[rows])) for x in own]
-        written.append(6)
-    return written, Kernel(hoist(form) + ca.vertcat(*(hoist.pair(*(x[r] for x in own)) for r in range(form.numel()))),
-                           offset)
+    return written + ([6] if written and not motion else []), common, own
+
+
+def specialised(common, own, T, zero, hoist, joint, motion, offset, live):
+    """The Kernel of rows ``live`` of ``common`` (the lanes' T-linear part) with the T entries
+    ``zero`` set to 0, in its cheaper form, its state-only parts hoisted, plus each lane's
+    T-free part ``own`` (a pair of P where the lanes differ), or None when none is nonzero; a
+    wrench kernel (not ``motion``) also gets τ' = a · n' (or a · f') as its row 6. It writes
+    the rows both structurally nonzero and live: no later step reads the others."""
+    written, common, own = structural(common, own, T, zero, motion)
+    rows = [r for r in written if r in live]
+    if not rows:
+        return None
+    axis = range(0, 3) if joint.kind == "revolute" else range(3, 6)
+    tau = not motion and 6 in rows
+    needed = sorted({r for r in rows if motion or r != 6} | (set(axis) if tau else set()))
+    form = dict(zip(needed, ca.vertsplit(hoist.cheaper(common[needed]))))
+    if not motion:   # τ' from the rows chosen (for an axis along z, the row itself)
+        form[6] = ca.dot(joint.axis, ca.vertcat(*(form[r] for r in axis)))
+        own = [ca.vertcat(x, ca.dot(joint.axis, x[axis[0]:axis[-1] + 1])) for x in own]
+    return Kernel(hoist(ca.vertcat(*(form[r] for r in rows))) + ca.vertcat(*(hoist.pair(*(x[r] for x in own))
+                                                                             for r in rows)), offset, tuple(rows))
 
 
 class Hoist:
