@@ -321,24 +321,27 @@ def test_the_pandas_sweeps_pair_the_directions_that_move_tau(arms):
 
 
 @pytest.mark.skipif(not avx_runs(), reason="needs a CPU with AVX")
-@pytest.mark.parametrize("name", ["panda", "xarm"])
-def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, library, tmp_path, name):
+@pytest.mark.parametrize("name, per_paired", [("panda", 1.0), ("xarm", 1.0), ("xarm", 1.1)])
+def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, library, tmp_path, monkeypatch, name,
+                                                                     per_paired):
     """The Panda's C holds forward mode's straight-line code (5926 operations) beside the
-    tangent sweeps in pairs (4823), the xArm's the analytical recursions' (5975 beside 6174):
-    the xArm's inverse derivatives take the straight-line code with AVX, its forward ones the
-    sweeps in pairs; the Panda takes the sweeps in pairs, AVX or not. Without pairs
-    (SD_NO_PAIRED_SWEEPS) the straight-line code with AVX, else one direction at a time. Each
-    definition is compiled only where it is called; they agree."""
+    tangent sweeps in pairs (4435), the xArm's the analytical recursions' (5975 beside about
+    5600): both take the sweeps in pairs, AVX or not; the xArm's inverse derivatives take the
+    straight-line code with AVX where it is preferred up to 1.1 times the operations of the
+    pairs (codegen.STRAIGHT_AVX_PER_PAIRED), its forward ones still the sweeps in pairs.
+    Without pairs (SD_NO_PAIRED_SWEEPS) the straight-line code with AVX, else one direction at
+    a time. Each definition is compiled only where it is called; they agree."""
     import subprocess
 
     dll, _ = library
     eom = arms[name]
+    monkeypatch.setattr(codegen, "STRAIGHT_AVX_PER_PAIRED", per_paired)
     source = generated(eom, tmp_path, name)
     flags = ((), ("-mavx",), ("-DSD_NO_PAIRED_SWEEPS",), ("-mavx", "-DSD_NO_PAIRED_SWEEPS"))
     paired, one, straight = (f"{name}_tau_{x}" for x in ("sweeps_paired", "sweeps_one", "derivatives"))
     defined = {flag: {paired, one, straight} & set(re.findall(rf"static int ({name}_tau_\w+)\(", subprocess.run(
         [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
-    with_avx = {straight, paired} if name == "xarm" else {paired}
+    with_avx = {straight, paired} if per_paired > 1 else {paired}
     assert defined == {(): {paired}, ("-mavx",): with_avx, ("-DSD_NO_PAIRED_SWEEPS",): {one},
                        ("-mavx", "-DSD_NO_PAIRED_SWEEPS"): {straight}}
     assert ("analytical recursions" in Path(source).read_text()) == (name == "xarm")

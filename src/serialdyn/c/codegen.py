@@ -42,10 +42,10 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
-# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: the sweeps in
-# pairs took 450 ns for the Kinova against 520 for its 4057 straight-line operations (53 KB at
-# -O2, most of a 64 KB L1 instruction cache), 341 for the UR5 against 325 for its 2700
-# (docs/derivatives.md, "Measurements").
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at -O2 the
+# sweeps in pairs took 422-425 ns for the Kinova against 520-521 for its 4057 straight-line
+# operations (53 KB, most of a 64 KB L1 instruction cache), 333-334 for the UR5 against 323-325
+# for its 2700 (docs/derivatives.md, "Measurements").
 SWEEPS_FROM = 3500
 # ... but batches pair two states on the straight-line code up to this many operations even
 # without AVX: at about 13 bytes an operation (GCC -O2, SSE2) it fits the instruction cache
@@ -55,9 +55,9 @@ STATES_PAIRED_UP_TO = 5000
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
 # With AVX one state takes straight-line code (that fits the instruction cache) over the sweeps in
-# pairs where it has less than this many times their operations: it runs about a tenth more a ns
-# (-O3 -march=native: the xArm7's 5968 in 605-612 ns against 624-642 for its 5929 in pairs).
-STRAIGHT_AVX_PER_PAIRED = 1.1
+# pairs where it has less than this many times their operations: both run about as many a ns
+# (-O3 -march=native: the xArm7's straight-line 5968 in 606-612 ns, its 5591 in pairs in 574-575).
+STRAIGHT_AVX_PER_PAIRED = 1.0
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
@@ -728,9 +728,9 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
         pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one
         sweep, else one direction at a time; ``straight`` (see ``by_encoding``) where the
-        compiler has AVX and it takes less than ``STRAIGHT_AVX_PER_PAIRED`` times the operations
-        of the sweeps in pairs, or has no pairs. Each definition is emitted only where a call
-        reaches it."""
+        compiler has AVX and it takes fewer operations than the sweeps in pairs (times
+        ``STRAIGHT_AVX_PER_PAIRED``), or has no pairs. Each definition is emitted only where a
+        call reaches it."""
         eom = self.eom
         one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps(
             eom.chain, eom.theta, eom.dtheta, eom.ddtheta),
@@ -817,10 +817,10 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps (in pairs where the C has pairs) or straight-line
         where the compiler has AVX: with AVX's VEX encoding (three operands, about 9 bytes an
         operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations fits the
-        L1i, and for one state it wins where it takes not much more operations than the sweeps
-        in pairs (``STRAIGHT_AVX_PER_PAIRED``: the xArm7's analytical recursions, 5968 against
-        5929), loses where it takes many more (the Panda's forward mode, 5926 against 4823:
-        558-564 against 499-500 ns). Batches pair states on the straight-line code (lanes.py)
+        L1i, and for one state it runs as many operations a ns as the sweeps in pairs, so it
+        is taken where it has fewer (-O3 -march=native: the xArm7's analytical recursions,
+        5968 operations, 606-612 ns, against 574-575 for its 5591 in pairs; the Panda's forward
+        mode, 5926, 558-564 against 421-422 for 4435). Batches pair states on the straight-line code (lanes.py)
         with AVX, without sweeps in pairs, or up to ``STATES_PAIRED_UP_TO`` operations (see
         ``Unit.lanes``): the Panda's 431 ns a state."""
         straight.guard = AVX
