@@ -182,7 +182,7 @@ def paired_kernel(lines):
     """The body lines of a kernel of the paired tangent sweeps (Unit.whole on P and T, both
     arrays of pairs): its locals and its output's pointer pairs, its literals pairs of a
     static table read through SD_UNFOLDED (one memory operand each: the Panda's kernels took
-    6329 instructions a call with a scalar load and an unpack per literal, 5905 so)."""
+    6329 instructions a call with a scalar load and an unpack per literal, 5950 so)."""
     out, table = [], {}
     for line in lines:
         if line.startswith(("double w", "double *const out")):

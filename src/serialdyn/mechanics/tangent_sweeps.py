@@ -16,8 +16,11 @@ primal quantities P: ω, ω̇, v̇, n, f of every body) and of the tangents T. W
 kernel computes from P alone (its coefficients: products of sines, cosines and inertias, the
 rotation's entries) is moved into the pass that computes P, once per state; each kernel is
 specialised to the entries of T that are structurally nonzero where it is called (the
-first bodies of a sweep see sparse tangents), and takes the cheaper of its expression and
-its matrix form k(0) + (∂k/∂T) T. The same n(n + 1) kernel calls as the straight-line
+first bodies of a sweep see sparse tangents) and to the rows of its output that a later step
+reads (at the base only τ'_0 is), and takes the cheapest of its expression, its matrix form
+k(0) + (∂k/∂T) T and the sum of its parts in each body's tangents in their cheaper forms. P
+holds each value once: the constants among its primal quantities become literals, the
+quantities no kernel reads are left out. The same n(n + 1) kernel calls as the straight-line
 Jacobian's blocks, but the code is about one sweep per body and kind (see docs/derivatives.md,
 "Choosing the formulation").
 
@@ -31,8 +34,8 @@ same value twice but for those. Two directions entering at different bodies pair
 later one's lane holds zero tangents until it enters, on which the map of the earlier one is
 its own (a motion kernel gives zero motion tangents, a wrench kernel the carry). So the
 directions whose τ' is structurally 0 (the Panda's θ_0, its axis along gravity) are left
-out, and the others paired in the order they enter: the Panda's 13 in 7 sweeps, 4823
-operations on pairs, against 5186 for (θ_j, θ̇_j) with θ_0 and 7502 one at a time.
+out, and the others paired in the order they enter: the Panda's 13 in 7 sweeps, 4435
+operations on pairs, against 6962 one at a time.
 """
 
 from dataclasses import dataclass
