@@ -341,7 +341,7 @@ class Hoist:
         the tangents of several bodies, the sum of its parts in each body's block of T each in
         its cheaper form (a wrench kernel's body wrench as a matrix, the carry of the child's
         wrench as a rotation: the xArm7's wrench kernels 718 operations whole, 684 in parts),
-        whichever takes fewest operations per call once hoisted (a trial hoist, thrown away)."""
+        whichever takes fewest operations per call once hoisted (``cost``)."""
         T = self.T
         free = ca.substitute(values, T, ca.SX.zeros(T.shape))
         matrix = lambda x: ca.substitute(x, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(x, T), T)
