@@ -42,13 +42,22 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
-# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at about 13
-# bytes an operation (GCC -O2, SSE2) its object code would pass a 64 KB L1 instruction cache,
-# beyond which it ran at a third of the speed (docs/derivatives.md, "Measurements").
-SWEEPS_FROM = 5000
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at -O2 the
+# sweeps in pairs took 422-425 ns for the Kinova against 520-521 for its 4057 straight-line
+# operations (53 KB, most of a 64 KB L1 instruction cache), 333-334 for the UR5 against 323-325
+# for its 2700 (docs/derivatives.md, "Measurements").
+SWEEPS_FROM = 3500
+# ... but batches pair two states on the straight-line code up to this many operations even
+# without AVX: at about 13 bytes an operation (GCC -O2, SSE2) it fits the instruction cache
+# (the Kinova's 265 ns a state against 414 for the sweeps in pairs state by state).
+STATES_PAIRED_UP_TO = 5000
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
+# With AVX one state takes straight-line code (that fits the instruction cache) over the sweeps in
+# pairs where it has less than this many times their operations: both run about as many a ns
+# (-O3 -march=native: the xArm7's straight-line 5968 in 606-612 ns, its 5591 in pairs in 574-575).
+STRAIGHT_AVX_PER_PAIRED = 1.0
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
@@ -389,8 +398,10 @@ class Unit:
             if owner.cname == f"{self.name}_forward_dynamics_derivatives_stacked":
                 kernel = self.forward_lanes(owner, cname)
             else:
-                # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding)
-                by_encoding = owner.cname == f"{self.name}_tau_sweeps_or_straight"
+                # beside sweeps in pairs the straight-line code pairs states only with AVX (by_encoding),
+                # or where it fits the instruction cache
+                by_encoding = (owner.cname == f"{self.name}_tau_sweeps_or_straight"
+                               and owner.code.operations > STATES_PAIRED_UP_TO)
                 kernel = lanes_function(owner, self.eom.n,
                                         guarded(LANES, f"{AVX} || !{SWEEP_LANES}") if by_encoding else LANES)
             if kernel is None:
@@ -717,8 +728,9 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by the tangent sweeps of mechanics.tangent_sweeps: where the C has
         pairs of doubles (SD_PAIRED_SWEEPS, see lanes.py) θ_j and θ̇_j in the two lanes of one
         sweep, else one direction at a time; ``straight`` (see ``by_encoding``) where the
-        compiler has AVX and it takes fewer operations than the sweeps in pairs, or has no
-        pairs. Each definition is emitted only where a call reaches it."""
+        compiler has AVX and it takes fewer operations than the sweeps in pairs (times
+        ``STRAIGHT_AVX_PER_PAIRED``), or has no pairs. Each definition is emitted only where a
+        call reaches it."""
         eom = self.eom
         one = self.swept(f"{cname}_one", note, 1, tangent_sweeps.tangent_sweeps(
             eom.chain, eom.theta, eom.dtheta, eom.ddtheta),
@@ -732,7 +744,7 @@ class Unit:
             return self.add(dispatcher(cname, [(SWEEP_LANES, paired)], one, note))
         also = f"; straight-line with AVX ({straight.operations} operations)"
         pairs_first = [(SWEEP_LANES, paired), (AVX, straight)]
-        if straight.operations >= paired.operations:
+        if straight.operations >= STRAIGHT_AVX_PER_PAIRED * paired.operations:
             straight.guard = guarded(AVX, f"!{SWEEP_LANES}")
             return self.add(dispatcher(f"{cname}_or_straight", pairs_first, one, note + also + " without pairs",
                                        straight.code))
@@ -772,6 +784,8 @@ class Unit:
         kernels = [self.whole(f"{cname}_kernel{k}", ("P", "T"), "out", kernel.values,
                               f"a kernel of the tangent sweeps, into T + {kernel.offset}", kernel.offset)
                    for k, kernel in enumerate(plan.kernels)]
+        for function, kernel in zip(kernels, plan.kernels):
+            function.body = into_rows(function.body, kernel.rows)
         kind, lane = ("double", lambda k: "") if lanes == 1 else ("sd_vec", lambda k: f"[{k}]")
         if lanes == 2:
             primal.args[-1], primal.body = "sd_vec *P", paired_primal(primal.body, viscous_at, plan.seconds)
@@ -803,11 +817,12 @@ class Unit:
         """[∂τ/∂θ, ∂τ/∂θ̇] by tangent sweeps (in pairs where the C has pairs) or straight-line
         where the compiler has AVX: with AVX's VEX encoding (three operands, about 9 bytes an
         operation) the straight-line code of up to ``SWEEPS_FROM_AVX`` operations fits the
-        L1i, and for one state it wins where it takes fewer operations than the sweeps in pairs
-        (the xArm7's analytical recursions: 604 against 663 ns at -O3 -march=native), loses
-        where it takes more (the Panda's forward mode, 5926 against 4823: 558-564 against
-        499-500 ns). Batches pair states on the straight-line code (lanes.py) with AVX or
-        without sweeps in pairs (see ``Unit.lanes``): the Panda's 431 ns a state."""
+        L1i, and for one state it runs as many operations a ns as the sweeps in pairs, so it
+        is taken where it has fewer (-O3 -march=native: the xArm7's analytical recursions,
+        5968 operations, 606-612 ns, against 574-575 for its 5591 in pairs; the Panda's forward
+        mode, 5926, 558-564 against 421-422 for 4435). Batches pair states on the straight-line code (lanes.py)
+        with AVX, without sweeps in pairs, or up to ``STATES_PAIRED_UP_TO`` operations (see
+        ``Unit.lanes``): the Panda's 431 ns a state."""
         straight.guard = AVX
         self.add(straight)
         return self.tau_sweeps(cname, note, straight)
@@ -1049,6 +1064,11 @@ def dispatcher(cname, branches, otherwise, note, code=None):
     return CFunction(cname, otherwise.args, body + ["#else", f"return {otherwise.cname}{call}", "#endif"], note,
                      otherwise.operations, otherwise.size, max(f.work for _, f in branches + [(None, otherwise)]),
                      exported=False, code=code)
+
+
+def into_rows(lines, rows):
+    """The body lines of a kernel of the tangent sweeps, its output j written to out[rows[j]]."""
+    return [re.sub(r"^out\[(\d+)\]", lambda m: f"out[{rows[int(m[1])]}]", line) for line in lines]
 
 
 def emitted_where(sweeps, condition):

@@ -16,8 +16,11 @@ primal quantities P: ω, ω̇, v̇, n, f of every body) and of the tangents T. W
 kernel computes from P alone (its coefficients: products of sines, cosines and inertias, the
 rotation's entries) is moved into the pass that computes P, once per state; each kernel is
 specialised to the entries of T that are structurally nonzero where it is called (the
-first bodies of a sweep see sparse tangents), and takes the cheaper of its expression and
-its matrix form k(0) + (∂k/∂T) T. The same n(n + 1) kernel calls as the straight-line
+first bodies of a sweep see sparse tangents) and to the rows of its output that a later step
+reads (at the base only τ'_0 is), and takes the cheapest of its expression, its matrix form
+k(0) + (∂k/∂T) T and the sum of its parts in each body's tangents in their cheaper forms. P
+holds each value once: the constants among its primal quantities become literals, the
+quantities no kernel reads are left out. The same n(n + 1) kernel calls as the straight-line
 Jacobian's blocks, but the code is about one sweep per body and kind (see docs/derivatives.md,
 "Choosing the formulation").
 
@@ -31,8 +34,8 @@ same value twice but for those. Two directions entering at different bodies pair
 later one's lane holds zero tangents until it enters, on which the map of the earlier one is
 its own (a motion kernel gives zero motion tangents, a wrench kernel the carry). So the
 directions whose τ' is structurally 0 (the Panda's θ_0, its axis along gravity) are left
-out, and the others paired in the order they enter: the Panda's 13 in 7 sweeps, 4823
-operations on pairs, against 5186 for (θ_j, θ̇_j) with θ_0 and 7502 one at a time.
+out, and the others paired in the order they enter: the Panda's 13 in 7 sweeps, 4435
+operations on pairs, against 6962 one at a time.
 """
 
 from dataclasses import dataclass
@@ -52,10 +55,11 @@ PRIMAL = 15     # a body's block of P: ω, ω̇, v̇, n, f
 @dataclass(frozen=True, eq=False)   # told apart by identity: one per specialisation
 class Kernel:
     """One specialised kernel: its values (an SX of ``Sweeps.P`` and ``Sweeps.T``), written
-    to T from ``offset`` on."""
+    to T[offset + r] for r in ``rows``."""
 
     values: ca.SX
     offset: int
+    rows: tuple
 
 
 @dataclass(frozen=True)
@@ -96,40 +100,91 @@ def planned(chain, theta, dtheta, ddtheta, lanes):
     """Sweeps of ``lanes``: per sweep the column (direction) of each lane, None for none."""
     n = chain.n
     P0, T = ca.SX.sym("P", PRIMAL * n), ca.SX.sym("T", BLOCK * n)
-    kernels, hoist, chosen = body_kernels(chain, theta, dtheta, ddtheta, P0, T), Hoist(P0, T), {}
-    directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     primal = primal_pass(chain, theta, dtheta, ddtheta)
-    symbols, values, seconds = hoist.hoisted()
+    kernels, hoist, chosen = known(body_kernels(chain, theta, dtheta, ddtheta, P0, T), P0, primal), Hoist(P0, T), {}
+    directions = [direction(chain, kernels, sweep(n, columns), hoist, chosen) for columns in lanes]
     used = list(dict.fromkeys(kernel for calls, _ in directions for kernel in calls))
-    pairs = [k for k, (first, second) in enumerate(zip(values, seconds)) if second is not first]
-    lane0 = ca.vertcat(*values) if values else ca.SX(0, 1)
-    lane1 = ca.vertcat(*(seconds[k] for k in pairs)) if pairs else ca.SX(0, 1)
-    return Sweeps(ca.vertcat(P0, symbols), T, ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(lane0, lane1), P0, primal))),
-                  tuple(used), tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
-                  tuple(P0.numel() + k for k in pairs), tuple(lanes))
+    symbols, values, pairs, merged, into = distinct(P0, primal, *hoist.hoisted())
+    kernels = tuple(Kernel(ca.substitute(kernel.values, merged, into), kernel.offset, kernel.rows) for kernel in used)
+    # the primal quantities that no kernel reads (their coefficients are read instead) stay out of P
+    read = [i for i, d in enumerate(ca.which_depends(ca.vertcat(*(k.values for k in kernels)), P0, 1, False)) if d]
+    return Sweeps(ca.vertcat(P0[read], symbols), T, ca.vertcat(values[read], values[P0.numel():]), kernels,
+                  tuple((tuple(used.index(c) for c in calls), taus) for calls, taus in directions),
+                  tuple(len(read) + k for k in pairs), tuple(lanes))
+
+
+def distinct(P0, primal, symbols, firsts, seconds):
+    """(the hoisted symbols kept, the values of P (``primal``, then the kept entries' in lane
+    0, then in lane 1 of those whose lanes differ, in terms of θ, θ̇, θ̈ and params), the
+    indices among the kept of those, the symbols of the others, what replaces them): an entry
+    whose lanes hold the values of an entry of P0 or of an earlier one is merged into it (the
+    specialisations of one kernel each hoist its coefficients, through nodes of their own: the
+    Panda's 419 entries hold 283 values), one whose lanes hold one constant becomes it."""
+    m, h = P0.numel(), symbols.numel()
+    if not h:
+        return symbols, primal, [], ca.SX(0, 1), ca.SX(0, 1)
+    values = ca.cse(ca.vertcat(primal, ca.substitute(ca.vertcat(*firsts, *seconds), P0, primal)))
+    first, second = (lambda k: values[m + k]), (lambda k: values[m + h + k])
+    seen, kept, merged, into = {}, [], [], []
+    for i in range(m):
+        seen.setdefault((values[i].element_hash(),) * 2, P0[i])
+    for k in range(h):
+        a, b = first(k), second(k)
+        key = (a.element_hash(), b.element_hash())
+        if a.is_constant() and b.is_constant() and float(a) == float(b):
+            merged.append(symbols[k]), into.append(a)
+        elif key in seen:
+            merged.append(symbols[k]), into.append(seen[key])
+        else:
+            seen[key] = symbols[k]
+            kept.append(k)
+    pairs = [j for j, k in enumerate(kept) if not ca.is_equal(first(k), second(k))]
+    return (ca.vertcat(*(symbols[k] for k in kept)), ca.vertcat(values[:m], *(first(k) for k in kept),
+                                                               *(second(kept[j]) for j in pairs)),
+            pairs, ca.vertcat(*merged), ca.vertcat(*into))
+
+
+def known(kernels, P, primal):
+    """``kernels`` with the entries of P that are structurally constant (the base's ω_x, ω_y,
+    its -g, ...) as those constants, so that they leave out their products by them."""
+    constant = [i for i in range(P.numel()) if primal[i].is_constant()]
+    if not constant:
+        return kernels
+    symbols, values = ca.vertcat(*(P[i] for i in constant)), ca.vertcat(*(primal[i] for i in constant))
+    return {key: (ca.substitute(values_, symbols, values), offset) for key, (values_, offset) in kernels.items()}
 
 
 def direction(chain, kernels, steps, hoist, chosen):
     """(the kernels one sweep calls, whether each τ'_k is structurally nonzero in some lane):
     each step (body k, the kind of each lane) specialised to the entries of T the sweep has
-    made nonzero so far in any lane (``chosen`` holds the specialisations made, shared by all
-    sweeps)."""
-    T, nonzero, calls = hoist.T, set(), []
+    made nonzero so far in any lane, and to the rows of its output that a later step or τ'
+    reads (at the base only τ'_0 is: the wrench there is not carried further), ``chosen``
+    holding the specialisations made, shared by all sweeps."""
+    T, nonzero, made = hoist.T, set(), []
     for k, kinds in steps:
         motion = kinds[0] in MOTION_KINDS
         common, own = lane_parts(kernels, kinds, k)
         offset = BLOCK * k + (0 if motion else MOTION)
         reads = [i for i, d in enumerate(ca.which_depends(common, T, 1, False)) if d]
-        key = (kinds, k, tuple(i for i in reads if i in nonzero))
-        if key not in chosen:
-            chosen[key] = specialised(common, own, T, [i for i in reads if i not in nonzero], hoist,
-                                      chain.joints[k], motion, offset)
-        written, kernel = chosen[key]
+        zero = [i for i in reads if i not in nonzero]
+        made.append((kinds, k, tuple(i for i in reads if i in nonzero), common, own, zero, motion, offset))
+        written = structural(common, own, T, zero, motion)[0]
         nonzero -= set(range(offset, offset + (MOTION if motion else BLOCK - MOTION)))
         nonzero |= {offset + r for r in written}
+    taus = tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
+    live, calls = {BLOCK * k + TAU for k in range(chain.n)}, []
+    for kinds, k, key, common, own, zero, motion, offset in reversed(made):
+        block = set(range(offset, offset + (MOTION if motion else BLOCK - MOTION)))
+        rows = tuple(sorted(i - offset for i in live & block))
+        if (kinds, k, key, rows) not in chosen:
+            chosen[kinds, k, key, rows] = specialised(common, own, T, zero, hoist, chain.joints[k], motion, offset,
+                                                      rows)
+        kernel = chosen[kinds, k, key, rows]
+        live -= block
         if kernel is not None:
+            live |= {i for i, d in enumerate(ca.which_depends(kernel.values, T, 1, False)) if d}
             calls.append(kernel)
-    return tuple(calls), tuple(BLOCK * k + TAU in nonzero for k in range(chain.n))
+    return tuple(reversed(calls)), taus
 
 
 def lane_parts(kernels, kinds, k):
@@ -207,26 +262,36 @@ def body_kernels(chain, theta, dtheta, ddtheta, P, T):
     return out
 
 
-def specialised(common, own, T, zero, hoist, joint, motion, offset):
-    """(the rows of the kernel that are structurally nonzero in some lane, Kernel or None when
-    all are zero): ``common`` (the lanes' T-linear part) with the T entries ``zero`` set to 0,
-    in its cheaper form, its state-only parts hoisted, plus each lane's T-free part ``own``
-    (a pair of P where the lanes differ); a wrench kernel (not ``motion``) also gets
-    τ' = a · n' (or a · f') as its last row."""
+def structural(common, own, T, zero, motion):
+    """(the rows of a kernel that are structurally nonzero in some lane, ``common`` with the T
+    entries ``zero`` set to 0, ``own``), both dense: a wrench kernel's (not ``motion``) row 6 is
+    τ' (see ``specialised``)."""
     if zero:
         common = ca.substitute(common, ca.vertcat(*(T[i] for i in zero)), ca.SX.zeros(len(zero)))
     common, own = ca.densify(common), [ca.densify(x) for x in own]
     written = [r for r in range(common.numel()) if not (common[r].is_zero() and all(x[r].is_zero() for x in own))]
-    if not written:
-        return written, None
-    form = hoist.cheaper(common)
-    if not motion:
-        rows = slice(0, 3) if joint.kind == "revolute" else slice(3, 6)
-        form = ca.vertcat(form, ca.dot(joint.axis, form[rows]))
-        own = [ca.vertcat(x, ca.dot(joint.axis, x[rows])) for x in own]
-        written.append(6)
-    return written, Kernel(hoist(form) + ca.vertcat(*(hoist.pair(*(x[r] for x in own)) for r in range(form.numel()))),
-                           offset)
+    return written + ([6] if written and not motion else []), common, own
+
+
+def specialised(common, own, T, zero, hoist, joint, motion, offset, live):
+    """The Kernel of rows ``live`` of ``common`` (the lanes' T-linear part) with the T entries
+    ``zero`` set to 0, in its cheaper form, its state-only parts hoisted, plus each lane's
+    T-free part ``own`` (a pair of P where the lanes differ), or None when none is nonzero; a
+    wrench kernel (not ``motion``) also gets τ' = a · n' (or a · f') as its row 6. It writes
+    the rows both structurally nonzero and live: no later step reads the others."""
+    written, common, own = structural(common, own, T, zero, motion)
+    rows = [r for r in written if r in live]
+    if not rows:
+        return None
+    axis = range(0, 3) if joint.kind == "revolute" else range(3, 6)
+    tau = not motion and 6 in rows
+    needed = sorted({r for r in rows if motion or r != 6} | (set(axis) if tau else set()))
+    form = dict(zip(needed, ca.vertsplit(hoist.cheaper(common[needed]))))
+    if not motion:   # τ' from the rows chosen (for an axis along z, the row itself)
+        form[6] = ca.dot(joint.axis, ca.vertcat(*(form[r] for r in axis)))
+        own = [ca.vertcat(x, ca.dot(joint.axis, x[axis[0]:axis[-1] + 1])) for x in own]
+    return Kernel(hoist(ca.vertcat(*(form[r] for r in rows))) + ca.vertcat(*(hoist.pair(*(x[r] for x in own))
+                                                                             for r in rows)), offset, tuple(rows))
 
 
 class Hoist:
@@ -238,10 +303,10 @@ class Hoist:
     that no address is reused while the table refers to it.
     """
 
-    def __init__(self, P, T):
-        self.kept = {P[i].element_hash() for i in range(P.numel())}
-        self.tangent = {T[i].element_hash() for i in range(T.numel())}
-        self.P, self.T, self.entries, self.memo, self.alive = P, T, {}, {}, []
+    def __init__(self, P, T, kept=None, tangent=None):
+        self.kept = {P[i].element_hash() for i in range(P.numel())} if kept is None else kept
+        self.tangent = {T[i].element_hash() for i in range(T.numel())} if tangent is None else tangent
+        self.P, self.T, self.entries, self.memo, self.varying, self.alive = P, T, {}, {}, {}, []
 
     def __call__(self, expression):
         out = []
@@ -272,18 +337,44 @@ class Hoist:
         return self.entries[key][0]
 
     def cheaper(self, values):
-        """``values`` or its matrix form values(T = 0) + (∂values/∂T) T, whichever takes fewer
-        operations per call once hoisted (a trial hoist, thrown away)."""
+        """``values``, its matrix form values(T = 0) + (∂values/∂T) T, or, where it is linear in
+        the tangents of several bodies, the sum of its parts in each body's block of T each in
+        its cheaper form (a wrench kernel's body wrench as a matrix, the carry of the child's
+        wrench as a rotation: the xArm7's wrench kernels 718 operations whole, 684 in parts),
+        whichever takes fewest operations per call once hoisted (``cost``)."""
         T = self.T
-        matrix = ca.substitute(values, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(values, T), T)
-        return min((values, matrix), key=self.cost)
+        free = ca.substitute(values, T, ca.SX.zeros(T.shape))
+        matrix = lambda x: ca.substitute(x, T, ca.SX.zeros(T.shape)) + ca.mtimes(ca.jacobian(x, T), T)
+        forms = [values, matrix(values)]
+        reads = [i for i, d in enumerate(ca.which_depends(values, T, 1, False)) if d]
+        blocks = sorted({i // BLOCK for i in reads})
+        if len(blocks) > 1 and ca.densify(free).is_zero():
+            others = [[i for i in reads if i // BLOCK != b] for b in blocks]
+            parts = [ca.substitute(values, T[zero], ca.SX.zeros(len(zero))) for zero in others]
+            forms.append(sum((min((part, matrix(part)), key=self.cost) for part in parts), ca.SX.zeros(values.shape)))
+        return min(forms, key=self.cost)
 
     def cost(self, values):
-        """Operations per call of ``values`` once hoisted."""
-        hoisted = Hoist(self.P, self.T)(values)
-        function = ca.Function("f", ca.symvar(hoisted), [hoisted])
-        return sum(1 for k in range(function.n_instructions())
-                   if function.instruction_id(k) not in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST))
+        """Operations per call of ``values`` once hoisted: its distinct operations that depend on T."""
+        seen, stack, count = set(), [values[r] for r in range(values.numel())], 0
+        while stack:
+            node = stack.pop()
+            key = node.element_hash()
+            if key in seen or node.is_symbolic() or node.is_constant() or not self.varies(node):
+                continue
+            seen.add(key)
+            count += 1
+            stack.extend(node.dep(i) for i in range(node.n_dep()))
+        return count
+
+    def varies(self, node):
+        """Whether ``node`` depends on T."""
+        key = node.element_hash()
+        if key not in self.varying:
+            self.varying[key] = (key in self.tangent if node.is_symbolic() else
+                                 any(self.varies(node.dep(i)) for i in range(node.n_dep())))
+            self.alive.append(node)
+        return self.varying[key]
 
     def entry(self, value):
         if value.is_constant() or (value.is_symbolic() and value.element_hash() in self.kept):
