@@ -1,6 +1,6 @@
 """serialdyn's derivatives of the dynamics against other engines, on robots not from example-robot-data.
 
-    python benchmarks/cross_check_derivatives.py [--states K] [--no-compiled]
+    python benchmarks/cross_check_derivatives.py [--states K] [--compiled some|all|none]
 
 Engines: Drake (pydrake: MultibodyPlant on AutoDiffXd, CalcInverseDynamics and the time
 derivatives of the continuous plant, i.e. its articulated-body forward dynamics: exact
@@ -62,18 +62,22 @@ except ImportError:
 class Robot:
     """A description both serialdyn and the engines read: URDF or MJCF text, and a tip."""
 
-    def __init__(self, label, kind, text, tip=None, friction=False, params=None, directory=None, gravity=None):
+    def __init__(self, label, kind, text, tip=None, friction=False, params=None, directory=None, gravity=None,
+                 symbolic_gravity=None, compiled=False):
         self.label, self.kind, self.text, self.tip = label, kind, text, tip
         self.friction, self.params, self.directory, self.gravity = friction, params, directory, gravity
+        self.symbolic_gravity = symbolic_gravity     # serialdyn's gravity= with names, given by params
+        self.compiled = compiled                     # compared through eom.compile() too by default
 
     def chain(self, workdir):
         directory = Path(self.directory or workdir)
         path = directory / f"_cross_check_{os.getpid()}.{'urdf' if self.kind == 'urdf' else 'xml'}"
         path.write_text(self.text)
         try:
+            gravity = {} if self.symbolic_gravity is None else {"gravity": self.symbolic_gravity}
             if self.kind == "urdf":
-                return sd.from_urdf(path, tip=self.tip, snap=0.0, friction=self.friction)
-            return sd.from_mjcf(path, tip=self.tip, friction=self.friction)
+                return sd.from_urdf(path, tip=self.tip, snap=0.0, friction=self.friction, **gravity)
+            return sd.from_mjcf(path, tip=self.tip, friction=self.friction, **gravity)
         finally:
             path.unlink()
 
@@ -82,8 +86,8 @@ def urdf_robot(label, path, tip=None, friction=False):
     return Robot(label, "urdf", Path(path).read_text(), tip, friction)
 
 
-def mjcf_robot(label, path, tip=None, friction=False):
-    return Robot(label, "mjcf", Path(path).read_text(), tip, friction, directory=Path(path).parent)
+def mjcf_robot(label, path, tip=None, friction=False, compiled=False):
+    return Robot(label, "mjcf", Path(path).read_text(), tip, friction, directory=Path(path).parent, compiled=compiled)
 
 
 def declared(text):
@@ -180,7 +184,7 @@ def vector(values):
     return " ".join(f"{v:.17g}" for v in values)
 
 
-def random_urdf(label, n, seed, prismatic=0.25, fixed=0.3, massless=0.1, friction=False):
+def random_urdf(label, n, seed, prismatic=0.25, fixed=0.3, massless=0.1, friction=False, compiled=False):
     """A random serial URDF of n movable joints: random origins and rpy, unit and non-unit axes
     off z, fixed joints between, some links without <inertial>, full inertia tensors."""
     rng = np.random.default_rng(seed)
@@ -226,7 +230,7 @@ def random_urdf(label, n, seed, prismatic=0.25, fixed=0.3, massless=0.1, frictio
         parts += [link(child, k == n or rng.random() > massless), joint(f"j{k}", kind, child, axis, dynamics)]
         parent = child
     parts.append("</robot>")
-    return Robot(label, "urdf", "\n".join(parts), tip=f"l{n}", friction=friction)
+    return Robot(label, "urdf", "\n".join(parts), tip=f"l{n}", friction=friction, compiled=compiled)
 
 
 def planar_urdf(lengths, masses, inertias):
@@ -275,7 +279,7 @@ class Warnings(logging.Handler):
 
 class Drake:
     name = "drake"
-    floor = 1e-12        # exact derivatives: only rounding below this
+    floor = 1e-6         # a matrix that is 0 (a 1-joint arm's 2C) holds rounding of 1e-17: compared absolutely
 
     def __init__(self, robot, names):
         if robot.kind != "urdf":
@@ -332,7 +336,9 @@ class MuJoCo:
 
     def __init__(self, robot, names):
         if robot.kind == "urdf":
-            text, _ = locked_urdf(robot.text, set(names), robot.friction)
+            text, base = locked_urdf(robot.text, set(names), robot.friction)
+            if base == "world":      # Drake's fixed world, which MuJoCo wants declared (and names its own)
+                text = re.sub(r'link="world"', 'link="urdf_world"', text).replace(">", '><link name="urdf_world"/>', 1)
             spec = mujoco.MjSpec.from_string(text)
         else:
             spec = self._mjcf_spec(robot, names)
@@ -357,7 +363,7 @@ class MuJoCo:
         off = mujoco.mjtDisableBit
         # an explicit Euler step (its implicit damping off), so that v' = v + h qacc(q, v, u)
         self.model.opt.disableflags |= (off.mjDSBL_CONSTRAINT | off.mjDSBL_FRICTIONLOSS | off.mjDSBL_SPRING
-                                        | off.mjDSBL_EULERDAMP)
+                                        | getattr(off, "mjDSBL_EULERDAMP", 0))
         if robot.gravity is not None:
             self.model.opt.gravity = robot.gravity
         if self.model.nv != len(names):
@@ -454,6 +460,7 @@ def states(eom, count, rng, params):
 
 
 def check(robot, engines, count, compiled, workdir):
+    """Rows of the table for one robot; ``compiled``: whether to call eom.compile()'s C as well."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", sd.PhysicalConsistencyWarning)
         chain = robot.chain(workdir)
@@ -483,6 +490,11 @@ def robots():
     drake_share = Path(drake.__file__).parent / "share" / "drake" / "examples" if drake else None
     found = [
         urdf_robot("iiwa (pybullet)", URDFS / "pybullet_data/kuka_iiwa/model.urdf"),
+        Robot("iiwa, gravity params", "urdf", (URDFS / "pybullet_data/kuka_iiwa/model.urdf").read_text(),
+              symbolic_gravity=("gx", 0, "-g"), params={"gx": 1.5, "g": 9.5}, gravity=[1.5, 0.0, -9.5],
+              compiled=True),
+        Robot("arm.xml, gravity params", "mjcf", (MJCFS / "arm.xml").read_text(), tip="hand", directory=MJCFS,
+              symbolic_gravity=(0, "gy", "-g"), params={"gy": -2.0, "g": 9.0}, gravity=[0.0, -2.0, -9.0]),
         urdf_robot("panda (pybullet)", URDFS / "pybullet_data/franka_panda/panda.urdf"),
         Robot("panda (pybullet) mass-0", "urdf",
               without_massless_inertia((URDFS / "pybullet_data/franka_panda/panda.urdf").read_text())),
@@ -492,7 +504,7 @@ def robots():
         urdf_robot("ur3e (airo)", URDFS / "airo_models/arms/ur3e/ur3e.urdf"),
         urdf_robot("ur5e (airo)", URDFS / "airo_models/arms/ur5e/ur5e.urdf"),
         Robot("xarm6 physical friction", "urdf", with_physical_inertias(
-            (URDFS / "pybullet_data/xarm/xarm6_robot.urdf").read_text()), friction=True),
+            (URDFS / "pybullet_data/xarm/xarm6_robot.urdf").read_text()), friction=True, compiled=True),
         Robot("two joints physical", "urdf", with_physical_inertias(
             (URDFS / "pybullet_data/TwoJointRobot_w_fixedJoints.urdf").read_text())),
         Robot("stretch RE2 physical", "urdf", without_massless_inertia(with_physical_inertias(
@@ -500,7 +512,7 @@ def robots():
             tip="link_gripper_finger_left"),
         Robot("stretch RE1 physical", "urdf", without_massless_inertia(with_physical_inertias(
             (URDFS / "stretch_urdf/RE1V0/stretch_description_RE1V0_tool_stretch_gripper.urdf").read_text())),
-            tip="link_gripper_finger_left"),
+            tip="link_gripper_finger_left", compiled=True),
         urdf_robot("stretch RE1 gripper", URDFS / "stretch_urdf/RE1V0/stretch_description_RE1V0_tool_stretch_gripper.urdf",
                    tip="link_gripper_finger_left"),
         urdf_robot("stretch RE2 wrist", URDFS / "stretch_urdf/RE2V0/stretch_description_RE2V0_tool_stretch_dex_wrist.urdf",
@@ -508,16 +520,16 @@ def robots():
         urdf_robot("odd_arm", URDFS / "odd_arm.urdf", tip="l4"),
         urdf_robot("odd_arm friction", URDFS / "odd_arm.urdf", tip="l4", friction=True),
         mjcf_robot("arm.xml (mjcf)", MJCFS / "arm.xml", tip="hand"),
-        mjcf_robot("arm.xml friction", MJCFS / "arm.xml", tip="hand", friction=True),
+        mjcf_robot("arm.xml friction", MJCFS / "arm.xml", tip="hand", friction=True, compiled=True),
         mjcf_robot("panda (menagerie)", MJCFS / "menagerie/panda.xml", tip="hand"),
         mjcf_robot("ur5e (menagerie)", MJCFS / "menagerie/ur5e.xml"),
         mjcf_robot("ur5e (menagerie) friction", MJCFS / "menagerie/ur5e.xml", friction=True),
         random_urdf("random 1", 1, 1),
-        random_urdf("random 3, prismatic", 3, 2, prismatic=0.7),
+        random_urdf("random 3, prismatic", 3, 2, prismatic=0.7, compiled=True),
         random_urdf("random 7", 7, 3),
         random_urdf("random 7 friction", 7, 4, friction=True),
         random_urdf("random 13", 13, 5),
-        random_urdf("random 18", 18, 6, prismatic=0.2, massless=0.0),
+        random_urdf("random 18", 18, 6, prismatic=0.2, massless=0.0, compiled=True),
         random_urdf("random 20 massless", 20, 7),
     ]
     if drake_share is not None:
@@ -535,7 +547,7 @@ def planar_robots():
     text = planar_urdf(lengths, masses, inertias)
     made = []
     for label, params in (("planar3 params array", array), ("planar3 params dict", values)):
-        robot = Robot(label, "urdf", text, params=params, gravity=[0.0, -g, 0.0])
+        robot = Robot(label, "urdf", text, params=params, gravity=[0.0, -g, 0.0], compiled=True)
         robot.chain = lambda workdir: sd.planar(3)
         made.append(robot)
     return made
@@ -544,7 +556,9 @@ def planar_robots():
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=4)
-    parser.add_argument("--no-compiled", action="store_true", help="skip eom.compile() (the C)")
+    parser.add_argument("--compiled", choices=("some", "all", "none"), default="some",
+                        help="which robots go through eom.compile() (the C) as well: the seven marked so "
+                             "(a minute or two of compiling on a cold cache), all (some minutes), none")
     args = parser.parse_args()
     engines = [e for e, module in ((Drake, drake), (MuJoCo, mujoco)) if module is not None]
     print("engines:", ", ".join(e.name for e in engines) or "none installed",
@@ -553,7 +567,8 @@ def main():
     start = time.time()
     with tempfile.TemporaryDirectory() as workdir:
         for robot in robots() + planar_robots():
-            for row in check(robot, engines, args.states, not args.no_compiled, workdir):
+            compiled = args.compiled == "all" or (args.compiled == "some" and robot.compiled)
+            for row in check(robot, engines, args.states, compiled, workdir):
                 print(f"{row[0]:24s} {row[1]:2d} {row[2]:7s} {row[3]:4s} {row[4]}", flush=True)
     print(f"{time.time() - start:.0f} s")
 
