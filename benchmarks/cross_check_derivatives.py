@@ -4,40 +4,47 @@
 
 Engines: Drake (pydrake: MultibodyPlant on AutoDiffXd, CalcInverseDynamics and the time
 derivatives of the continuous plant, i.e. its articulated-body forward dynamics: exact
-derivatives) and MuJoCo (mjd_inverseFD, and mjd_transitionFD of one explicit Euler step:
-central finite differences, so agreement to ~1e-6 is all one can ask). An engine that is not
-installed is skipped.
+derivatives) and MuJoCo (mjd_inverseFD, one-sided differences, and mjd_transitionFD of one
+explicit Euler step, central ones: agreement to a few 1e-6 is all one can ask). An engine that
+is not installed is skipped.
 
 Each engine reads the same description as serialdyn, with what serialdyn locks made rigid:
 URDF joints off the base-to-tip path become fixed joints (a revolute or prismatic joint locked
 at zero is its origin), MJCF joints off the path are deleted (a body without its joint sits at
-its reference), and geometry, actuators, tendons and equality constraints are dropped. Friction
-is compared on Drake only: Drake's joint damping is the viscous b, and the Coulomb f sign(v) is
-added as a known generalized force (its derivative is 0 away from v = 0, as in serialdyn).
-MuJoCo runs with damping, frictionloss, contacts, limits and constraints off and serialdyn with
-friction=False; MJCF armature is compared (MuJoCo's mass matrix holds it).
+its reference), and geometry, actuators, tendons and equality constraints are dropped; MuJoCo
+drives the chain through plain motors of its own. Friction: the engines' joint damping is the
+viscous b; the Coulomb f sign(v) (URDF friction, MJCF frictionloss, which MuJoCo would make a
+constraint) is added as a known generalized force, whose derivative is 0 away from v = 0, as in
+serialdyn. Armature: MuJoCo's from MJCF, Drake's rotor inertia (gear ratio 1) from the DH files.
 
 Robots: the URDF copies in tests/urdf (pybullet_data, airo-models, Hello Robot's Stretch with its
-prismatic lift and arm), tests/urdf/odd_arm.urdf, Drake's own Acrobot and Pendulum, the MJCF
-files in tests/mjcf, random URDF chains (1 to 18 joints: prismatic joints, fixed joints in the
-middle, axes off z, rpy offsets, links without inertia, damping and Coulomb friction), and the
-seed's symbolic planar 3R arm evaluated with params= (as an array and as a dict).
+prismatic lift and arm), tests/urdf/odd_arm.urdf, Drake's own acrobot and pendulum, the MJCF
+files in tests/mjcf, the DH chain files of examples/ (PUMA 560 in both conventions, Stanford
+arm), random URDF chains (1 to 20 joints: prismatic joints, fixed joints in the middle, axes off
+z and not of unit length, rpy offsets, links without inertia, damping and Coulomb friction),
+gravity given by names and params=, and the seed's symbolic planar 3R with params= (an array
+and a dict). Where an engine cannot hold a published model (an inertia that no rigid body has,
+a massless body with moments: Drake substitutes another, MuJoCo refuses it), the rows show the
+models differing; a variant labelled "physical" or "mass-0" gives both sides one corrected copy.
 
 Printed: per robot, engine and serialdyn path (eom: CasADi; C: eom.compile()'s batch calls), the
 largest relative difference over K random states, max|ours - theirs| / max|theirs| per matrix,
-of tau and I (the models agree) and of the five derivatives.
+of tau and I (do the models agree?) and of the five derivatives.
 """
 
 import argparse
+import json
 import logging
 import os
 import re
 import tempfile
 import time
+import tomllib
 import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 import serialdyn as sd
@@ -45,6 +52,9 @@ import serialdyn as sd
 ROOT = Path(__file__).resolve().parents[1]
 URDFS = ROOT / "tests" / "urdf"
 MJCFS = ROOT / "tests" / "mjcf"
+# Drake reads its tags by their written prefix: ElementTree must write drake: back as drake:
+NAMESPACES = {"drake": "http://drake.mit.edu"}
+ET.register_namespace("drake", NAMESPACES["drake"])
 QUANTITIES = ("tau", "I", "dtau/dq", "dtau/dv", "dfd/dq", "dfd/dv", "dfd/dtau")
 
 try:
@@ -63,11 +73,12 @@ class Robot:
     """A description both serialdyn and the engines read: URDF or MJCF text, and a tip."""
 
     def __init__(self, label, kind, text, tip=None, friction=False, params=None, directory=None, gravity=None,
-                 symbolic_gravity=None, compiled=False):
+                 symbolic_gravity=None, compiled=False, armature=False):
         self.label, self.kind, self.text, self.tip = label, kind, text, tip
         self.friction, self.params, self.directory, self.gravity = friction, params, directory, gravity
         self.symbolic_gravity = symbolic_gravity     # serialdyn's gravity= with names, given by params
         self.compiled = compiled                     # compared through eom.compile() too by default
+        self.armature = armature                     # as Drake's rotor inertia, which MuJoCo's URDF lacks
 
     def chain(self, workdir):
         directory = Path(self.directory or workdir)
@@ -95,18 +106,21 @@ def declared(text):
     that an XML parser reads it (serialdyn and Drake ignore or read them as they do the file)."""
     used = set(re.findall(r"</?([A-Za-z_][\w.-]*):", text)) | set(re.findall(r"\s([A-Za-z_][\w.-]*):[\w.-]+=", text))
     missing = sorted(used - set(re.findall(r"xmlns:([\w.-]+)=", text)) - {"xmlns"})
-    names = "".join(f' xmlns:{prefix}="urn:{prefix}"' for prefix in missing)
+    for prefix in missing:
+        ET.register_namespace(prefix, NAMESPACES.get(prefix, f"urn:{prefix}"))
+    names = "".join(f' xmlns:{prefix}="{NAMESPACES.get(prefix, f"urn:{prefix}")}"' for prefix in missing)
     return re.sub(r"<robot\b", "<robot" + names, text, count=1) if names else text
 
 
-def locked_urdf(text, path_joints, friction):
-    """The URDF with every movable joint off the chain fixed, geometry and transmissions
-    dropped, and the chain's <dynamics> kept only when friction is compared; and its root link."""
+def locked_urdf(text, path_joints, friction, transmissions=False):
+    """The URDF with every movable joint off the chain fixed, geometry (and transmissions,
+    unless they carry the armature) dropped, and the chain's <dynamics> kept only when friction
+    is compared; and its root link."""
     root = ET.fromstring(declared(text))
     for link in root.iter("link"):
         for element in link.findall("visual") + link.findall("collision"):
             link.remove(element)
-    for element in root.findall("transmission"):
+    for element in [] if transmissions else root.findall("transmission"):
         root.remove(element)
     for joint in root.findall("joint"):
         if joint.get("name") not in path_joints:
@@ -284,7 +298,7 @@ class Drake:
     def __init__(self, robot, names):
         if robot.kind != "urdf":
             raise RuntimeError("not a URDF (the MJCF is compared with MuJoCo)")
-        text, base = locked_urdf(robot.text, set(names), robot.friction)
+        text, base = locked_urdf(robot.text, set(names), robot.friction, transmissions=robot.armature)
         plant = drake.MultibodyPlant(0.0)
         with Warnings("drake") as parsing:
             drake.Parser(plant).AddModelsFromString(text, "urdf")
@@ -323,7 +337,11 @@ class Drake:
         out = {"tau": value + self.coulomb * np.sign(dtheta), "I": da, "dtau/dq": dq, "dtau/dv": dv}
         applied = self._set(theta, dtheta, tau - self.coulomb * np.sign(dtheta))
         self.plant.get_applied_generalized_force_input_port().FixValue(self.context, applied)
-        acceleration = self.plant.EvalTimeDerivatives(self.context).CopyToVector()[n:]
+        try:
+            acceleration = self.plant.EvalTimeDerivatives(self.context).CopyToVector()[n:]
+        except RuntimeError as error:   # its articulated-body algorithm refuses massless wrist links
+            self.warnings.append(str(error))
+            return out
         _, (dq, dv, du) = self._split(acceleration, n, 3)
         out.update({"dfd/dq": dq, "dfd/dv": dv, "dfd/dtau": du})
         return out
@@ -335,6 +353,8 @@ class MuJoCo:
     STEP = 1e-2
 
     def __init__(self, robot, names):
+        if robot.armature:
+            raise RuntimeError("armature as Drake's rotor inertia, which MuJoCo's URDF does not read")
         if robot.kind == "urdf":
             text, base = locked_urdf(robot.text, set(names), robot.friction)
             if base == "world":      # Drake's fixed world, which MuJoCo wants declared (and names its own)
@@ -479,9 +499,12 @@ def check(robot, engines, count, compiled, workdir):
         theirs = [oracle.quantities(*(x[k] for x in values)) for k in range(count)]
         for path, evaluate in serialdyn_paths(eom, fast, params):
             ours = evaluate(*values)
-            worst = [max(relative(ours[q][k], theirs[k][q], oracle.floor) for k in range(count)) for q in QUANTITIES]
+            worst = [max(relative(ours[q][k], theirs[k][q], oracle.floor) for k in range(count))
+                     if q in theirs[0] else np.nan for q in QUANTITIES]
             said = "; the engine said: " + oracle.warnings[0].splitlines()[0][-70:] if oracle.warnings else ""
             changed = f"  (models differ{said})" if max(worst[:2]) > 1e-9 else ""
+            if len(theirs[0]) < len(QUANTITIES):
+                changed += f"  (no forward dynamics: {oracle.warnings[-1].splitlines()[0][:70]})"
             rows.append((robot.label, eom.n, engine.name, path, "  ".join(f"{w:9.1e}" for w in worst) + changed))
     return rows
 
@@ -538,6 +561,97 @@ def robots():
     return found
 
 
+def numbers(expression):
+    """A numeric SX as a numpy array."""
+    return np.array(ca.DM(ca.evalf(expression)))
+
+
+def rpy_of(R):
+    """URDF's roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))
+    if np.hypot(R[2, 1], R[2, 2]) < 1e-12:              # pitch = ±pi/2: put it all in yaw
+        return 0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
+
+
+def chain_urdf(chain):
+    """A numeric sd.Chain (a DH table, say) written as a URDF for the engines: each joint's
+    placement as an <origin>, its friction as <dynamics>, its armature as Drake's rotor inertia
+    (gear ratio 1), each body's mass centre and inertia about it in its link frame."""
+    parts, parent = [f'<robot name="{chain.name}" xmlns:drake="{NAMESPACES["drake"]}">', '<link name="base"/>'], "base"
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies), start=1):
+        R, p, axis = numbers(joint.rotation), numbers(joint.translation).ravel(), numbers(joint.axis).ravel()
+        rpy = rpy_of(R)
+        assert np.abs(rotation_rpy(*rpy) - R).max() < 1e-14, (chain.name, i)
+        mass, com, inertia = numbers(body.mass).item(), numbers(body.com).ravel(), numbers(body.inertia)
+        inertial = "" if mass == 0 and not inertia.any() else (
+            f'<inertial><origin xyz="{vector(com)}"/><mass value="{mass:.17g}"/><inertia ixx="{inertia[0, 0]:.17g}" '
+            f'iyy="{inertia[1, 1]:.17g}" izz="{inertia[2, 2]:.17g}" ixy="{inertia[0, 1]:.17g}" ixz="{inertia[0, 2]:.17g}" '
+            f'iyz="{inertia[1, 2]:.17g}"/></inertial>')
+        parts.append(f'<link name="l{i}">{inertial}</link>')
+        parts.append(f'<joint name="{joint.name}" type="{joint.kind}"><parent link="{parent}"/><child link="l{i}"/>'
+                     f'<origin xyz="{vector(p)}" rpy="{vector(rpy)}"/><axis xyz="{vector(axis)}"/>'
+                     '<limit lower="-3" upper="3" effort="100" velocity="10"/>'
+                     f'<dynamics damping="{numbers(joint.viscous).item():.17g}" friction="{numbers(joint.coulomb).item():.17g}"/>'
+                     '</joint>')
+        armature = numbers(joint.armature).item()
+        if armature:
+            parts.append(f'<transmission name="t{i}"><type>transmission_interface/SimpleTransmission</type>'
+                         f'<joint name="{joint.name}"><hardwareInterface>EffortJointInterface</hardwareInterface></joint>'
+                         f'<actuator name="a{i}"><drake:rotor_inertia value="{armature:.17g}"/>'
+                         '<drake:gear_ratio value="1"/></actuator></transmission>')
+        parent = f"l{i}"
+    return "\n".join(parts + ["</robot>"])
+
+
+def toml_value(value):
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    return json.dumps(value)
+
+
+def physical_toml(path):
+    """A chain file with the inertias Drake would replace made a rigid body's (massless
+    bodies' moments dropped, the others a sphere's of their largest moment, the same in every
+    frame), so that both sides hold one model; every other number as published."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sd.PhysicalConsistencyWarning)
+        chain = sd.load(path)
+    data = tomllib.loads(Path(path).read_text())
+    for link, body in zip(data["links"], chain.bodies):
+        moments = np.linalg.eigvalsh(numbers(body.inertia))
+        if numbers(body.mass).item() == 0.0:
+            link["inertia"] = [0.0] * 6
+        elif moments[0] <= 0 or moments[0] + moments[1] < moments[2]:
+            link["inertia"] = [max(moments[2], 1e-6)] * 3 + [0.0] * 3
+    lines = [f"{key} = {toml_value(value)}" for key, value in data.items() if key != "links"]
+    for link in data["links"]:
+        lines += ["", "[[links]]"] + [f"{key} = {toml_value(value)}" for key, value in link.items()]
+    return "\n".join(lines) + "\n"
+
+
+def description_robots():
+    """The DH chain files of examples/ (rotor inertia as armature, friction), read by
+    serialdyn's DH description, against their URDF on Drake's side."""
+    made = []
+    # not irb140.toml: its wrist links are massless with moments, which Drake cannot hold, and
+    # without their moments its I is singular
+    for stem in ("puma560_standard", "puma560_modified", "stanford"):
+        robot = Robot(f"{stem} (DH)", "urdf", "", friction=True, armature=True, compiled=stem == "stanford")
+        robot.chain = lambda workdir, robot=robot, stem=stem: dh_chain(robot, stem, workdir)
+        made.append(robot)
+    return made
+
+
+def dh_chain(robot, stem, workdir):
+    """The chain of examples/STEM.toml made physical, and its URDF and gravity for the engines."""
+    path = Path(workdir) / f"{stem}.toml"
+    path.write_text(physical_toml(ROOT / "examples" / f"{stem}.toml"))
+    chain = sd.load(path)
+    robot.text, robot.gravity = chain_urdf(chain), numbers(chain.gravity).ravel()
+    return chain
+
+
 def planar_robots():
     """sd.planar(3)'s symbols given by params=, an array and a dict, against the same numbers in a URDF."""
     eom = sd.derive(sd.planar(3))
@@ -566,7 +680,7 @@ def main():
     print(f"{'robot':24s} {'n':>2s} {'engine':7s} {'path':4s} " + "  ".join(f"{q:>9s}" for q in QUANTITIES))
     start = time.time()
     with tempfile.TemporaryDirectory() as workdir:
-        for robot in robots() + planar_robots():
+        for robot in robots() + description_robots() + planar_robots():
             compiled = args.compiled == "all" or (args.compiled == "some" and robot.compiled)
             for row in check(robot, engines, args.states, compiled, workdir):
                 print(f"{row[0]:24s} {row[1]:2d} {row[2]:7s} {row[3]:4s} {row[4]}", flush=True)
