@@ -474,6 +474,7 @@ def states(eom, count, rng, params):
     n = eom.n
     theta = rng.uniform(-np.pi, np.pi, (count, n))
     dtheta = rng.uniform(-2, 2, (count, n))
+    dtheta[0, ::2] = 0.0     # joints at rest: Coulomb friction's sign(0) = 0 and no derivative, both sides
     ddtheta = rng.uniform(-3, 3, (count, n))
     tau = eom.inverse_dynamics(theta, dtheta, rng.uniform(-3, 3, (count, n)), params=params)
     return theta, dtheta, ddtheta, tau
