@@ -21,7 +21,8 @@ Robots: the URDF copies in tests/urdf (pybullet_data, airo-models, Hello Robot's
 prismatic lift and arm), tests/urdf/odd_arm.urdf, Drake's own acrobot and pendulum, the MJCF
 files in tests/mjcf, the DH chain files of examples/ (PUMA 560 in both conventions, Stanford
 arm), random URDF chains (1 to 20 joints: prismatic joints, fixed joints in the middle, axes off
-z and not of unit length, rpy offsets, links without inertia, damping and Coulomb friction),
+z and not of unit length, rpy offsets, links without inertia, damping and Coulomb friction) and
+two of them as MuJoCo writes MJCF, with armature and frictionloss,
 gravity given by names and params=, and the seed's symbolic planar 3R with params= (an array
 and a dict). Where an engine cannot hold a published model (an inertia that no rigid body has,
 a massless body with moments: Drake substitutes another, MuJoCo refuses it), the rows show the
@@ -245,6 +246,17 @@ def random_urdf(label, n, seed, prismatic=0.25, fixed=0.3, massless=0.1, frictio
         parent = child
     parts.append("</robot>")
     return Robot(label, "urdf", "\n".join(parts), tip=f"l{n}", friction=friction, compiled=compiled)
+
+
+def random_mjcf(label, n, seed, prismatic=0.25):
+    """A random chain as MuJoCo writes it: random_urdf's (every link with a mass) through
+    MuJoCo's URDF import and MjSpec.to_xml (nested <frame>s, quaternions, diaginertia), with a
+    random armature and frictionloss on each joint."""
+    spec = mujoco.MjSpec.from_string(random_urdf(label, n, seed, prismatic=prismatic, massless=0.0).text)
+    rng = np.random.default_rng(seed)
+    for joint in spec.joints:
+        joint.armature, joint.frictionloss = rng.uniform(0.01, 0.5), rng.uniform(0.0, 0.3)
+    return Robot(label, "mjcf", spec.to_xml(), tip=f"l{n}", friction=True)
 
 
 def planar_urdf(lengths, masses, inertias):
@@ -556,6 +568,8 @@ def robots():
         random_urdf("random 18", 18, 6, prismatic=0.2, massless=0.0, compiled=True),
         random_urdf("random 20 massless", 20, 7),
     ]
+    if mujoco is not None:
+        found += [random_mjcf("random 7 mjcf armature", 7, 8), random_mjcf("random 12 mjcf armature", 12, 9, 0.4)]
     if drake_share is not None:
         found += [urdf_robot("acrobot (drake)", drake_share / "acrobot/Acrobot.urdf"),
                   urdf_robot("pendulum (drake)", drake_share / "pendulum/Pendulum.urdf")]
