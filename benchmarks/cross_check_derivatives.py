@@ -359,6 +359,30 @@ class Drake:
         return out
 
 
+def plain_motors(model):
+    """The motors added for the chain's joints as plain torques: they take the file's default
+    <general> (a ctrlrange, a servo's gain and bias), and URDF's <limit effort> clamps them."""
+    model.jnt_actfrclimited[:] = 0
+    model.actuator_ctrllimited[:] = model.actuator_forcelimited[:] = 0
+    model.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
+    model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_NONE
+    model.actuator_dyntype[:] = mujoco.mjtDyn.mjDYN_NONE
+    model.actuator_gainprm[:] = model.actuator_biasprm[:] = 0.0
+    model.actuator_gainprm[:, 0] = 1.0
+
+
+def explicit_dynamics(model, friction):
+    """No constraints, springs or frictionloss, damping only when friction is compared, and
+    an explicit Euler step (its implicit damping off), so that v' = v + h qacc(q, v, u)."""
+    if not friction:
+        model.dof_damping[:] = 0.0
+    model.opt.timestep = MuJoCo.STEP
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    off = mujoco.mjtDisableBit
+    model.opt.disableflags |= (off.mjDSBL_CONSTRAINT | off.mjDSBL_FRICTIONLOSS | off.mjDSBL_SPRING
+                               | getattr(off, "mjDSBL_EULERDAMP", 0))
+
+
 class MuJoCo:
     name = "mujoco"
     floor = 1e-3         # differences of step 1e-6 leave noise of 1e-9 in a matrix that is 0
@@ -378,24 +402,8 @@ class MuJoCo:
             actuator = spec.add_actuator()
             actuator.target, actuator.trntype = name, mujoco.mjtTrn.mjTRN_JOINT
         self.model = spec.compile()
-        self.model.jnt_actfrclimited[:] = 0          # MuJoCo reads URDF <limit effort> as a force clamp
-        # the motors take the file's default <general> (ctrlrange, a servo's gain and bias): make them plain
-        self.model.actuator_ctrllimited[:] = self.model.actuator_forcelimited[:] = 0
-        self.model.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
-        self.model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_NONE
-        self.model.actuator_dyntype[:] = mujoco.mjtDyn.mjDYN_NONE
-        self.model.actuator_gainprm[:] = self.model.actuator_biasprm[:] = 0.0
-        self.model.actuator_gainprm[:, 0] = 1.0
-        # frictionloss is a constraint in MuJoCo: its f is taken as a known force f sign(v), as on Drake
-        self.coulomb = np.zeros(len(names))
-        if not robot.friction:
-            self.model.dof_damping[:] = 0.0
-        self.model.opt.timestep = self.STEP
-        self.model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
-        off = mujoco.mjtDisableBit
-        # an explicit Euler step (its implicit damping off), so that v' = v + h qacc(q, v, u)
-        self.model.opt.disableflags |= (off.mjDSBL_CONSTRAINT | off.mjDSBL_FRICTIONLOSS | off.mjDSBL_SPRING
-                                        | getattr(off, "mjDSBL_EULERDAMP", 0))
+        plain_motors(self.model)
+        explicit_dynamics(self.model, robot.friction)
         if robot.gravity is not None:
             self.model.opt.gravity = robot.gravity
         if self.model.nv != len(names):
@@ -405,8 +413,8 @@ class MuJoCo:
         joints = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name) for name in names]
         self.P = permutation([self.model.jnt_dofadr[j] for j in joints])
         self.qpos = [self.model.jnt_qposadr[j] for j in joints]
-        if robot.friction:
-            self.coulomb = self.P @ self.model.dof_frictionloss
+        # frictionloss is a constraint in MuJoCo: its f is taken as a known force f sign(v), as on Drake
+        self.coulomb = self.P @ self.model.dof_frictionloss if robot.friction else np.zeros(len(names))
 
     @staticmethod
     def _mjcf_spec(robot, names):
