@@ -20,7 +20,7 @@ serialdyn. Armature: MuJoCo's from MJCF, Drake's rotor inertia (gear ratio 1) fr
 Robots: the URDF copies in tests/urdf (pybullet_data, airo-models, Hello Robot's Stretch with its
 prismatic lift and arm), tests/urdf/odd_arm.urdf, Drake's own acrobot and pendulum, the MJCF
 files in tests/mjcf, the DH chain files of examples/ (PUMA 560 in both conventions, Stanford
-arm), random URDF chains (1 to 20 joints: prismatic joints, fixed joints in the middle, axes off
+arm, also with its masses and mass centres as parameters), random URDF chains (1 to 20 joints: prismatic joints, fixed joints in the middle, axes off
 z and not of unit length, rpy offsets, links without inertia, damping and Coulomb friction) and
 two of them as MuJoCo writes MJCF, with armature and frictionloss,
 gravity given by names and params=, and the seed's symbolic planar 3R with params= (an array
@@ -633,46 +633,62 @@ def toml_value(value):
     return json.dumps(value)
 
 
-def physical_toml(path):
+def physical_toml(path, symbolic=False):
     """A chain file with the inertias Drake would replace made a rigid body's (massless
     bodies' moments dropped, the others a sphere's of their largest moment, the same in every
-    frame), so that both sides hold one model; every other number as published."""
+    frame), so that both sides hold one model; every other number as published. symbolic:
+    each link's mass and mass centre as parameters instead (m1, c1x, ...); with their values."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", sd.PhysicalConsistencyWarning)
         chain = sd.load(path)
     data = tomllib.loads(Path(path).read_text())
-    for link, body in zip(data["links"], chain.bodies):
+    values = {}
+    for i, (link, body) in enumerate(zip(data["links"], chain.bodies), start=1):
         moments = np.linalg.eigvalsh(numbers(body.inertia))
         if numbers(body.mass).item() == 0.0:
             link["inertia"] = [0.0] * 6
         elif moments[0] <= 0 or moments[0] + moments[1] < moments[2]:
             link["inertia"] = [max(moments[2], 1e-6)] * 3 + [0.0] * 3
+        if symbolic and "mass" in link:
+            names = [f"m{i}"] + [f"c{i}{axis}" for axis in "xyz"]
+            values.update(zip(names, [float(link["mass"])] + [float(c) for c in link["com"]]))
+            link["mass"], link["com"] = names[0], names[1:]
     lines = [f"{key} = {toml_value(value)}" for key, value in data.items() if key != "links"]
     for link in data["links"]:
         lines += ["", "[[links]]"] + [f"{key} = {toml_value(value)}" for key, value in link.items()]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n", values
 
 
 def description_robots():
     """The DH chain files of examples/ (rotor inertia as armature, friction), read by
-    serialdyn's DH description, against their URDF on Drake's side."""
+    serialdyn's DH description, against their URDF on Drake's side; the Stanford arm also
+    with its masses and mass centres as parameters, given by params=."""
     made = []
     # not irb140.toml: its wrist links are massless with moments, which Drake cannot hold, and
     # without their moments its I is singular
-    for stem in ("puma560_standard", "puma560_modified", "stanford"):
-        robot = Robot(f"{stem} (DH)", "urdf", "", friction=True, armature=True, compiled=stem == "stanford")
-        robot.chain = lambda workdir, robot=robot, stem=stem: dh_chain(robot, stem, workdir)
+    for stem, symbolic in (("puma560_standard", False), ("puma560_modified", False), ("stanford", False),
+                           ("stanford", True)):
+        robot = Robot(f"{stem} (DH)" + (", params" if symbolic else ""), "urdf", "", friction=True, armature=True,
+                      compiled=symbolic)
+        robot.chain = lambda workdir, robot=robot, stem=stem, symbolic=symbolic: dh_chain(robot, stem, symbolic,
+                                                                                           workdir)
         made.append(robot)
     return made
 
 
-def dh_chain(robot, stem, workdir):
-    """The chain of examples/STEM.toml made physical, and its URDF and gravity for the engines."""
+def dh_chain(robot, stem, symbolic, workdir):
+    """The chain of examples/STEM.toml made physical (symbolic: with parameters, whose values
+    become robot.params), and its URDF and gravity for the engines, from the numbers."""
     path = Path(workdir) / f"{stem}.toml"
-    path.write_text(physical_toml(ROOT / "examples" / f"{stem}.toml"))
+    numeric = physical_toml(ROOT / "examples" / f"{stem}.toml")[0]
+    path.write_text(numeric)
     chain = sd.load(path)
     robot.text, robot.gravity = chain_urdf(chain), numbers(chain.gravity).ravel()
-    return chain
+    if not symbolic:
+        return chain
+    text, robot.params = physical_toml(ROOT / "examples" / f"{stem}.toml", symbolic=True)
+    path.write_text(text)
+    return sd.load(path)
 
 
 def planar_robots():
