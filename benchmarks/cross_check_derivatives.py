@@ -20,13 +20,14 @@ serialdyn. Armature: MuJoCo's from MJCF, Drake's rotor inertia (gear ratio 1) fr
 Robots: the URDF copies in tests/urdf (pybullet_data, airo-models, Hello Robot's Stretch with its
 prismatic lift and arm), tests/urdf/odd_arm.urdf, Drake's own acrobot and pendulum, the MJCF
 files in tests/mjcf, the DH chain files of examples/ (PUMA 560 in both conventions, Stanford
-arm, also with its masses and mass centres as parameters), random URDF chains (1 to 20 joints: prismatic joints, fixed joints in the middle, axes off
-z and not of unit length, rpy offsets, links without inertia, damping and Coulomb friction) and
-two of them as MuJoCo writes MJCF, with armature and frictionloss,
-gravity given by names and params=, and the seed's symbolic planar 3R with params= (an array
-and a dict). Where an engine cannot hold a published model (an inertia that no rigid body has,
-a massless body with moments: Drake substitutes another, MuJoCo refuses it), the rows show the
-models differing; a variant labelled "physical" or "mass-0" gives both sides one corrected copy.
+arm, also with its masses and mass centres as parameters), random URDF chains (1 to 20 joints:
+prismatic joints, fixed joints in the middle, axes off z and not of unit length, rpy offsets,
+links without inertia, damping and Coulomb friction) and two of them as MuJoCo writes MJCF,
+with armature and frictionloss, gravity given by names and params=, and the seed's symbolic
+planar 3R with params= (an array and a dict). Where an engine cannot hold a published model (an
+inertia that no rigid body has, a massless body with moments: Drake substitutes another,
+MuJoCo refuses it), the rows show the models differing; a variant labelled "physical" or
+"mass-0" gives both sides one corrected copy.
 
 Printed: per robot, engine and serialdyn path (eom: CasADi; C: eom.compile()'s batch calls), the
 largest relative difference over K random states, max|ours - theirs| / max|theirs| per matrix,
