@@ -711,8 +711,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=4)
     parser.add_argument("--compiled", choices=("some", "all", "none"), default="some",
-                        help="which robots go through eom.compile() (the C) as well: the seven marked so "
-                             "(a minute or two of compiling on a cold cache), all (some minutes), none")
+                        help="which robots go through eom.compile() (the C) as well: the eight marked so "
+                             "(about a minute of compiling on a cold cache), all (about 7 minutes), none")
     args = parser.parse_args()
     engines = [e for e, module in ((Drake, drake), (MuJoCo, mujoco)) if module is not None]
     print("engines:", ", ".join(e.name for e in engines) or "none installed",
