@@ -85,7 +85,8 @@ FUNCTIONS = {
                           "(Pinocchio's nonLinearEffects, with friction)"),
     "forward_dynamics": ("forward_dynamics", "ddtheta",
                          "ddtheta = I^-1 (tau - h + gamma/2 - dV/dtheta - friction); "
-                         "returns 1, ddtheta untouched, if I is not positive definite"),
+                         "returns 1, ddtheta untouched, if I is not positive definite (or so near singular "
+                         "that ddtheta is not finite)"),
     "h": ("h", "h", "h = dI/dt dtheta"),
     "gamma": ("gamma", "gamma", "gamma = [d(I dtheta)/dtheta]^T dtheta"),
     "coriolis_matrix": ("C", "C", "C (Christoffel), NDOF*NDOF, column-major: C dtheta = h - gamma/2"),
@@ -267,7 +268,7 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
     try:
         directory.mkdir(parents=True, exist_ok=True)
         replace(header, header_text(unit, stamp))
-        replace(source, stamp + f"#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
+        replace(source, stamp + f"#include <float.h>\n#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
                 + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
                 + "\n".join(f.text() for f in unit.functions.values()))
     except OSError as error:
@@ -462,7 +463,7 @@ class Unit:
 
     def forward_dynamics(self, cname, note):
         """θ̈ = I⁻¹ (τ - bias) with I from NAME_mass_matrix and the bias from NAME_bias, solved
-        in a local array: ddtheta is written only when I is positive definite."""
+        in a local array: ddtheta is written only when I is positive definite and θ̈ finite."""
         n = self.eom.n
         mass, bias, solve = self.export("mass_matrix"), self.export("bias"), self.cholesky()
         body = [f"double inertia[{n * n}], x[{n}];", "int k;",
@@ -470,6 +471,7 @@ class Unit:
                 f"{bias.cname}(theta, dtheta, params, x);",
                 f"for (k = 0; k < {n}; ++k) x[k] = tau[k] - x[k];",
                 f"if ({solve.cname}(inertia, x) != 0) return 1;",
+                *overflowed("x", n),
                 f"for (k = 0; k < {n}; ++k) ddtheta[k] = x[k];",
                 "return 0;"]
         operations = mass.operations + bias.operations + solve.operations + n
@@ -1053,6 +1055,12 @@ class Unit:
                                "X <- (L Lt)^-1 X for count columns, L in A's lower triangle", 2 * n * n, n,
                                exported=False))
         return self.functions[cname]
+
+
+def overflowed(x, n):
+    """The lines that return 1 where an entry of θ̈ (the n doubles of ``x``) is not finite: a
+    positive definite I so near singular (a link of 1e-300 kg) that I⁻¹ (τ - bias) overflows."""
+    return [f"for (k = 0; k < {n}; ++k)", f"    if (!(fabs({x}[k]) <= DBL_MAX)) return 1;"]
 
 
 def dispatcher(cname, branches, otherwise, note, code=None):
