@@ -323,7 +323,8 @@ def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, libra
     """The Panda's C holds forward mode's straight-line code (5926 operations) beside the
     tangent sweeps in pairs (4823), the xArm's the analytical recursions' (5975 beside 6174):
     the xArm's inverse derivatives take the straight-line code with AVX, its forward ones the
-    sweeps in pairs; the Panda takes the sweeps in pairs, AVX or not. Without pairs
+    sweeps' kernels in pairs (on the primal pass they share with I and the bias); the Panda
+    takes the sweeps in pairs, AVX or not. Without pairs
     (SD_NO_PAIRED_SWEEPS) the straight-line code with AVX, else one direction at a time. Each
     definition is compiled only where it is called; they agree."""
     import subprocess
@@ -332,11 +333,13 @@ def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, libra
     eom = arms[name]
     source = generated(eom, tmp_path, name)
     flags = ((), ("-mavx",), ("-DSD_NO_PAIRED_SWEEPS",), ("-mavx", "-DSD_NO_PAIRED_SWEEPS"))
-    paired, one, straight = (f"{name}_tau_{x}" for x in ("sweeps_paired", "sweeps_one", "derivatives"))
-    defined = {flag: {paired, one, straight} & set(re.findall(rf"static int ({name}_tau_\w+)\(", subprocess.run(
-        [CC, "-E", *flag, source], capture_output=True, text=True, check=True).stdout)) for flag in flags}
-    with_avx = {straight, paired} if name == "xarm" else {paired}
-    assert defined == {(): {paired}, ("-mavx",): with_avx, ("-DSD_NO_PAIRED_SWEEPS",): {one},
+    paired, kernels, one, straight = (f"{name}_tau_{x}" for x in ("sweeps_paired", "sweeps_paired_kernels",
+                                                                   "sweeps_one", "derivatives"))
+    defined = {flag: {paired, kernels, one, straight} & set(re.findall(
+        rf"static int ({name}_tau_\w+)\(", subprocess.run([CC, "-E", *flag, source], capture_output=True, text=True,
+                                                           check=True).stdout)) for flag in flags}
+    with_avx = {straight, kernels} if name == "xarm" else {paired, kernels}
+    assert defined == {(): {paired, kernels}, ("-mavx",): with_avx, ("-DSD_NO_PAIRED_SWEEPS",): {one},
                        ("-mavx", "-DSD_NO_PAIRED_SWEEPS"): {straight}}
     assert ("analytical recursions" in Path(source).read_text()) == (name == "xarm")
     avx = ctypes.CDLL(str(compile_c([source], tmp_path / "avx.so", ["-O0", "-mavx", "-fPIC", "-shared"])))
@@ -346,20 +349,23 @@ def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, libra
                          c_call(dll, name, function, eom.n, theta, dtheta, x, outputs=count)[1], function, 1e-12)
 
 
-def test_symbolic_parameters_and_not_positive_definite(library):
-    """With params (planar 3R): the C equals CasADi; with every mass and inertia 0, I is not
-    positive definite and the forward one returns 1 and writes nothing."""
+@pytest.mark.parametrize("name", ["planar", "planar_sweeps", "planar_sweeps_one"])
+def test_symbolic_parameters_and_not_positive_definite(library, name):
+    """With params (planar 3R; straight-line, by the sweeps in pairs on the primal pass the
+    forward ones share with I and the bias, and by sweeps one direction at a time): the C
+    equals CasADi; with every mass and inertia 0, I is not positive definite and the forward
+    one returns 1 and writes nothing."""
     dll, units = library
-    eom = units["planar"]
+    eom = units[name]
     rng = np.random.default_rng(3)
     params = rng.uniform(0.5, 2.0, len(eom.param_names))
     theta, dtheta, ddtheta, tau = states(3, seed=3)[0]
-    assert_close(c_call(dll, "planar", INVERSE, 3, theta, dtheta, ddtheta, params=params)[1],
-                 eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta, params=params), "planar inverse", 1e-12)
-    assert_close(c_call(dll, "planar", FORWARD, 3, theta, dtheta, tau, params=params, outputs=3)[1],
-                 eom.forward_dynamics_derivatives(theta, dtheta, tau, params=params), "planar forward", 1e-12)
-    massless = np.where([name[0] in "mI" for name in eom.param_names], 0.0, params)
-    status, outs = c_call(dll, "planar", FORWARD, 3, theta, dtheta, tau, params=massless, outputs=3, fill=7.0)
+    assert_close(c_call(dll, name, INVERSE, 3, theta, dtheta, ddtheta, params=params)[1],
+                 eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta, params=params), f"{name} inverse", 1e-12)
+    assert_close(c_call(dll, name, FORWARD, 3, theta, dtheta, tau, params=params, outputs=3)[1],
+                 eom.forward_dynamics_derivatives(theta, dtheta, tau, params=params), f"{name} forward", 1e-12)
+    massless = np.where([p[0] in "mI" for p in eom.param_names], 0.0, params)
+    status, outs = c_call(dll, name, FORWARD, 3, theta, dtheta, tau, params=massless, outputs=3, fill=7.0)
     assert status == 1 and all(np.all(o == 7.0) for o in outs)
 
 

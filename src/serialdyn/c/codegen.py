@@ -404,6 +404,9 @@ class Unit:
         pair = self.lanes(self.tau_derivatives())
         if pair is None:
             return None
+        inertia_bias = self.mass_matrix_bias()
+        if inertia_bias.guard:      # beside shared_primal's passes, for the pairs of states only
+            inertia_bias.guard = f"{inertia_bias.guard} || ({pair.guard})"
         return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
                          f"{DERIVATIVES['forward_dynamics_derivatives'][1]}; two states at once, one after the other",
                          2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=pair.guard)
@@ -815,14 +818,28 @@ class Unit:
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
-        is known to be positive definite."""
+        is known to be positive definite. Where ∂τ/∂x are tangent sweeps in pairs, I, the bias
+        and their primal pass share one pass (``shared_primal``)."""
         n = self.eom.n
-        inertia_bias, stacked = self.mass_matrix_bias(), self.compact_tau_derivatives()
+        inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
         factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
         body = self.forward_derivatives_body(1, stacked)
         operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
                       + stacked.operations + products.operations)
         work = n * n + 2 * n + 2 * n * n + max(inertia_bias.work, stacked.work)
+        paired = self.functions.get(f"{self.name}_tau_sweeps_paired")
+        if paired is not None:
+            early, late, kernels = self.shared_primal(paired)
+            inertia_bias.guard = f"!{SWEEP_LANES}"
+            if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # then only without pairs
+                for function in {stacked.cname: stacked, paired.cname: paired, paired.pieces[0].cname: paired.pieces[0]}.values():
+                    function.attribute = "SD_MAYBE_UNUSED\n" + function.attribute
+            body = ([f"#if {SWEEP_LANES}"] + self.shared_forward_body(early, late, kernels) + ["#else"] + body
+                    + ["#endif"])
+            operations = (early.operations + late.operations + factor.operations + inverse.operations + 2 * n * n
+                          + n + kernels.operations + products.operations)
+            work = max(work, n * n + 2 * n + 2 * n * n + early.size - n * n - n + 2 * late.size
+                       + 2 * max(early.work, late.work, kernels.work))
         return CFunction(cname, args, body, note, operations, n * n, work)
 
     def forward_derivatives_body(self, states, tau_derivatives):
@@ -830,7 +847,7 @@ class Unit:
         inputs and outputs lie one after the other, the outputs stacked), with
         ``tau_derivatives`` of as many states: all factored before anything is written."""
         n, nn = self.eom.n, self.eom.n ** 2
-        inertia_bias, factor, inverse = self.mass_matrix_bias(), self.cholesky_factor(), self.cholesky_inverse()
+        inertia_bias, factor = self.mass_matrix_bias(), self.cholesky_factor()
         names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
         target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
         body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{states * n}], both[{states * 2 * nn}];",
@@ -840,19 +857,94 @@ class Unit:
                      f"{shifted('inertia', l * nn)}, {shifted('rest', l * n)});",
                      f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
         for l in range(states):
-            inverted, rest = target(l, 2), shifted("rest", l * n)
-            body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
-                     f"for (k = 0; k < {n}; ++k) {rest}[k] = {shifted('tau', l * n)}[k] - {rest}[k];",
-                     f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
-                     "    double s = 0.0;",
-                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
-                     f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
+            body += self.inverse_and_acceleration(shifted("inertia", l * nn), target(l, 2), shifted("tau", l * n),
+                                                  shifted("rest", l * n), shifted("ddtheta", l * n))
         body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
         products = self.negated_products()
         for l in range(states):
             wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
             body.append(f"{products.cname}({inverted}, {shifted('both', l * 2 * nn)}, {wrt_theta}, {wrt_dtheta});")
         return body + ["return 0;"]
+
+    def inverse_and_acceleration(self, factored, inverted, tau, rest, ddtheta):
+        """The lines that write I⁻¹ from the factor into ``inverted``, then θ̈ = I⁻¹ (τ - bias),
+        the bias in ``rest``."""
+        n = self.eom.n
+        return [f"{self.cholesky_inverse().cname}({factored}, {inverted});",
+                f"for (k = 0; k < {n}; ++k) {rest}[k] = {tau}[k] - {rest}[k];",
+                f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
+                "    double s = 0.0;",
+                f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
+                f"    {ddtheta}[i] = s;", "}"]
+
+    def shared_forward_body(self, early, late, kernels):
+        """The lines of the forward dynamics' derivatives of one state on ``shared_primal``'s
+        passes: I, the bias and what of the sweeps' primal pass does not read θ̈, the factor,
+        θ̈, the rest of the primal pass, the kernels."""
+        n, nn = self.eom.n, self.eom.n ** 2
+        kept = early.size - nn - n
+        body = [f"sd_vec P[{late.size}];",
+                f"double inertia[{nn}], ddtheta[{n}], rest[{n}], both[{2 * nn}], kept[{kept or 1}];", "int i, k;",
+                f"{early.cname}(theta, dtheta, params, inertia, rest, kept, P);",
+                f"if ({self.cholesky_factor().cname}(inertia)) return 1;"]
+        body += self.inverse_and_acceleration("inertia", "ddtheta_wrt_tau", "tau", "rest", "ddtheta")
+        return body + [f"{late.cname}(theta, dtheta, ddtheta, params, kept, P);",
+                       f"{kernels.cname}(P, both);",
+                       f"{self.negated_products().cname}(ddtheta_wrt_tau, both, ddtheta_wrt_theta, ddtheta_wrt_dtheta);",
+                       "return 0;"]
+
+    def shared_primal(self, paired):
+        """(early, late, kernels): I, the bias and the primal pass of the sweeps in pairs
+        ``paired`` (P at θ̈) in one expression through CasADi's cse, cut by split_by_input
+        into what does not read θ̈ (NAME_forward_primal_early: I, the bias, the entries of P
+        that do not read θ̈, and the values the rest reads, kept) and the rest
+        (NAME_forward_primal_late, after θ̈ = I⁻¹ (τ - bias)); and the sweeps' kernels on that P
+        (NAME_tau_sweeps_paired_kernels). Apart, I and the bias took the Panda 1229
+        operations and the primal pass 1489; so 1668 + 713, 97 values kept."""
+        eom, plan, n = self.eom, paired.plan, self.eom.n
+        cname = f"{self.name}_forward_primal"
+        if f"{cname}_early" in self.functions:
+            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"], self.functions[
+                f"{self.name}_tau_sweeps_paired_kernels"]
+        primal = ca.vertcat(plan.primal, viscous(eom))
+        function = ca.Function("f", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], ca.cse(
+            [ca.densify(e) for e in (self.expression("I"), self.expression("bias"), primal)]))
+        early, (kept, stand_ins), late = split_by_input(function, 2)
+        if len(early[0]) != n * n or len(early[1]) != n:
+            raise AssertionError("I and the bias read no θ̈")
+        ordered = lambda entries: ca.vertcat(*(value for _, value in sorted(entries, key=lambda e: e[0])))
+        first = self.primal_part(f"{cname}_early", ("theta", "dtheta", "params"), [eom.theta, eom.dtheta, eom.params],
+                                 ("I", "b", "kept", "P"),
+                                 [ordered(early[0]), ordered(early[1]), kept, ordered(early[2])],
+                                 [at for at, _ in early[2]], paired.plan,
+                                 "I, the bias, and the entries of the sweeps' P that do not read ddtheta")
+        second = self.primal_part(f"{cname}_late", ("theta", "dtheta", "ddtheta", "params", "kept"),
+                                  [eom.theta, eom.dtheta, eom.ddtheta, eom.params, stand_ins], ("P",),
+                                  [ordered(late[2])], [at for at, _ in late[2]], paired.plan,
+                                  "the rest of the sweeps' P, at ddtheta")
+        second.size = paired.plan.P.numel() + n
+        first.size = n * n + n + kept.numel()
+        for kernel in paired.pieces[1:]:    # with AVX the inverse derivatives may be straight-line
+            kernel.guard = SWEEP_LANES
+        call = paired.body.index(next(line for line in paired.body if line.startswith(f"{paired.pieces[0].cname}(")))
+        body = [f"sd_vec T[{tangent_sweeps.BLOCK * n}];", "int k;"] + paired.body[call + 1:]
+        kernels = self.add(CFunction(f"{self.name}_tau_sweeps_paired_kernels", ["const sd_vec *P", "double *out"],
+                                     body, "the tangent sweeps in pairs on a P computed before",
+                                     paired.operations - paired.pieces[0].operations, 2 * n * n,
+                                     2 * tangent_sweeps.BLOCK * n, exported=False, guard=SWEEP_LANES))
+        return first, second, kernels
+
+    def primal_part(self, cname, inputs, symbols, outputs, expressions, places, plan, note):
+        """A static function of one body (as ``whole``) writing ``expressions`` to ``outputs``,
+        the last of which holds entries ``places`` of the sweeps' P of ``plan``, as pairs."""
+        code = Statements(ca.Function("f", symbols, [ca.densify(e) for e in expressions]), inputs, outputs,
+                          self.joints, self.params)
+        row = re.compile(r"^P\[(\d+)\] = ")
+        body = paired_primal([row.sub(lambda m: f"P[{places[int(m[1])]}] = ", line) for line in code.local_body()],
+                             plan.P.numel(), plan.seconds)
+        args = ([f"const double *{x}" for x in inputs] + [f"double *{x}" for x in outputs[:-1]] + ["sd_vec *P"])
+        return self.add(CFunction(cname, args, body + ["return 0;"], note, code.operations, 0, exported=False,
+                                  guard=SWEEP_LANES))
 
     def negated_products(self):
         """X = -M D and V = -M E for n x n M, D and E = D + n² (column-major): ∂θ̈/∂x = -I⁻¹ ∂τ/∂x
@@ -1038,6 +1130,43 @@ class Unit:
                                "X <- (L Lt)^-1 X for count columns, L in A's lower triangle", 2 * n * n, n,
                                exported=False))
         return self.functions[cname]
+
+
+def split_by_input(function, late):
+    """An SX ``function``'s work cut in two: what reads its input ``late`` (directly or
+    through other work) and the rest, which can run before ``late`` is known. Returns (early,
+    (kept, stand_ins), latecomers): per output the (nonzero, SX) pairs of each side, and the
+    early values that the late side reads (a column) with the symbols that stand for them
+    there; the late side reads the other inputs as they are."""
+    inputs = [function.sx_in(k) for k in range(function.n_in())]
+    slots, kept, stand_ins, standing = {}, [], [], {}
+    early, latecomers = ([[] for _ in range(function.n_out())] for _ in range(2))
+
+    def stand_in(value, is_late, at):
+        if is_late or at is None:   # inputs and constants are read in place
+            return value
+        if at not in standing:
+            standing[at] = ca.SX.sym(f"kept_{len(kept)}")
+            kept.append(value)
+            stand_ins.append(standing[at])
+        return standing[at]
+
+    for k in range(function.n_instructions()):
+        op, args, out = function.instruction_id(k), function.instruction_input(k), function.instruction_output(k)
+        if op == ca.OP_INPUT:
+            slots[out[0]] = (inputs[args[0]].nz[args[1]], args[0] == late, None)
+        elif op == ca.OP_CONST:
+            slots[out[0]] = (ca.SX(function.instruction_constant(k)), False, None)
+        elif op == ca.OP_OUTPUT:
+            value, is_late, _ = slots[args[0]]
+            (latecomers if is_late else early)[out[0]].append((out[1], value))
+        else:
+            operands = [slots[a] for a in args]
+            is_late = any(o[1] for o in operands)
+            x = [stand_in(*o) if is_late else o[0] for o in operands]
+            slots[out[0]] = (ca.SX.unary(op, *x) if len(x) == 1 else ca.SX.binary(op, *x), is_late, k)
+    column = lambda values: ca.vertcat(*values) if values else ca.SX(0, 1)
+    return early, (column(kept), column(stand_ins)), latecomers
 
 
 def dispatcher(cname, branches, otherwise, note, code=None):
