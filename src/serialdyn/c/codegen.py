@@ -784,8 +784,7 @@ class Unit:
             function.guard = condition
             self.add(function)
         size = tangent_sweeps.BLOCK * n
-        body = [f"{kind} P[{viscous_at + n}], T[{size}];", "int k;",
-                f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
+        body = [f"{kind} T[{size}];", "int k;"]
         tau = lambda k, l: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]{lane(l)}"
         for (calls, taus), columns in zip(plan.directions, plan.columns):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
@@ -795,11 +794,18 @@ class Unit:
         body += [f"out[{c * n + k}] = 0.0;" for c in range(2 * n) if c not in swept for k in range(n)]
         body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k]{lane(0)};",
                  "return 0;"]
-        operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
+        # the kernels' one caller (GCC with AVX inlines them there), also on the forward derivatives' P
+        on_primal = self.add(CFunction(f"{cname}_kernels", [f"const {kind} *P", "double *out"], body,
+                                       note + "; the sweeps on P", n + sum(kernels[k].operations for calls, _
+                                                                           in plan.directions for k in calls),
+                                       2 * n * n, lanes * size, exported=False, guard=condition))
+        body = [f"{kind} P[{viscous_at + n}];", f"{primal.cname}(theta, dtheta, ddtheta, params, P);",
+                f"return {on_primal.cname}(P, out);"]
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
         function = CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
-                             operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False, guard=condition)
-        function.plan, function.pieces = plan, [primal] + kernels
+                             primal.operations + on_primal.operations, 2 * n * n, lanes * (viscous_at + n + size),
+                             exported=False, guard=condition)
+        function.plan, function.pieces = plan, [primal] + kernels + [on_primal]
         return self.add(function)
 
     def by_encoding(self, straight, cname, note):
@@ -885,7 +891,7 @@ class Unit:
         kept = early.size - nn - n
         body = [f"sd_vec P[{late.size}];",
                 f"double inertia[{nn}], ddtheta[{n}], rest[{n}], both[{2 * nn}], kept[{kept or 1}];", "int i, k;",
-                f"{early.cname}(theta, dtheta, params, inertia, rest, kept, P);",
+                f"{early.cname}(theta, dtheta, params, P, kept, inertia, rest);",
                 f"if ({self.cholesky_factor().cname}(inertia)) return 1;"]
         body += self.inverse_and_acceleration("inertia", "ddtheta_wrt_tau", "tau", "rest", "ddtheta")
         return body + [f"{late.cname}(theta, dtheta, ddtheta, params, kept, P);",
@@ -904,8 +910,7 @@ class Unit:
         eom, plan, n = self.eom, paired.plan, self.eom.n
         cname = f"{self.name}_forward_primal"
         if f"{cname}_early" in self.functions:
-            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"], self.functions[
-                f"{self.name}_tau_sweeps_paired_kernels"]
+            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"], paired.pieces[-1]
         primal = ca.vertcat(plan.primal, viscous(eom))
         function = ca.Function("f", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], ca.cse(
             [ca.densify(e) for e in (self.expression("I"), self.expression("bias"), primal)]))
@@ -914,8 +919,8 @@ class Unit:
             raise AssertionError("I and the bias read no θ̈")
         ordered = lambda entries: ca.vertcat(*(value for _, value in sorted(entries, key=lambda e: e[0])))
         first = self.primal_part(f"{cname}_early", ("theta", "dtheta", "params"), [eom.theta, eom.dtheta, eom.params],
-                                 ("I", "b", "kept", "P"),
-                                 [ordered(early[0]), ordered(early[1]), kept, ordered(early[2])],
+                                 ("P", "kept", "I", "b"),
+                                 [ordered(early[2]), kept, ordered(early[0]), ordered(early[1])],
                                  [at for at, _ in early[2]], paired.plan,
                                  "I, the bias, and the entries of the sweeps' P that do not read ddtheta")
         second = self.primal_part(f"{cname}_late", ("theta", "dtheta", "ddtheta", "params", "kept"),
@@ -926,25 +931,24 @@ class Unit:
         first.size = n * n + n + kept.numel()
         for kernel in paired.pieces[1:]:    # with AVX the inverse derivatives may be straight-line
             kernel.guard = SWEEP_LANES
-        call = paired.body.index(next(line for line in paired.body if line.startswith(f"{paired.pieces[0].cname}(")))
-        body = [f"sd_vec T[{tangent_sweeps.BLOCK * n}];", "int k;"] + paired.body[call + 1:]
-        kernels = self.add(CFunction(f"{self.name}_tau_sweeps_paired_kernels", ["const sd_vec *P", "double *out"],
-                                     body, "the tangent sweeps in pairs on a P computed before",
-                                     paired.operations - paired.pieces[0].operations, 2 * n * n,
-                                     2 * tangent_sweeps.BLOCK * n, exported=False, guard=SWEEP_LANES))
+        kernels = paired.pieces[-1]
         return first, second, kernels
 
     def primal_part(self, cname, inputs, symbols, outputs, expressions, places, plan, note):
-        """A static function of one body (as ``whole``) writing ``expressions`` to ``outputs``,
-        the last of which holds entries ``places`` of the sweeps' P of ``plan``, as pairs."""
+        """A static function of one body writing ``expressions`` to ``outputs``, the first of
+        which holds entries ``places`` of the sweeps' P of ``plan``, as pairs; compiled for
+        size without AVX (SD_COMPACT). One body and P first: the xArm7's forward derivatives
+        took 1440-1460 ns at -O2 so, 1720-1760 with I, the bias and what is kept first, 2000-2020
+        with the early pass in parts (Statements.chunked), 1740-1770 not compiled for size."""
         code = Statements(ca.Function("f", symbols, [ca.densify(e) for e in expressions]), inputs, outputs,
                           self.joints, self.params)
         row = re.compile(r"^P\[(\d+)\] = ")
-        body = paired_primal([row.sub(lambda m: f"P[{places[int(m[1])]}] = ", line) for line in code.local_body()],
-                             plan.P.numel(), plan.seconds)
-        args = ([f"const double *{x}" for x in inputs] + [f"double *{x}" for x in outputs[:-1]] + ["sd_vec *P"])
-        return self.add(CFunction(cname, args, body + ["return 0;"], note, code.operations, 0, exported=False,
-                                  guard=SWEEP_LANES))
+        texts = paired_primal([row.sub(lambda m: f"P[{places[int(m[1])]}] = ", text) for text, *_ in code.statements],
+                              plan.P.numel(), plan.seconds)
+        code.statements = [(text, *rest) for text, (_, *rest) in zip(texts, code.statements)]
+        args = [f"const double *{x}" for x in inputs] + [f"{'sd_vec' if x == 'P' else 'double'} *{x}" for x in outputs]
+        return self.add(CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations, 0,
+                                  exported=False, attribute="SD_COMPACT\n", guard=SWEEP_LANES))
 
     def negated_products(self):
         """X = -M D and V = -M E for n x n M, D and E = D + n² (column-major): ∂θ̈/∂x = -I⁻¹ ∂τ/∂x
