@@ -471,7 +471,8 @@ class Unit:
     def mass_matrix_bias(self):
         """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
         straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
-        forward derivatives: the Panda's two took 1294 operations apart, 1229 together, and
+        forward derivatives where ∂τ/∂x are not the sweeps in pairs (else ``shared_primal``)
+        and their pairs of states: the Panda's two took 1294 operations apart, 1229 together, and
         less code beside ∂τ/∂x in the instruction cache; and without AVX compiled for size
         (SD_COMPACT), its static parts where it has them. At -O2 the Kinova's forward
         derivatives took 1030-1070 ns so, 1135-1170 without; the xArm7's, whose ∂τ/∂x alone
@@ -739,26 +740,9 @@ class Unit:
             straight.guard = guarded(AVX, f"!{SWEEP_LANES}")
             return self.add(dispatcher(f"{cname}_or_straight", pairs_first, one, note + also + " without pairs",
                                        straight.code))
-        emitted_where(paired, guarded(f"!{AVX}", SWEEP_LANES))     # until compact_tau_derivatives calls it with AVX
-        chosen = self.add(dispatcher(f"{cname}_or_straight", pairs_first[::-1], one, note + also + " first",
-                                     straight.code))
-        chosen.compact = dispatcher(f"{cname}_compact", pairs_first, one, note + also + ", the pairs first")
-        return chosen
-
-    def compact_tau_derivatives(self):
-        """The tau_derivatives of the forward derivatives: the sweeps in pairs wherever NAME.c
-        has them, whose code leaves room in the instruction cache for I and the bias. At
-        -O3 -march=native the xArm7's straight-line ∂τ/∂x (the analytical recursions, fewer
-        operations than its sweeps in pairs) took 604 ns alone against 663 for the sweeps in
-        pairs, but within its forward derivatives 1515-1529 ns against 1009-1058."""
-        chosen = self.tau_derivatives()
-        compact = getattr(chosen, "compact", None)
-        if compact is None:
-            return chosen
-        if compact.cname not in self.functions:
-            emitted_where(self.functions[f"{self.name}_tau_sweeps_paired"], SWEEP_LANES)
-            self.add(compact)
-        return compact
+        emitted_where(paired, guarded(f"!{AVX}", SWEEP_LANES))     # its kernels with AVX too: see shared_primal
+        return self.add(dispatcher(f"{cname}_or_straight", pairs_first[::-1], one, note + also + " first",
+                                   straight.code))
 
     def swept(self, cname, note, lanes, plan, condition):
         """The sweeps of ``plan`` (of tangent_sweeps or paired_sweeps) with ``lanes`` directions
@@ -825,28 +809,27 @@ class Unit:
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
         is known to be positive definite. Where ∂τ/∂x are tangent sweeps in pairs, I, the bias
-        and their primal pass share one pass (``shared_primal``)."""
+        and the sweeps' primal pass share one pass (``shared_primal``), else I and the bias
+        come from NAME_mass_matrix_bias, ∂τ/∂x from NAME_tau_derivatives' choice."""
         n = self.eom.n
         inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
         factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
+        own = factor.operations + inverse.operations + 2 * n * n + n + products.operations
         body = self.forward_derivatives_body(1, stacked)
-        operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
-                      + stacked.operations + products.operations)
         work = n * n + 2 * n + 2 * n * n + max(inertia_bias.work, stacked.work)
         paired = self.functions.get(f"{self.name}_tau_sweeps_paired")
-        if paired is not None:
-            early, late, kernels = self.shared_primal(paired)
-            inertia_bias.guard = f"!{SWEEP_LANES}"
-            if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # then only without pairs
-                for function in {stacked.cname: stacked, paired.cname: paired, paired.pieces[0].cname: paired.pieces[0]}.values():
-                    function.attribute = "SD_MAYBE_UNUSED\n" + function.attribute
-            body = ([f"#if {SWEEP_LANES}"] + self.shared_forward_body(early, late, kernels) + ["#else"] + body
-                    + ["#endif"])
-            operations = (early.operations + late.operations + factor.operations + inverse.operations + 2 * n * n
-                          + n + kernels.operations + products.operations)
-            work = max(work, n * n + 2 * n + 2 * n * n + early.size - n * n - n + 2 * late.size
-                       + 2 * max(early.work, late.work, kernels.work))
-        return CFunction(cname, args, body, note, operations, n * n, work)
+        if paired is None:
+            return CFunction(cname, args, body, note, inertia_bias.operations + stacked.operations + own, n * n, work)
+        early, late = self.shared_primal(paired)
+        kernels = paired.pieces[-1]
+        inertia_bias.guard = f"!{SWEEP_LANES}"
+        if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # then called only without pairs
+            for function in (stacked, paired, paired.pieces[0]):
+                function.attribute = "SD_MAYBE_UNUSED\n" + function.attribute
+        body = [f"#if {SWEEP_LANES}"] + self.shared_forward_body(early, late, kernels) + ["#else"] + body + ["#endif"]
+        shared = n * n + 2 * n + 2 * n * n + early.kept + 2 * late.size + max(early.work, late.work, kernels.work)
+        return CFunction(cname, args, body, note, early.operations + late.operations + kernels.operations + own,
+                         n * n, max(work, shared))
 
     def forward_derivatives_body(self, states, tau_derivatives):
         """The lines of the forward dynamics' derivatives of ``states`` states (1, or 2 whose
@@ -885,54 +868,53 @@ class Unit:
 
     def shared_forward_body(self, early, late, kernels):
         """The lines of the forward dynamics' derivatives of one state on ``shared_primal``'s
-        passes: I, the bias and what of the sweeps' primal pass does not read θ̈, the factor,
-        θ̈, the rest of the primal pass, the kernels."""
+        passes: I, the bias and what of the sweeps' primal pass does not read θ̈; the factor,
+        I⁻¹ and θ̈; the rest of the primal pass; the sweeps' kernels; the products."""
         n, nn = self.eom.n, self.eom.n ** 2
-        kept = early.size - nn - n
         body = [f"sd_vec P[{late.size}];",
-                f"double inertia[{nn}], ddtheta[{n}], rest[{n}], both[{2 * nn}], kept[{kept or 1}];", "int i, k;",
+                f"double inertia[{nn}], ddtheta[{n}], rest[{n}], both[{2 * nn}], kept[{max(early.kept, 1)}];",
+                "int i, k;",
                 f"{early.cname}(theta, dtheta, params, P, kept, inertia, rest);",
                 f"if ({self.cholesky_factor().cname}(inertia)) return 1;"]
         body += self.inverse_and_acceleration("inertia", "ddtheta_wrt_tau", "tau", "rest", "ddtheta")
-        return body + [f"{late.cname}(theta, dtheta, ddtheta, params, kept, P);",
-                       f"{kernels.cname}(P, both);",
+        return body + [f"{late.cname}(theta, dtheta, ddtheta, params, kept, P);", f"{kernels.cname}(P, both);",
                        f"{self.negated_products().cname}(ddtheta_wrt_tau, both, ddtheta_wrt_theta, ddtheta_wrt_dtheta);",
                        "return 0;"]
 
     def shared_primal(self, paired):
-        """(early, late, kernels): I, the bias and the primal pass of the sweeps in pairs
-        ``paired`` (P at θ̈) in one expression through CasADi's cse, cut by split_by_input
-        into what does not read θ̈ (NAME_forward_primal_early: I, the bias, the entries of P
-        that do not read θ̈, and the values the rest reads, kept) and the rest
-        (NAME_forward_primal_late, after θ̈ = I⁻¹ (τ - bias)); and the sweeps' kernels on that P
-        (NAME_tau_sweeps_paired_kernels). Apart, I and the bias took the Panda 1229
-        operations and the primal pass 1489; so 1668 + 713, 97 values kept."""
+        """(early, late): I, the bias and the primal pass of the sweeps in pairs ``paired`` (P
+        at θ̈) as one expression through CasADi's cse, cut by ``split_by_input`` at what reads
+        θ̈: NAME_forward_primal_early(theta, dtheta, params, P, kept, I, b) writes the entries
+        of P that do not read θ̈, the values the rest reads (kept; ``early.kept`` of them), I
+        and the bias; NAME_forward_primal_late(theta, dtheta, ddtheta, params, kept, P) the
+        rest of P (``late.size`` pairs), once θ̈ = I⁻¹ (τ - bias) is known. The sines, the
+        rotations and the velocities are computed once: the Panda's I and bias took 1229
+        operations and the primal pass 1524, these 1703 and 713 with 97 kept (the xArm7's
+        1774 + 1789 against 2232 + 934, 122 kept). With AVX the kernels are compiled for
+        them even where the inverse derivatives take the straight-line code: the xArm7's
+        straight-line ∂τ/∂x (the analytical recursions, fewer operations than its sweeps in
+        pairs) took 604 ns alone against 663 for the sweeps in pairs at -O3 -march=native,
+        but within its forward derivatives 1515-1529 ns against 1009-1058."""
         eom, plan, n = self.eom, paired.plan, self.eom.n
         cname = f"{self.name}_forward_primal"
         if f"{cname}_early" in self.functions:
-            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"], paired.pieces[-1]
-        primal = ca.vertcat(plan.primal, viscous(eom))
+            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"]
         function = ca.Function("f", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], ca.cse(
-            [ca.densify(e) for e in (self.expression("I"), self.expression("bias"), primal)]))
-        early, (kept, stand_ins), late = split_by_input(function, 2)
-        if len(early[0]) != n * n or len(early[1]) != n:
-            raise AssertionError("I and the bias read no θ̈")
+            [ca.densify(e) for e in (self.expression("I"), self.expression("bias"), ca.vertcat(plan.primal,
+                                                                                               viscous(eom)))]))
+        (inertia, bias, early), (kept, stand_ins), (_, _, late) = split_by_input(function, 2)
         ordered = lambda entries: ca.vertcat(*(value for _, value in sorted(entries, key=lambda e: e[0])))
         first = self.primal_part(f"{cname}_early", ("theta", "dtheta", "params"), [eom.theta, eom.dtheta, eom.params],
-                                 ("P", "kept", "I", "b"),
-                                 [ordered(early[2]), kept, ordered(early[0]), ordered(early[1])],
-                                 [at for at, _ in early[2]], paired.plan,
-                                 "I, the bias, and the entries of the sweeps' P that do not read ddtheta")
+                                 ("P", "kept", "I", "b"), [ordered(early), kept, ordered(inertia), ordered(bias)],
+                                 [at for at, _ in early], plan,
+                                 "the entries of the sweeps' P that do not read ddtheta, what the rest reads, I, the bias")
         second = self.primal_part(f"{cname}_late", ("theta", "dtheta", "ddtheta", "params", "kept"),
                                   [eom.theta, eom.dtheta, eom.ddtheta, eom.params, stand_ins], ("P",),
-                                  [ordered(late[2])], [at for at, _ in late[2]], paired.plan,
-                                  "the rest of the sweeps' P, at ddtheta")
-        second.size = paired.plan.P.numel() + n
-        first.size = n * n + n + kept.numel()
-        for kernel in paired.pieces[1:]:    # with AVX the inverse derivatives may be straight-line
-            kernel.guard = SWEEP_LANES
-        kernels = paired.pieces[-1]
-        return first, second, kernels
+                                  [ordered(late)], [at for at, _ in late], plan, "the rest of the sweeps' P, at ddtheta")
+        first.kept, second.size = kept.numel(), plan.P.numel() + n
+        for piece in paired.pieces[1:]:
+            piece.guard = SWEEP_LANES
+        return first, second
 
     def primal_part(self, cname, inputs, symbols, outputs, expressions, places, plan, note):
         """A static function of one body writing ``expressions`` to ``outputs``, the first of

@@ -387,8 +387,8 @@ SCALAR_SOURCE = r"""/* GCC with AVX: I and C run faster as scalar code (see seri
 #define SD_SCALAR
 #endif
 
-/* GCC without AVX: the forward derivatives' I and bias as compact code, which leaves more of
- * the instruction cache to the derivatives of tau (see serialdyn's c/codegen.py). */
+/* GCC without AVX: the forward derivatives' I, bias and primal pass as compact code, which
+ * leaves more of the instruction cache to the derivatives of tau (see serialdyn's c/codegen.py). */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(__AVX__)
 #define SD_COMPACT __attribute__((optimize("Os")))
 #else
