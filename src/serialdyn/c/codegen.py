@@ -778,7 +778,7 @@ class Unit:
         body += [f"out[{c * n + k}] = 0.0;" for c in range(2 * n) if c not in swept for k in range(n)]
         body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k]{lane(0)};",
                  "return 0;"]
-        # the kernels' one caller (GCC with AVX inlines them there), also on the forward derivatives' P
+        # the kernels' one caller, which GCC with AVX inlines them into; the forward derivatives call it too
         on_primal = self.add(CFunction(f"{cname}_kernels", [f"const {kind} *P", "double *out"], body,
                                        note + "; the sweeps on P", n + sum(kernels[k].operations for calls, _
                                                                            in plan.directions for k in calls),
@@ -920,8 +920,9 @@ class Unit:
         """A static function of one body writing ``expressions`` to ``outputs``, the first of
         which holds entries ``places`` of the sweeps' P of ``plan``, as pairs; compiled for
         size without AVX (SD_COMPACT). One body and P first: the xArm7's forward derivatives
-        took 1440-1460 ns at -O2 so, 1720-1760 with I, the bias and what is kept first, 2000-2020
-        with the early pass in parts (Statements.chunked), 1740-1770 not compiled for size."""
+        took 1440-1465 ns at -O2 so, 1720-1760 with I, the bias and what is kept first, 1540
+        with the early pass in static parts (Statements.chunked), 1790-1850 not compiled for
+        size (docs/derivatives.md, "The forward derivatives' shared primal pass")."""
         code = Statements(ca.Function("f", symbols, [ca.densify(e) for e in expressions]), inputs, outputs,
                           self.joints, self.params)
         row = re.compile(r"^P\[(\d+)\] = ")
