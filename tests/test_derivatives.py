@@ -349,6 +349,23 @@ def test_with_avx_the_straight_line_code_is_compiled_else_the_sweeps(arms, libra
                          c_call(dll, name, function, eom.n, theta, dtheta, x, outputs=count)[1], function, 1e-12)
 
 
+def test_split_by_input_cuts_at_what_reads_the_late_input():
+    """codegen.split_by_input (the forward derivatives' early and late passes): the outputs
+    and work that read the late input y go to the late side, each early value it reads is
+    kept once, and the late side on the kept values equals the function."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    s = ca.sin(x)
+    function = ca.Function("f", [x, y], [ca.vertcat(s * y + s * s, x * x), s + 1])
+    early, (kept, stand_ins), late = codegen.split_by_input(function, 1)
+    assert [len(e) for e in early] == [1, 1] and [len(e) for e in late] == [1, 0]
+    assert early[0][0][0] == 1 and late[0][0][0] == 0 and kept.numel() == 2   # sin x and sin² x
+    at = {x: 0.7, y: -1.3}
+    values = ca.Function("k", [x], [kept])(at[x])
+    got = ca.Function("l", [stand_ins, x, y], [late[0][0][1]])(values, at[x], at[y])
+    assert float(got) == pytest.approx(float(function(at[x], at[y])[0][0]), rel=1e-15)
+    assert float(ca.Function("e", [x], [early[0][0][1]])(at[x])) == pytest.approx(0.49, rel=1e-15)
+
+
 @pytest.mark.parametrize("name", ["planar", "planar_sweeps", "planar_sweeps_one"])
 def test_symbolic_parameters_and_not_positive_definite(library, name):
     """With params (planar 3R; straight-line, by the sweeps in pairs on the primal pass the
