@@ -828,8 +828,9 @@ class Unit:
                 function.attribute = "SD_MAYBE_UNUSED\n" + function.attribute
         body = [f"#if {SWEEP_LANES}"] + self.shared_forward_body(early, late, kernels) + ["#else"] + body + ["#endif"]
         shared = n * n + 2 * n + 2 * n * n + early.kept + 2 * late.size + max(early.work, late.work, kernels.work)
+        # for size too without AVX, which inlines the two passes: the Panda's 1043-1052 -> 1008-1024 ns at -O2
         return CFunction(cname, args, body, note, early.operations + late.operations + kernels.operations + own,
-                         n * n, max(work, shared))
+                         n * n, max(work, shared), attribute="SD_COMPACT\n")
 
     def forward_derivatives_body(self, states, tau_derivatives):
         """The lines of the forward dynamics' derivatives of ``states`` states (1, or 2 whose
