@@ -1,5 +1,7 @@
-"""Reproducers of what an outside check of the derivatives found (benchmarks/cross_check_derivatives.py
-and the probes of the C and the Python surface behind it); xfail where the code is being rewritten."""
+"""What an outside check of the derivatives found (benchmarks/cross_check_derivatives.py and the
+probes of the C and the Python surface behind it): a unit of the forward derivatives alone once
+left a dispatcher unused (-Werror), and a positive definite but nearly singular I once gave
+infinite accelerations with status 0."""
 
 import numpy as np
 import pytest
@@ -10,8 +12,6 @@ from random_chains import random_chain
 
 
 @pytest.mark.skipif(CC is None, reason="no C compiler")
-@pytest.mark.xfail(strict=False, reason="c/codegen.py: NAME_tau_sweeps_or_straight is emitted but only "
-                                        "NAME_inverse_dynamics_derivatives calls it (helper h24's dispatcher)")
 def test_the_forward_derivatives_alone_compile_cleanly(tmp_path):
     # a chain whose [dtau/dtheta, dtau/dtheta'] take the sweeps-or-straight dispatcher (6 random joints)
     eom = sd.derive(random_chain(6, np.random.default_rng(0)))
@@ -38,8 +38,6 @@ def test_an_overflowing_forward_dynamics_is_an_error_in_casadi(feather_tip):
         eom.forward_dynamics_derivatives(*FEATHER_STATE)
 
 
-@pytest.mark.xfail(strict=False, reason="the compiled forward dynamics return inf with status 0 where "
-                                        "eom's raise (accepted input, a result that is not finite)")
 @pytest.mark.parametrize("method", ["forward_dynamics", "forward_dynamics_derivatives"])
 def test_an_overflowing_forward_dynamics_is_an_error_in_c(feather_tip, method):
     _, fast = feather_tip

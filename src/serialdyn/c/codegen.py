@@ -104,7 +104,8 @@ DERIVATIVES = {
     "forward_dynamics_derivatives": ("forward_dynamics_derivatives",
                                      "d ddtheta/d theta and d ddtheta/d dtheta at ddtheta = the forward dynamics, "
                                      "and d ddtheta/d tau = I^-1, NDOF*NDOF each, column-major; returns 1 "
-                                     "if I is not positive definite, its outputs untouched"),
+                                     "if I is not positive definite, its outputs untouched (or if ddtheta is "
+                                     "not finite, only I^-1 written)"),
 }
 
 # Exported functions that are not terms of the registry: suffix -> (inputs, output, what the
@@ -416,6 +417,9 @@ class Unit:
         pair = self.lanes(self.tau_derivatives())
         if pair is None:
             return None
+        inertia_bias = self.mass_matrix_bias()
+        if inertia_bias.guard:      # beside shared_primal's passes, for the pairs of states only
+            inertia_bias.guard = f"{inertia_bias.guard} || ({pair.guard})"
         return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
                          f"{DERIVATIVES['forward_dynamics_derivatives'][1]}; two states at once, one after the other",
                          2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=pair.guard)
@@ -481,7 +485,8 @@ class Unit:
     def mass_matrix_bias(self):
         """NAME_mass_matrix_bias(theta, dtheta, params, I, b): I and the bias of one pass,
         straight-line, their common work (sines, rotations) shared by CasADi's cse, for the
-        forward derivatives: the Panda's two took 1294 operations apart, 1229 together, and
+        forward derivatives where ∂τ/∂x are not the sweeps in pairs (else ``shared_primal``)
+        and their pairs of states: the Panda's two took 1294 operations apart, 1229 together, and
         less code beside ∂τ/∂x in the instruction cache; and without AVX compiled for size
         (SD_COMPACT), its static parts where it has them. At -O2 the Kinova's forward
         derivatives took 1030-1070 ns so, 1135-1170 without; the xArm7's, whose ∂τ/∂x alone
@@ -750,26 +755,9 @@ class Unit:
             straight.guard = guarded(AVX, f"!{SWEEP_LANES}")
             return self.add(dispatcher(f"{cname}_or_straight", pairs_first, one, note + also + " without pairs",
                                        straight.code))
-        emitted_where(paired, guarded(f"!{AVX}", SWEEP_LANES))     # until compact_tau_derivatives calls it with AVX
-        chosen = self.add(dispatcher(f"{cname}_or_straight", pairs_first[::-1], one, note + also + " first",
-                                     straight.code))
-        chosen.compact = dispatcher(f"{cname}_compact", pairs_first, one, note + also + ", the pairs first")
-        return chosen
-
-    def compact_tau_derivatives(self):
-        """The tau_derivatives of the forward derivatives: the sweeps in pairs wherever NAME.c
-        has them, whose code leaves room in the instruction cache for I and the bias. At
-        -O3 -march=native the xArm7's straight-line ∂τ/∂x (the analytical recursions, fewer
-        operations than its sweeps in pairs) took 604 ns alone against 663 for the sweeps in
-        pairs, but within its forward derivatives 1515-1529 ns against 1009-1058."""
-        chosen = self.tau_derivatives()
-        compact = getattr(chosen, "compact", None)
-        if compact is None:
-            return chosen
-        if compact.cname not in self.functions:
-            emitted_where(self.functions[f"{self.name}_tau_sweeps_paired"], SWEEP_LANES)
-            self.add(compact)
-        return compact
+        emitted_where(paired, guarded(f"!{AVX}", SWEEP_LANES))     # its kernels with AVX too: see shared_primal
+        return self.add(dispatcher(f"{cname}_or_straight", pairs_first[::-1], one, note + also + " first",
+                                   straight.code))
 
     def swept(self, cname, note, lanes, plan, condition):
         """The sweeps of ``plan`` (of tangent_sweeps or paired_sweeps) with ``lanes`` directions
@@ -797,8 +785,7 @@ class Unit:
             function.guard = condition
             self.add(function)
         size = tangent_sweeps.BLOCK * n
-        body = [f"{kind} P[{viscous_at + n}], T[{size}];", "int k;",
-                f"{primal.cname}(theta, dtheta, ddtheta, params, P);"]
+        body = [f"{kind} T[{size}];", "int k;"]
         tau = lambda k, l: f"T[{tangent_sweeps.BLOCK * k + tangent_sweeps.TAU}]{lane(l)}"
         for (calls, taus), columns in zip(plan.directions, plan.columns):
             body += [f"{kernels[k].cname}(P, T);" for k in calls]
@@ -808,11 +795,18 @@ class Unit:
         body += [f"out[{c * n + k}] = 0.0;" for c in range(2 * n) if c not in swept for k in range(n)]
         body += [f"for (k = 0; k < {n}; ++k) out[{n * n} + k * {n + 1}] += P[{viscous_at} + k]{lane(0)};",
                  "return 0;"]
-        operations = primal.operations + n + sum(kernels[k].operations for calls, _ in plan.directions for k in calls)
+        # the kernels' one caller, which GCC with AVX inlines them into; the forward derivatives call it too
+        on_primal = self.add(CFunction(f"{cname}_kernels", [f"const {kind} *P", "double *out"], body,
+                                       note + "; the sweeps on P", n + sum(kernels[k].operations for calls, _
+                                                                           in plan.directions for k in calls),
+                                       2 * n * n, lanes * size, exported=False, guard=condition))
+        body = [f"{kind} P[{viscous_at + n}];", f"{primal.cname}(theta, dtheta, ddtheta, params, P);",
+                f"return {on_primal.cname}(P, out);"]
         args = [f"const double *{x}" for x in ("theta", "dtheta", "ddtheta", "params")] + ["double *out"]
         function = CFunction(cname, args, body, note + f"; tangent sweeps, {lanes} direction(s) a sweep",
-                             operations, 2 * n * n, lanes * (viscous_at + n + size), exported=False, guard=condition)
-        function.plan, function.pieces = plan, [primal] + kernels
+                             primal.operations + on_primal.operations, 2 * n * n, lanes * (viscous_at + n + size),
+                             exported=False, guard=condition)
+        function.plan, function.pieces = plan, [primal] + kernels + [on_primal]
         return self.add(function)
 
     def by_encoding(self, straight, cname, note):
@@ -832,22 +826,36 @@ class Unit:
     def forward_derivatives(self, cname, args, note):
         """∂θ̈/∂τ = I⁻¹ from the Cholesky factor, then ∂θ̈/∂x = -I⁻¹ ∂τ/∂x at θ̈ = FD(θ, θ̇, τ)
         by products with it (as Pinocchio's computeABADerivatives); nothing written before I
-        is known to be positive definite."""
+        is known to be positive definite. Where ∂τ/∂x are tangent sweeps in pairs, I, the bias
+        and the sweeps' primal pass share one pass (``shared_primal``), else I and the bias
+        come from NAME_mass_matrix_bias, ∂τ/∂x from NAME_tau_derivatives' choice."""
         n = self.eom.n
-        inertia_bias, stacked = self.mass_matrix_bias(), self.compact_tau_derivatives()
+        inertia_bias, stacked = self.mass_matrix_bias(), self.tau_derivatives()
         factor, inverse, products = self.cholesky_factor(), self.cholesky_inverse(), self.negated_products()
+        own = factor.operations + inverse.operations + 2 * n * n + n + products.operations
         body = self.forward_derivatives_body(1, stacked)
-        operations = (inertia_bias.operations + factor.operations + inverse.operations + 2 * n * n + n
-                      + stacked.operations + products.operations)
         work = n * n + 2 * n + 2 * n * n + max(inertia_bias.work, stacked.work)
-        return CFunction(cname, args, body, note, operations, n * n, work)
+        paired = self.functions.get(f"{self.name}_tau_sweeps_paired")
+        if paired is None:
+            return CFunction(cname, args, body, note, inertia_bias.operations + stacked.operations + own, n * n, work)
+        early, late = self.shared_primal(paired)
+        kernels = paired.pieces[-1]
+        inertia_bias.guard = f"!{SWEEP_LANES}"
+        if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # then called only without pairs
+            for function in (stacked, paired, paired.pieces[0]):
+                function.attribute = "SD_MAYBE_UNUSED\n" + function.attribute
+        body = [f"#if {SWEEP_LANES}"] + self.shared_forward_body(early, late, kernels) + ["#else"] + body + ["#endif"]
+        shared = n * n + 2 * n + 2 * n * n + early.kept + 2 * late.size + max(early.work, late.work, kernels.work)
+        # for size too without AVX, which inlines the two passes: the Panda's 1043-1052 -> 1008-1024 ns at -O2
+        return CFunction(cname, args, body, note, early.operations + late.operations + kernels.operations + own,
+                         n * n, max(work, shared), attribute="SD_COMPACT\n")
 
     def forward_derivatives_body(self, states, tau_derivatives):
         """The lines of the forward dynamics' derivatives of ``states`` states (1, or 2 whose
         inputs and outputs lie one after the other, the outputs stacked), with
         ``tau_derivatives`` of as many states: all factored before anything is written."""
         n, nn = self.eom.n, self.eom.n ** 2
-        inertia_bias, factor, inverse = self.mass_matrix_bias(), self.cholesky_factor(), self.cholesky_inverse()
+        inertia_bias, factor = self.mass_matrix_bias(), self.cholesky_factor()
         names = ("ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
         target = ((lambda l, j: names[j]) if states == 1 else (lambda l, j: shifted("out", (3 * l + j) * nn)))
         body = [f"double inertia[{states * nn}], ddtheta[{states * n}], rest[{states * n}], both[{states * 2 * nn}];",
@@ -857,19 +865,93 @@ class Unit:
                      f"{shifted('inertia', l * nn)}, {shifted('rest', l * n)});",
                      f"if ({factor.cname}({shifted('inertia', l * nn)})) return 1;"]
         for l in range(states):
-            inverted, rest = target(l, 2), shifted("rest", l * n)
-            body += [f"{inverse.cname}({shifted('inertia', l * nn)}, {inverted});",
-                     f"for (k = 0; k < {n}; ++k) {rest}[k] = {shifted('tau', l * n)}[k] - {rest}[k];",
-                     f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
-                     "    double s = 0.0;",
-                     f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
-                     f"    {shifted('ddtheta', l * n)}[i] = s;", "}"]
+            body += self.inverse_and_acceleration(shifted("inertia", l * nn), target(l, 2), shifted("tau", l * n),
+                                                  shifted("rest", l * n), shifted("ddtheta", l * n))
         body.append(f"{tau_derivatives.cname}(theta, dtheta, ddtheta, params, both);")
         products = self.negated_products()
         for l in range(states):
             wrt_theta, wrt_dtheta, inverted = (target(l, j) for j in range(3))
             body.append(f"{products.cname}({inverted}, {shifted('both', l * 2 * nn)}, {wrt_theta}, {wrt_dtheta});")
         return body + ["return 0;"]
+
+    def inverse_and_acceleration(self, factored, inverted, tau, rest, ddtheta):
+        """The lines that write I⁻¹ from the factor into ``inverted``, then θ̈ = I⁻¹ (τ - bias),
+        the bias in ``rest``, returning 1 where θ̈ is not finite (``overflowed``; I⁻¹ is
+        written then, the other outputs not)."""
+        n = self.eom.n
+        return [f"{self.cholesky_inverse().cname}({factored}, {inverted});",
+                f"for (k = 0; k < {n}; ++k) {rest}[k] = {tau}[k] - {rest}[k];",
+                f"for (i = 0; i < {n}; ++i) {{  /* the forward dynamics: I^-1 (tau - bias) */",
+                "    double s = 0.0;",
+                f"    for (k = 0; k < {n}; ++k) s += {inverted}[k * {n} + i] * {rest}[k];",
+                f"    {ddtheta}[i] = s;", "}", *overflowed(ddtheta, n)]
+
+    def shared_forward_body(self, early, late, kernels):
+        """The lines of the forward dynamics' derivatives of one state on ``shared_primal``'s
+        passes: I, the bias and what of the sweeps' primal pass does not read θ̈; the factor,
+        I⁻¹ and θ̈; the rest of the primal pass; the sweeps' kernels; the products."""
+        n, nn = self.eom.n, self.eom.n ** 2
+        body = [f"sd_vec P[{late.size}];",
+                f"double inertia[{nn}], ddtheta[{n}], rest[{n}], both[{2 * nn}], kept[{max(early.kept, 1)}];",
+                "int i, k;",
+                f"{early.cname}(theta, dtheta, params, P, kept, inertia, rest);",
+                f"if ({self.cholesky_factor().cname}(inertia)) return 1;"]
+        body += self.inverse_and_acceleration("inertia", "ddtheta_wrt_tau", "tau", "rest", "ddtheta")
+        return body + [f"{late.cname}(theta, dtheta, ddtheta, params, kept, P);", f"{kernels.cname}(P, both);",
+                       f"{self.negated_products().cname}(ddtheta_wrt_tau, both, ddtheta_wrt_theta, ddtheta_wrt_dtheta);",
+                       "return 0;"]
+
+    def shared_primal(self, paired):
+        """(early, late): I, the bias and the primal pass of the sweeps in pairs ``paired`` (P
+        at θ̈) as one expression through CasADi's cse, cut by ``split_by_input`` at what reads
+        θ̈: NAME_forward_primal_early(theta, dtheta, params, P, kept, I, b) writes the entries
+        of P that do not read θ̈, the values the rest reads (kept; ``early.kept`` of them), I
+        and the bias; NAME_forward_primal_late(theta, dtheta, ddtheta, params, kept, P) the
+        rest of P (``late.size`` pairs), once θ̈ = I⁻¹ (τ - bias) is known. The sines, the
+        rotations and the velocities are computed once: the Panda's I and bias took 1229
+        operations and the primal pass 1524, these 1703 and 713 with 97 kept (the xArm7's
+        1774 + 1789 against 2232 + 934, 122 kept). With AVX the kernels are compiled for
+        them even where the inverse derivatives take the straight-line code: the xArm7's
+        straight-line ∂τ/∂x (the analytical recursions, fewer operations than its sweeps in
+        pairs) took 604 ns alone against 663 for the sweeps in pairs at -O3 -march=native,
+        but within its forward derivatives 1515-1529 ns against 1009-1058."""
+        eom, plan, n = self.eom, paired.plan, self.eom.n
+        cname = f"{self.name}_forward_primal"
+        if f"{cname}_early" in self.functions:
+            return self.functions[f"{cname}_early"], self.functions[f"{cname}_late"]
+        function = ca.Function("f", [eom.theta, eom.dtheta, eom.ddtheta, eom.params], ca.cse(
+            [ca.densify(e) for e in (self.expression("I"), self.expression("bias"), ca.vertcat(plan.primal,
+                                                                                               viscous(eom)))]))
+        (inertia, bias, early), (kept, stand_ins), (_, _, late) = split_by_input(function, 2)
+        ordered = lambda entries: ca.vertcat(*(value for _, value in sorted(entries, key=lambda e: e[0])))
+        first = self.primal_part(f"{cname}_early", ("theta", "dtheta", "params"), [eom.theta, eom.dtheta, eom.params],
+                                 ("P", "kept", "I", "b"), [ordered(early), kept, ordered(inertia), ordered(bias)],
+                                 [at for at, _ in early], plan,
+                                 "the entries of the sweeps' P that do not read ddtheta, what the rest reads, I, the bias")
+        second = self.primal_part(f"{cname}_late", ("theta", "dtheta", "ddtheta", "params", "kept"),
+                                  [eom.theta, eom.dtheta, eom.ddtheta, eom.params, stand_ins], ("P",),
+                                  [ordered(late)], [at for at, _ in late], plan, "the rest of the sweeps' P, at ddtheta")
+        first.kept, second.size = kept.numel(), plan.P.numel() + n
+        for piece in paired.pieces[1:]:
+            piece.guard = SWEEP_LANES
+        return first, second
+
+    def primal_part(self, cname, inputs, symbols, outputs, expressions, places, plan, note):
+        """A static function of one body writing ``expressions`` to ``outputs``, the first of
+        which holds entries ``places`` of the sweeps' P of ``plan``, as pairs; compiled for
+        size without AVX (SD_COMPACT). One body and P first: the xArm7's forward derivatives
+        took 1440-1465 ns at -O2 so, 1720-1760 with I, the bias and what is kept first, 1540
+        with the early pass in static parts (Statements.chunked), 1790-1850 not compiled for
+        size (docs/derivatives.md, "The forward derivatives' shared primal pass")."""
+        code = Statements(ca.Function("f", symbols, [ca.densify(e) for e in expressions]), inputs, outputs,
+                          self.joints, self.params)
+        row = re.compile(r"^P\[(\d+)\] = ")
+        texts = paired_primal([row.sub(lambda m: f"P[{places[int(m[1])]}] = ", text) for text, *_ in code.statements],
+                              plan.P.numel(), plan.seconds)
+        code.statements = [(text, *rest) for text, (_, *rest) in zip(texts, code.statements)]
+        args = [f"const double *{x}" for x in inputs] + [f"{'sd_vec' if x == 'P' else 'double'} *{x}" for x in outputs]
+        return self.add(CFunction(cname, args, code.local_body() + ["return 0;"], note, code.operations, 0,
+                                  exported=False, attribute="SD_COMPACT\n", guard=SWEEP_LANES))
 
     def negated_products(self):
         """X = -M D and V = -M E for n x n M, D and E = D + n² (column-major): ∂θ̈/∂x = -I⁻¹ ∂τ/∂x
@@ -1061,6 +1143,43 @@ def overflowed(x, n):
     """The lines that return 1 where an entry of θ̈ (the n doubles of ``x``) is not finite: a
     positive definite I so near singular (a link of 1e-300 kg) that I⁻¹ (τ - bias) overflows."""
     return [f"for (k = 0; k < {n}; ++k)", f"    if (!(fabs({x}[k]) <= DBL_MAX)) return 1;"]
+
+
+def split_by_input(function, late):
+    """An SX ``function``'s work cut in two: what reads its input ``late`` (directly or
+    through other work) and the rest, which can run before ``late`` is known. Returns (early,
+    (kept, stand_ins), latecomers): per output the (nonzero, SX) pairs of each side, and the
+    early values that the late side reads (a column) with the symbols that stand for them
+    there; the late side reads the other inputs as they are."""
+    inputs = [function.sx_in(k) for k in range(function.n_in())]
+    slots, kept, stand_ins, standing = {}, [], [], {}
+    early, latecomers = ([[] for _ in range(function.n_out())] for _ in range(2))
+
+    def stand_in(value, is_late, at):
+        if is_late or at is None:   # inputs and constants are read in place
+            return value
+        if at not in standing:
+            standing[at] = ca.SX.sym(f"kept_{len(kept)}")
+            kept.append(value)
+            stand_ins.append(standing[at])
+        return standing[at]
+
+    for k in range(function.n_instructions()):
+        op, args, out = function.instruction_id(k), function.instruction_input(k), function.instruction_output(k)
+        if op == ca.OP_INPUT:
+            slots[out[0]] = (inputs[args[0]].nz[args[1]], args[0] == late, None)
+        elif op == ca.OP_CONST:
+            slots[out[0]] = (ca.SX(function.instruction_constant(k)), False, None)
+        elif op == ca.OP_OUTPUT:
+            value, is_late, _ = slots[args[0]]
+            (latecomers if is_late else early)[out[0]].append((out[1], value))
+        else:
+            operands = [slots[a] for a in args]
+            is_late = any(o[1] for o in operands)
+            x = [stand_in(*o) if is_late else o[0] for o in operands]
+            slots[out[0]] = (ca.SX.unary(op, *x) if len(x) == 1 else ca.SX.binary(op, *x), is_late, k)
+    column = lambda values: ca.vertcat(*values) if values else ca.SX(0, 1)
+    return early, (column(kept), column(stand_ins)), latecomers
 
 
 def dispatcher(cname, branches, otherwise, note, code=None):
