@@ -14,10 +14,12 @@ random states (relative 1e-9).
    [∂θ̈/∂θ, ∂θ̈/∂θ̇] (see mechanics/derivatives.py and c/codegen.py), and the C operations
    that generate_c reports for its two functions.
 2. C: ns per state of NAME_inverse_dynamics_derivatives and NAME_forward_dynamics_derivatives
-   (through their _stacked_batch functions, 1000 states a call, ctypes' cost spread over
-   them), compiled with each --flags, and the compile time of the two functions alone: with
-   -DSD_NO_PAIRS, one state a call as Pinocchio computes them, and as generated, two states
-   at a time (", batch"; c/lanes.py).
+   compiled with each --flags, and the compile time of the two functions alone: one state a
+   call as Pinocchio computes them, by c_harness/derivatives.c (the harness of
+   c_vs_pinocchio.py: 1000 states, each state's matrices written over the last one's, five
+   batches a round, checked against eom's values first), and in batches (", batch"), their
+   _stacked_batch functions on the same 1000 states in one ctypes call, two states at a time
+   where the C pairs them (c/lanes.py).
 3. Python: eom.compile()'s two methods on --states states in one call, into new arrays and
    into out= ones, as compiled by default (-O2 -march=native where the compiler takes it) and
    with native=False (-O2 for any CPU of the architecture),
@@ -27,17 +29,21 @@ random states (relative 1e-9).
 With --pinocchio-cpp, Pinocchio 4.1's C++ computeRNEADerivatives and computeABADerivatives
 (benchmarks/pinocchio_cpp, compiled from its headers with the same flags: minutes the first
 time) are timed too, in rounds alternating with ours (1000 of its own random states a batch),
-and the ratios ours / Pinocchio's printed. Every entry is timed in turn within each repeat,
-with the thread's CPU time; the tables give medians.
+and the ratios ours / Pinocchio's printed, of the medians and of the minima (this shared VM
+slows down by up to 1.6 times for seconds at a time, and code near the instruction cache's
+size more than Pinocchio's: the minima are each side's own speed). Every entry is timed in
+turn within each repeat, with the thread's CPU time; the tables give medians.
 """
 
 import argparse
 import ctypes
+import json
 import platform
 import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 import casadi as ca
@@ -53,6 +59,7 @@ from instruction_counts import ARMS  # noqa: E402  (the five benchmark arms, bes
 from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
 
 FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
+HARNESS = Path(__file__).resolve().parent / "c_harness" / "derivatives.c"
 PEERS = {"inverse_dynamics_derivatives": "computeRNEADerivatives",
          "forward_dynamics_derivatives": "computeABADerivatives"}
 
@@ -108,12 +115,50 @@ def c_operations(eom, name):
 
 
 def build(eom, name, flags, directory):
-    """(the loaded library, compile seconds) of the two derivative functions."""
+    """(the loaded library, compile seconds) of the two derivative functions, with batch=True."""
     _, source = sd.generate_c(eom, directory, name, functions=FUNCTIONS, batch=True)
     library = Path(directory) / f"{name}{abs(hash(tuple(flags)))}.so"
     start = time.perf_counter()
     subprocess.run(["gcc", *flags, "-fPIC", "-shared", "-o", str(library), source, "-lm"], check=True)
     return ctypes.CDLL(str(library)), time.perf_counter() - start
+
+
+def harness(eom, name, flags, directory):
+    """(c_harness/derivatives.c built on the robot's two functions, compile seconds of NAME.c)."""
+    work = Path(directory) / f"{name}-harness-{abs(hash(tuple(flags)))}"
+    work.mkdir()
+    sd.generate_c(eom, work, name, functions=FUNCTIONS)
+    start = time.perf_counter()
+    subprocess.run(["gcc", *flags, "-c", f"{name}.c", "-o", f"{name}.o"], cwd=work, check=True)
+    seconds = time.perf_counter() - start
+    subprocess.run(["gcc", *flags, f"-DROBOT={name}", "-include", f"{name}.h", str(HARNESS), f"{name}.o", "-lm",
+                    "-o", "derivatives"], cwd=work, check=True)
+    return work / "derivatives", seconds
+
+
+def states_file(states, path):
+    """The harness's states: per state θ, θ̇, then the third input as both θ̈ and τ."""
+    theta, dtheta, third = states
+    np.ascontiguousarray(np.stack([theta, dtheta, third, third], axis=1)).tofile(path)
+    return path
+
+
+def check_harness(eom, binary, states, directory):
+    """The harness's matrices at the first three states against eom's (CasADi's) to 1e-9."""
+    few = [x[:3] for x in states]
+    values = np.array(subprocess.run([str(binary), "check", str(states_file(few, Path(directory) / "few"))],
+                                     capture_output=True, text=True, check=True).stdout.split(), dtype=float)
+    ours = values.reshape(3, 5, eom.n, eom.n).transpose(1, 0, 3, 2)   # column-major in C
+    theirs = eom.inverse_dynamics_derivatives(*few) + eom.forward_dynamics_derivatives(*few)
+    for a, b in zip(ours, theirs):
+        assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), "the harness and eom disagree"
+
+
+def harness_round(binary, path, label):
+    """One round of the harness: {"<function> <label>": (median, minimum ns a call)} over 5 batches."""
+    result = json.loads(subprocess.run([str(binary), "bench", str(path), "5"], capture_output=True, text=True,
+                                       check=True).stdout)
+    return {f"{f} {label}": (result[f]["median_ns"], result[f]["min_ns"]) for f in FUNCTIONS}
 
 
 def c_timer(dll, name, function, n, states, outputs):
@@ -213,32 +258,42 @@ def main():
             print("C operations (generate_c):", c_operations(eom, robot))
 
             states = [np.ascontiguousarray(rng.uniform(-2, 2, (1000, eom.n))) for _ in range(3)]
-            timers, compile_seconds = {}, {}
+            path = states_file(states, Path(tmp) / f"{robot}.states")
+            rounds, compile_seconds = [], {}
             for flags in flag_sets:
-                # one state a call, as Pinocchio's; and the batches, two states at a time (c/lanes.py)
-                for kind, extra in (("", ["-DSD_NO_PAIRS"]), (", batch", [])):
-                    dll, seconds = build(eom, robot, flags + extra, tmp)
-                    compile_seconds[" ".join(flags) + kind] = seconds
-                    for function, outputs in zip(FUNCTIONS, (2, 3)):
-                        timers[f"{function} {' '.join(flags)}{kind}"] = c_timer(dll, robot, function, eom.n, states,
-                                                                              outputs)
-            samples = {k: [] for k in timers}
+                label = " ".join(flags)
+                # one state a call into the same matrices, as Pinocchio's (c_harness/derivatives.c)
+                binary, compile_seconds[label] = harness(eom, robot, flags, tmp)
+                check_harness(eom, binary, states, tmp)
+                rounds.append(partial(harness_round, binary, path, label))
+                # and the batches, two states at a time where they pair (c/lanes.py)
+                dll, compile_seconds[label + ", batch"] = build(eom, robot, flags, tmp)
+                for function, outputs in zip(FUNCTIONS, (2, 3)):
+                    timer = c_timer(dll, robot, function, eom.n, states, outputs)
+                    rounds.append(lambda key=f"{function} {label}, batch", timer=timer: {key: (timer(),) * 2})
+            samples, fastest = {}, {}
             peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
+            peer_min = {key: [] for key in peer}
             for _ in range(args.repeats):
-                for key, run in timers.items():
-                    samples[key].append(run())
+                for run in rounds:
+                    for key, (middle, least) in run().items():
+                        samples.setdefault(key, []).append(middle)
+                        fastest.setdefault(key, []).append(least)
                 for flags in flag_sets if args.pinocchio_cpp else ():
                     theirs = pin_run.measure([robot], " ".join(flags), n=1000, reps=5)[robot]
                     for f in FUNCTIONS:
                         peer[f"{PEERS[f]} {' '.join(flags)}"].append(theirs[PEERS[f]]["median_ns"])
+                        peer_min[f"{PEERS[f]} {' '.join(flags)}"].append(theirs[PEERS[f]]["min_ns"])
             print("C, ns per state (median):")
             for key, values in samples.items():
                 print(f"  {key:<50} {median(values):>9.0f}")
             for key, values in peer.items() if args.pinocchio_cpp else ():
                 function, flags = [f for f in FUNCTIONS if PEERS[f] == key.split()[0]][0], key.split(" ", 1)[1]
                 ratio, batch = (median(samples[f"{function} {flags}{kind}"]) / median(values) for kind in ("", ", batch"))
+                least, least_batch = (min(fastest[f"{function} {flags}{kind}"]) / min(peer_min[key])
+                                      for kind in ("", ", batch"))
                 print(f"  Pinocchio C++ {key:<36} {median(values):>9.0f}   ours / Pinocchio {ratio:.2f} one state "
-                      f"a call, {batch:.2f} in batches")
+                      f"a call, {batch:.2f} in batches; minima {least:.2f}, {least_batch:.2f}")
             print("compile seconds of the two functions:", {k: round(v, 1) for k, v in compile_seconds.items()})
 
             if robot != args.robots[0]:
