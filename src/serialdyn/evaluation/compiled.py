@@ -60,6 +60,7 @@ def compile_eom(eom, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None
     with tempfile.TemporaryDirectory() as scratch:
         paths = generate_c(eom, scratch, NAME, formulation=formulation, batch=True, frames=list(frames), base=base)
         sources = {Path(p).name: Path(p).read_text() for p in paths}
+
     def library(chosen):
         return cached_library(directory, command, chosen + ["-fPIC", "-shared"], sources, ["-lm"])
 
