@@ -414,15 +414,23 @@ class Unit:
     def forward_lanes(self, stacked, cname):
         """NAME_forward_dynamics_derivatives_stacked on two states at once, over the pair of
         their ∂τ/∂x; None where ∂τ/∂x has no pair."""
-        pair = self.lanes(self.tau_derivatives())
+        tau_derivatives = self.tau_derivatives()
+        pair = self.lanes(tau_derivatives)
         if pair is None:
             return None
+        guard = pair.guard
+        if tau_derivatives.cname == f"{self.name}_tau_sweeps_or_straight" and AVX not in guard:
+            # beside the sweeps in pairs without AVX, I, the bias and the factor on top of the
+            # straight-line pair overflow the instruction cache: the Kinova's forward batches at
+            # -O2 took 861-1319 ns a state so, one state at a time 641-1067 (minima of 30
+            # batches of 1000, alternating, six runs)
+            guard = guarded(guard, f"{AVX} || !{SWEEP_LANES}")
         inertia_bias = self.mass_matrix_bias()
         if inertia_bias.guard:      # beside shared_primal's passes, for the pairs of states only
-            inertia_bias.guard = f"{inertia_bias.guard} || ({pair.guard})"
+            inertia_bias.guard = f"{inertia_bias.guard} || ({guard})"
         return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
                          f"{DERIVATIVES['forward_dynamics_derivatives'][1]}; two states at once, one after the other",
-                         2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=pair.guard)
+                         2 * stacked.operations, 2 * stacked.size, 2 * stacked.work, exported=False, guard=guard)
 
     def helper(self, term):
         """A static function of the generated code only (see ``HELPERS``)."""
