@@ -28,7 +28,7 @@ random states (relative 1e-9).
 
 With --pinocchio-cpp, Pinocchio 4.1's C++ computeRNEADerivatives and computeABADerivatives
 (benchmarks/pinocchio_cpp, compiled from its headers with the same flags: minutes the first
-time) are timed too, in rounds alternating with ours (1000 of its own random states a batch),
+time) are timed too, in rounds alternating with ours, on the same 1000 states (its seed 1),
 and the ratios ours / Pinocchio's printed, of the medians and of the minima (this shared VM
 slows down by up to 1.6 times for seconds at a time, and code near the instruction cache's
 size more than Pinocchio's: the minima are each side's own speed). Every entry is timed in
@@ -37,7 +37,6 @@ turn within each repeat, with the thread's CPU time; the tables give medians.
 
 import argparse
 import ctypes
-import json
 import platform
 import subprocess
 import sys
@@ -58,20 +57,13 @@ from serialdyn.mechanics import derivatives, newton_euler  # noqa: E402
 from instruction_counts import ARMS  # noqa: E402  (the five benchmark arms, beside this script)
 from pin_oracle import EXAMPLE_ROBOTS, Oracle  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import c_vs_pinocchio as cvp  # noqa: E402  (Pinocchio's C++ side, its states, running a harness)
+
 FUNCTIONS = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
 HARNESS = Path(__file__).resolve().parent / "c_harness" / "derivatives.c"
 PEERS = {"inverse_dynamics_derivatives": "computeRNEADerivatives",
          "forward_dynamics_derivatives": "computeABADerivatives"}
-
-
-def pinocchio_cpp():
-    """benchmarks/pinocchio_cpp/run.py as a module."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("pin_run", Path(__file__).parent / "pinocchio_cpp" / "run.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def sizes(eom):
@@ -136,28 +128,22 @@ def harness(eom, name, flags, directory):
     return work / "derivatives", seconds
 
 
-def states_file(states, path):
-    """The harness's states: per state θ, θ̇, then the third input as both θ̈ and τ."""
-    theta, dtheta, third = states
-    np.ascontiguousarray(np.stack([theta, dtheta, third, third], axis=1)).tofile(path)
-    return path
-
-
-def check_harness(eom, binary, states, directory):
-    """The harness's matrices at the first three states against eom's (CasADi's) to 1e-9."""
-    few = [x[:3] for x in states]
-    values = np.array(subprocess.run([str(binary), "check", str(states_file(few, Path(directory) / "few"))],
-                                     capture_output=True, text=True, check=True).stdout.split(), dtype=float)
+def check_harness(eom, binary, x, directory):
+    """The harness's matrices at the first three states of ``x`` against eom's (CasADi's) to 1e-9."""
+    few = Path(directory) / "few"
+    np.ascontiguousarray(x[:3]).tofile(few)
+    values = np.array(cvp._run([str(binary), "check", str(few)]).split(), dtype=float)
     ours = values.reshape(3, 5, eom.n, eom.n).transpose(1, 0, 3, 2)   # column-major in C
-    theirs = eom.inverse_dynamics_derivatives(*few) + eom.forward_dynamics_derivatives(*few)
+    theta, dtheta, ddtheta, tau = x[:3].transpose(1, 0, 2)
+    theirs = (eom.inverse_dynamics_derivatives(theta, dtheta, ddtheta)
+              + eom.forward_dynamics_derivatives(theta, dtheta, tau))
     for a, b in zip(ours, theirs):
         assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), "the harness and eom disagree"
 
 
 def harness_round(binary, path, label):
     """One round of the harness: {"<function> <label>": (median, minimum ns a call)} over 5 batches."""
-    result = json.loads(subprocess.run([str(binary), "bench", str(path), "5"], capture_output=True, text=True,
-                                       check=True).stdout)
+    result = cvp.time_ours(binary, path, 5)
     return {f"{f} {label}": (result[f]["median_ns"], result[f]["min_ns"]) for f in FUNCTIONS}
 
 
@@ -245,7 +231,7 @@ def main():
     print(f"python {platform.python_version()}, casadi {ca.__version__}, pinocchio {pin.__version__}, "
           f"{subprocess.run(['gcc', '--version'], capture_output=True, text=True).stdout.splitlines()[0]}")
     rng = np.random.default_rng(1)
-    pin_run = pinocchio_cpp() if args.pinocchio_cpp else None
+    pin_run = cvp.pin_run if args.pinocchio_cpp else None
     with tempfile.TemporaryDirectory() as tmp:
         for robot in args.robots:
             path, tip = ARMS[robot]
@@ -257,19 +243,23 @@ def main():
                 print(f"  {label:<66} {count:>7}")
             print("C operations (generate_c):", c_operations(eom, robot))
 
-            states = [np.ascontiguousarray(rng.uniform(-2, 2, (1000, eom.n))) for _ in range(3)]
-            path = states_file(states, Path(tmp) / f"{robot}.states")
+            # (1000, 4, n): θ, θ̇, θ̈, τ; with Pinocchio's C++, the very states it is timed on
+            x = (cvp.states(robot, " ".join(flag_sets[0]), 1000, 1)[1] if pin_run
+                 else rng.uniform(-2, 2, (1000, 4, eom.n)))
+            path = Path(tmp) / f"{robot}.states"
+            np.ascontiguousarray(x).tofile(path)
+            theta, dtheta, ddtheta, tau = (np.ascontiguousarray(x[:, k]) for k in range(4))
             rounds, compile_seconds = [], {}
             for flags in flag_sets:
                 label = " ".join(flags)
                 # one state a call into the same matrices, as Pinocchio's (c_harness/derivatives.c)
                 binary, compile_seconds[label] = harness(eom, robot, flags, tmp)
-                check_harness(eom, binary, states, tmp)
+                check_harness(eom, binary, x, tmp)
                 rounds.append(partial(harness_round, binary, path, label))
                 # and the batches, two states at a time where they pair (c/lanes.py)
                 dll, compile_seconds[label + ", batch"] = build(eom, robot, flags, tmp)
-                for function, outputs in zip(FUNCTIONS, (2, 3)):
-                    timer = c_timer(dll, robot, function, eom.n, states, outputs)
+                for function, outputs, third in zip(FUNCTIONS, (2, 3), (ddtheta, tau)):
+                    timer = c_timer(dll, robot, function, eom.n, [theta, dtheta, third], outputs)
                     rounds.append(lambda key=f"{function} {label}, batch", timer=timer: {key: (timer(),) * 2})
             samples, fastest = {}, {}
             peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
