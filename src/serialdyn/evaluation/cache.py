@@ -7,6 +7,7 @@ half of it; an entry is used only after its sidecar ``meta.json`` confirms the k
 SHA-256 of the library's bytes, and rebuilt otherwise.
 """
 
+import functools
 import hashlib
 import json
 import os
@@ -97,8 +98,10 @@ def cache_key(command, flags, sources, identity=()):
     return digest.hexdigest()
 
 
+@functools.cache
 def host_cpu():
-    """The CPU's model and instruction-set flags, which -march=native code depends on."""
+    """The CPU's model and instruction-set flags, which -march=native code depends on (read
+    once a process: a compile asks for them twice, for the cache key and the pickle)."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
