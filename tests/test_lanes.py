@@ -27,6 +27,7 @@ def libraries(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(lanes, "LANES_FROM", 0)
         patch.setattr(codegen, "SWEEPS_FROM", codegen.STATES_PAIRED_UP_TO)
+        patch.setattr(codegen, "FORWARD_PAIRED_UP_TO", codegen.FORWARD_PAIRED_UP_TO_AVX)
         paths = {key: sd.generate_c(eom, directory / key, "arm", batch=True, frames=["tool"])
                  for key, eom in chains.items()}
     built = {}
@@ -112,6 +113,24 @@ def test_at_the_default_threshold_long_code_is_paired_and_short_code_is_not(libr
     before = long[:long.index("static int arm_tau_sweeps_or_straight_lanes(")]
     assert before[before.rindex("#if"):].startswith("#if SD_PAIRS\n")     # not only with AVX
     assert "_lanes(" not in short     # the planar 3R: every function under LANES_FROM operations
+
+
+def test_forward_pairs_with_avx_only_leave_nothing_unused_without(tmp_path):
+    """Where the forward derivatives' pair of states fits the instruction cache only with AVX
+    (FORWARD_PAIRED_UP_TO below its operations) and they are the unit's only derivatives, the
+    pair of ∂τ/∂x they call is emitted only with AVX too: the C compiles cleanly (-Werror)
+    with and without AVX, pairing the forward derivatives' states only with it."""
+    eom = sd.derive(sd.planar(2))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(lanes, "LANES_FROM", 0)
+        patch.setattr(codegen, "FORWARD_PAIRED_UP_TO", 0)
+        _, source = sd.generate_c(eom, tmp_path, "arm", batch=True, functions=["forward_dynamics_derivatives"])
+    text = open(source).read()
+    for name in ("arm_forward_dynamics_derivatives_stacked_lanes(", "arm_tau_derivatives_lanes("):
+        before = text[:text.index(f"static int {name}")]
+        assert before[before.rindex("#if"):].startswith("#if SD_PAIRS && defined(__AVX__)\n"), name
+    for flags in (["-O2"], ["-O2", "-mavx"]):
+        compile_c([source], tmp_path / "arm.o", flags + ["-c"], link=False)
 
 
 @pytest.mark.parametrize("at", [0, 1, 2])

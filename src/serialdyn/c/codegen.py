@@ -58,6 +58,15 @@ AVX = "defined(__AVX__)"
 # pairs where it has less than this many times their operations: both run about as many a ns
 # (-O3 -march=native: the xArm7's straight-line 5968 in 606-612 ns, its 5591 in pairs in 574-575).
 STRAIGHT_AVX_PER_PAIRED = 1.0
+# Batches pair states on the forward derivatives where their straight-line code in pairs (I, the
+# bias and ∂τ/∂x; the factor beside it) fits the instruction cache: up to this many operations
+# without AVX (about 13 bytes each: 58 KB) ...
+FORWARD_PAIRED_UP_TO = 4500
+# ... and with AVX (about 9 bytes each). -O3 -march=native, ns a state in pairs against one at a
+# time: the UR5 (3311 operations) 371 against 571, the Kinova (4981) 481 against 596, the Z1
+# (7037) 1073 against 838, the Panda (7155) 1061 against 839; -O2: the UR5 409 against 550, the
+# Kinova 861-1319 against 641-1067 (docs/derivatives.md, "Forward derivatives in batches").
+FORWARD_PAIRED_UP_TO_AVX = 6500
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
@@ -413,19 +422,17 @@ class Unit:
 
     def forward_lanes(self, stacked, cname):
         """NAME_forward_dynamics_derivatives_stacked on two states at once, over the pair of
-        their ∂τ/∂x; None where ∂τ/∂x has no pair."""
-        tau_derivatives = self.tau_derivatives()
-        pair = self.lanes(tau_derivatives)
+        their ∂τ/∂x; None where ∂τ/∂x has no pair or the pair would not fit the instruction
+        cache (``FORWARD_PAIRED_UP_TO``)."""
+        tau_derivatives, inertia_bias = self.tau_derivatives(), self.mass_matrix_bias()
+        code = (tau_derivatives.computed_by or tau_derivatives).code
+        straight = code.operations + inertia_bias.operations if code else None
+        pair = self.lanes(tau_derivatives) if code and straight <= FORWARD_PAIRED_UP_TO_AVX else None
         if pair is None:
             return None
-        guard = pair.guard
-        if tau_derivatives.cname == f"{self.name}_tau_sweeps_or_straight" and AVX not in guard:
-            # beside the sweeps in pairs without AVX, I, the bias and the factor on top of the
-            # straight-line pair overflow the instruction cache: the Kinova's forward batches at
-            # -O2 took 861-1319 ns a state so, one state at a time 641-1067 (minima of 30
-            # batches of 1000, alternating, six runs)
-            guard = guarded(guard, f"{AVX} || !{SWEEP_LANES}")
-        inertia_bias = self.mass_matrix_bias()
+        guard = pair.guard if straight <= FORWARD_PAIRED_UP_TO else guarded(pair.guard, AVX)
+        if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # the pair's one caller
+            pair.guard = guard
         if inertia_bias.guard:      # beside shared_primal's passes, for the pairs of states only
             inertia_bias.guard = f"{inertia_bias.guard} || ({guard})"
         return CFunction(cname, stacked.args, self.forward_derivatives_body(2, pair),
