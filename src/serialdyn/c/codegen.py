@@ -60,13 +60,13 @@ AVX = "defined(__AVX__)"
 STRAIGHT_AVX_PER_PAIRED = 1.0
 # Batches pair states on the forward derivatives where their straight-line code in pairs (I, the
 # bias and ∂τ/∂x; the factor beside it) fits the instruction cache: up to this many operations
-# without AVX (about 13 bytes each: 58 KB) ...
-FORWARD_PAIRED_UP_TO = 4500
-# ... and with AVX (about 9 bytes each). -O3 -march=native, ns a state in pairs against one at a
-# time: the UR5 (3311 operations) 371 against 571, the Kinova (4981) 481 against 596, the Z1
-# (7037) 1073 against 838, the Panda (7155) 1061 against 839; -O2: the UR5 409 against 550, the
-# Kinova 861-1319 against 641-1067 (docs/derivatives.md, "Forward derivatives in batches").
-FORWARD_PAIRED_UP_TO_AVX = 6500
+# without AVX (about 13 bytes each: 60 KB) ...
+FORWARD_PAIRED_UP_TO = 4800
+# ... and with AVX. Of ten chains, ns a state in pairs against one at a time: -O2, a random
+# 4-joint chain (4668 operations) 439 against 640, the Kinova (4981) 864 against 638;
+# -O3 -march=native, the Kinova 482 against 601, the iiwa (5895) 897 against 790, the Z1 (7037)
+# 1113 against 857 (docs/derivatives.md, "Forward derivatives in batches").
+FORWARD_PAIRED_UP_TO_AVX = 5500
 SCALAR = ("mass_matrix", "coriolis_matrix")   # straight-line, marked SD_SCALAR (see c_statements)
 # Up to this many joints the products of the forward derivatives hold each column's rows in
 # registers, 2 * ceil(n/2) pairs for the two products and ceil(n/2) of I^-1's column: 15 of
