@@ -49,8 +49,9 @@ LOOPS_FROM = 16
 SWEEPS_FROM = 3500
 # ... but batches pair two states on the straight-line code up to this many operations even
 # without AVX: at about 13 bytes an operation (GCC -O2, SSE2) it fits the instruction cache
-# (the Kinova's 265 ns a state against 414 for the sweeps in pairs state by state).
-STATES_PAIRED_UP_TO = 5000
+# (-O2: the Kinova's 4057 268 ns a state against 389 for the sweeps in pairs state by state, a
+# random 6-joint chain's 4296 571 against 1303; pybullet's iiwa's 4920 771 against 475).
+STATES_PAIRED_UP_TO = 4500
 # ... and with AVX (VEX three-operand code, about 9 bytes an operation) of more than this.
 SWEEPS_FROM_AVX = 7000
 AVX = "defined(__AVX__)"
