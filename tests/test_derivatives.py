@@ -9,6 +9,7 @@ hand (its algorithms have none: ∂τ/∂θ̇ += diag(b), and the ABA taken at �
 """
 
 import ctypes
+import math
 import re
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -49,15 +50,16 @@ def arms():
 
 @pytest.fixture(scope="module")
 def library(arms, tmp_path_factory):
-    """The two derivative functions of every arm (the Panda's, the Kinova's and the xArm's by
-    tangent sweeps, the others straight-line), of the odd arm also with loops (the Cholesky factor,
+    """The two derivative functions of every arm (by tangent sweeps, but the odd arm's also
+    straight-line, odd_straight), of the odd arm also with loops (the Cholesky factor,
     I⁻¹ and the products of the forward ones too, as beyond codegen.UNROLLED_UP_TO joints) and
     by tangent sweeps, and of the symbolic planar 3R, also by tangent sweeps, in one shared
     object (-O0: the test is of correctness). Sweeps run in pairs (SD_PAIRED_SWEEPS) but in
     the units *_one, whose C starts with #define SD_NO_PAIRED_SWEEPS: one direction at a time."""
     directory = tmp_path_factory.mktemp("derivatives")
     planar = sd.derive(sd.planar(3))
-    units = dict(arms, odd_loops=arms["odd"], planar=planar, odd_sweeps=arms["odd"], planar_sweeps=planar,
+    units = dict(arms, odd_loops=arms["odd"], odd_straight=arms["odd"], planar=planar, odd_sweeps=arms["odd"],
+                 planar_sweeps=planar,
                  panda_one=arms["panda"], odd_sweeps_one=arms["odd"], planar_sweeps_one=planar)
     sources = [generated(eom, directory, name, loops=name == "odd_loops") for name, eom in units.items()]
     for source in [x for x in sources if x.endswith("_one.c")]:
@@ -67,9 +69,12 @@ def library(arms, tmp_path_factory):
 
 def generated(eom, directory, name, loops=False):
     """NAME.c of the two derivative functions; by tangent sweeps whatever their size and the
-    compiler's AVX when the name ends in _sweeps (or _sweeps_one); with the forward ones'
-    factor, inverse and products as C loops when it ends in _loops."""
+    compiler's AVX when the name ends in _sweeps (or _sweeps_one), straight-line whatever their
+    size when it ends in _straight; with the forward ones' factor, inverse and products as C
+    loops when it ends in _loops."""
     with pytest.MonkeyPatch.context() as patch:
+        if name.endswith("_straight"):
+            patch.setattr(codegen, "SWEEPS_FROM", math.inf)
         if name.endswith(("_sweeps", "_sweeps_one")):
             patch.setattr(codegen, "SWEEPS_FROM", 0)
             patch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
@@ -269,16 +274,18 @@ def test_tangent_sweeps_equal_straight_line_code(arms, library, monkeypatch):
     against Pinocchio above."""
     dll, units = library
     unit = lambda: codegen.Unit(arms["odd"], "odd", "recursive", False).tau_derivatives().cname
+    assert unit() == "odd_tau_sweeps_or_straight"
+    monkeypatch.setattr(codegen, "SWEEPS_FROM", math.inf)
     assert unit() == "odd_tau_derivatives"
     monkeypatch.setattr(codegen, "SWEEPS_FROM", 0)
-    assert unit() == "odd_tau_sweeps_or_straight"
     monkeypatch.setattr(codegen, "SWEEPS_FROM_AVX", 0)
     assert unit() == "odd_tau_sweeps"
-    for name in ("odd", "planar"):
+    for name, reference in (("odd", "odd_straight"), ("planar", "planar")):
         eom, params = units[name], np.linspace(0.5, 2.0, len(units[name].param_names)) if name == "planar" else None
         for theta, dtheta, ddtheta, tau in states(eom.n, seed=6):
             for function, x, count in ((INVERSE, ddtheta, 2), (FORWARD, tau, 3)):
-                straight = c_call(dll, name, function, eom.n, theta, dtheta, x, params=params, outputs=count)[1]
+                straight = c_call(dll, reference, function, eom.n, theta, dtheta, x, params=params,
+                                  outputs=count)[1]
                 swept = c_call(dll, f"{name}_sweeps", function, eom.n, theta, dtheta, x, params=params,
                                outputs=count)[1]
                 assert_close(swept, straight, f"{name} {function}", 1e-13)
@@ -520,9 +527,11 @@ def test_compiled_equals_casadi_for_one_state_and_batches(arms, compiled):
         assert all(g.flags.c_contiguous and g.shape == (5, eom.n, eom.n) for g in got)
         assert_close(got, expected, method, 1e-12)
         one = getattr(compiled, method)(theta[1], dtheta[1], third[1])
-        assert all(o.shape == (eom.n, eom.n) and np.array_equal(o, g[1]) for o, g in zip(one, got))
+        # one state by the sweeps in pairs, batches in pairs of states on the straight-line code
+        assert all(o.shape == (eom.n, eom.n) for o in one)
+        assert_close(one, [g[1] for g in got], f"{method}, one state", 1e-12)
         shared = getattr(compiled, method)(theta, dtheta[1], third[1].tolist())   # shared and converted
-        assert_close([s[1] for s in shared], one, f"{method}, shared", 0)
+        assert_close([s[1] for s in shared], [g[1] for g in got], f"{method}, shared", 0)
         out = tuple(np.empty((5, eom.n, eom.n)) for _ in expected)
         assert getattr(compiled, method)(theta, dtheta, third, out=out) is out
         assert all(np.array_equal(o, g) for o, g in zip(out, got))

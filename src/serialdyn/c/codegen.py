@@ -42,11 +42,12 @@ from .statements import CHUNK, SCALAR_SOURCE, TRIG_SOURCE, Statements, wrap
 
 FORMULATIONS = ("recursive", "lagrange")
 LOOPS_FROM = 16
-# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps: at -O2 the
-# sweeps in pairs took 422-425 ns for the Kinova against 520-521 for its 4057 straight-line
-# operations (53 KB, most of a 64 KB L1 instruction cache), 333-334 for the UR5 against 323-325
-# for its 2700 (docs/derivatives.md, "Measurements").
-SWEEPS_FROM = 3500
+# Straight-line [∂τ/∂θ, ∂τ/∂θ̇] of more operations than this become tangent sweeps (and stay
+# beside them for batches and AVX, see by_encoding): one state a call, -O2, inverse and forward
+# derivatives, the sweeps took a random 3-joint chain's (1443 operations) 162 and 259 ns
+# against 167 and 298, the UR5's (2700) 301 and 491 against 323 and 546; the IRB 140's (871)
+# 130 and 78 against 123 and 63 (docs/derivatives.md, "Sweeps from fewer operations").
+SWEEPS_FROM = 1200
 # ... but batches pair two states on the straight-line code up to this many operations even
 # without AVX: at about 13 bytes an operation (GCC -O2, SSE2) it fits the instruction cache
 # (-O2: the Kinova's 4057 268 ns a state against 389 for the sweeps in pairs state by state, a
