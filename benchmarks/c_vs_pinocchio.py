@@ -38,7 +38,6 @@ import importlib.util
 import json
 import platform
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -102,29 +101,33 @@ def libm_trig(source):
 
 
 def build(robot, eom, flags, formulation, loops, trig):
-    """(the harness binary, NAME.o, compile seconds of NAME.c) for one robot and flags, cached
-    by the generated code, the harness, the flags and the compiler's version."""
+    """(the harness binary, NAME.o, compile seconds of NAME.c) for one robot and flags."""
     with tempfile.TemporaryDirectory() as tmp:
         sd.generate_c(eom, tmp, robot, formulation=formulation, loops=loops)
         header, source = (Path(tmp) / f"{robot}.{ext}" for ext in ("h", "c"))
         code = source.read_text() if trig == "branchless" else libm_trig(source.read_text())
-        texts = [header.read_text(), code, HARNESS.read_text(), (HERE / "c_harness" / "harness.h").read_text(),
-                 json.dumps(flags),
-                 _run([CC, "--version"])]
-        key = hashlib.sha256("\0".join(texts).encode()).hexdigest()[:10]
-        out = BUILD / f"{robot}-{formulation}-{re.sub(r'[^A-Za-z0-9]+', '', ''.join(flags))}-{key}"
-        binary, obj = out / "bench", out / f"{robot}.o"
-        if not binary.exists():
-            out.mkdir(parents=True, exist_ok=True)
-            shutil.copy(header, out)
-            (out / f"{robot}.c").write_text(code)
+        return harness_binary(robot, header.read_text(), code, HARNESS, flags, formulation)
+
+
+def harness_binary(robot, header, code, harness, flags, kind, defines=()):
+    """(the binary of ``harness`` built on NAME.h and NAME.c given as texts, NAME.o, compile
+    seconds of NAME.c), cached under BUILD by the code, the harness, the flags and the
+    compiler's version."""
+    texts = [header, code, harness.read_text(), (HERE / "c_harness" / "harness.h").read_text(),
+             json.dumps([*flags, *defines]), _run([CC, "--version"])]
+    key = hashlib.sha256("\0".join(texts).encode()).hexdigest()[:10]
+    out = BUILD / f"{robot}-{kind}-{re.sub(r'[^A-Za-z0-9]+', '', ''.join(flags))}-{key}"
+    binary, obj = out / harness.stem, out / f"{robot}.o"
     if not binary.exists():
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"{robot}.h").write_text(header)
+        (out / f"{robot}.c").write_text(code)
         start = time.perf_counter()
         _run([CC, *flags, "-c", f"{robot}.c", "-o", obj.name], cwd=out)
         (out / "compile_seconds").write_text(f"{time.perf_counter() - start:.2f}\n")
-        _run([CC, *flags, f"-DROBOT={robot}", "-include", f"{robot}.h", str(HARNESS),
-              obj.name, "-lm", "-o", "bench.tmp"], cwd=out)
-        (out / "bench.tmp").rename(binary)
+        _run([CC, *flags, f"-DROBOT={robot}", *defines, "-include", f"{robot}.h", str(harness),
+              obj.name, "-lm", "-o", f"{binary.name}.tmp"], cwd=out)
+        (out / f"{binary.name}.tmp").rename(binary)
     return binary, obj, float((out / "compile_seconds").read_text())
 
 

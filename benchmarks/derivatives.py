@@ -117,15 +117,11 @@ def build(eom, name, flags, directory):
 
 def harness(eom, name, flags, directory):
     """(c_harness/derivatives.c built on the robot's two functions, compile seconds of NAME.c)."""
-    work = Path(directory) / f"{name}-harness-{abs(hash(tuple(flags)))}"
-    work.mkdir()
-    sd.generate_c(eom, work, name, functions=FUNCTIONS)
-    start = time.perf_counter()
-    subprocess.run(["gcc", *flags, "-c", f"{name}.c", "-o", f"{name}.o"], cwd=work, check=True)
-    seconds = time.perf_counter() - start
-    subprocess.run(["gcc", *flags, f"-DROBOT={name}", "-include", f"{name}.h", str(HARNESS), f"{name}.o", "-lm",
-                    "-o", "derivatives"], cwd=work, check=True)
-    return work / "derivatives", seconds
+    sd.generate_c(eom, directory, name, functions=FUNCTIONS)
+    header, source = (Path(directory) / f"{name}.{ext}" for ext in ("h", "c"))
+    binary, _, seconds = cvp.harness_binary(name, header.read_text(), source.read_text(), HARNESS, flags,
+                                            "derivatives")
+    return binary, seconds
 
 
 def check_harness(eom, binary, x, directory):

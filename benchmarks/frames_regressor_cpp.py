@@ -32,11 +32,8 @@ the CasADi operation counts that generate_c lists for each function.
 """
 
 import argparse
-import hashlib
 import json
 import re
-import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -82,26 +79,12 @@ def operations(header, robot):
 
 
 def build(robot, eom, base, flags):
-    """(the harness binary, {function: CasADi operations}, the tip's suffix dropped), cached by
-    the code, the harnesses, the flags and the compiler."""
-    harness_h = HARNESS.parent / "harness.h"
+    """(the harness binary, {function: CasADi operations}, the tip's suffix dropped)."""
     with tempfile.TemporaryDirectory() as tmp:
         header, source, frame = generate(robot, eom, base, tmp)
-        texts = [header.read_text(), source.read_text(), HARNESS.read_text(), harness_h.read_text(),
-                 json.dumps(flags), cvp._run([cvp.CC, "--version"])]
-        key = hashlib.sha256("\0".join(texts).encode()).hexdigest()[:10]
-        out = BUILD / f"{robot}-frames-regressor-{''.join(c for c in ''.join(flags) if c.isalnum())}-{key}"
-        binary = out / "frames_regressor"
-        if not binary.exists():
-            out.mkdir(parents=True, exist_ok=True)
-            shutil.copy(header, out)
-            shutil.copy(source, out)
         counts = {function.removesuffix(f"_{frame}"): count for function, count in operations(header, robot).items()}
-    if not binary.exists():
-        cvp._run([cvp.CC, *flags, "-c", f"{robot}.c", "-o", f"{robot}.o"], cwd=out)
-        cvp._run([cvp.CC, *flags, f"-DROBOT={robot}", f"-DFRAME={frame}", "-include", f"{robot}.h",
-                  str(HARNESS), f"{robot}.o", "-lm", "-o", "frames_regressor.tmp"], cwd=out)
-        (out / "frames_regressor.tmp").rename(binary)
+        binary, _, _ = cvp.harness_binary(robot, header.read_text(), source.read_text(), HARNESS, flags,
+                                          "frames-regressor", [f"-DFRAME={frame}"])
     return binary, counts
 
 
