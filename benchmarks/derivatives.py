@@ -18,7 +18,7 @@ random states (relative 1e-9).
    call as Pinocchio computes them, by c_harness/derivatives.c (the harness of
    c_vs_pinocchio.py: 1000 states, each state's matrices written over the last one's, five
    batches a round, checked against eom's values first), and in batches (", batch"), their
-   _stacked_batch functions on the same 1000 states in one ctypes call, two states at a time
+   _stacked_batch functions on the same 1000 states in one ctypes call (five calls a round), two states at a time
    where the C pairs them (c/lanes.py).
 3. Python: eom.compile()'s two methods on --states states in one call, into new arrays and
    into out= ones, as compiled by default (-O2 -march=native where the compiler takes it) and
@@ -151,9 +151,13 @@ def c_timer(dll, name, function, n, states, outputs):
     args += [None, ctypes.c_void_p(out.ctypes.data)]
 
     def run():
-        start = time.thread_time()
-        assert batch(*args) == 0
-        return (time.thread_time() - start) / len(out) * 1e9   # out referenced: kept alive
+        """(median, minimum) ns a state over five batches, as harness_round gives the harness's."""
+        samples = []
+        for _ in range(5):
+            start = time.thread_time()
+            assert batch(*args) == 0
+            samples.append((time.thread_time() - start) / len(out) * 1e9)   # out referenced: kept alive
+        return median(samples), min(samples)
     return run
 
 
@@ -256,7 +260,7 @@ def main():
                 dll, compile_seconds[label + ", batch"] = build(eom, robot, flags, tmp)
                 for function, outputs, third in zip(FUNCTIONS, (2, 3), (ddtheta, tau)):
                     timer = c_timer(dll, robot, function, eom.n, [theta, dtheta, third], outputs)
-                    rounds.append(lambda key=f"{function} {label}, batch", timer=timer: {key: (timer(),) * 2})
+                    rounds.append(lambda key=f"{function} {label}, batch", timer=timer: {key: timer()})
             samples, fastest = {}, {}
             peer = {f"{PEERS[f]} {' '.join(flags)}": [] for flags in flag_sets for f in FUNCTIONS}
             peer_min = {key: [] for key in peer}
