@@ -29,13 +29,14 @@ from random_chains import random_chain
 
 ODD_ARM = Path(__file__).parent / "urdf" / "odd_arm.urdf"
 # name -> (URDF, tip): a continuous joint (kinova), damping and friction (xarm), a
-# prismatic joint and unaligned axes (odd)
+# prismatic joint and unaligned axes (odd), damping in another package's file (pybullet's iiwa)
 ARMS = {
     "panda": (EXAMPLE_ROBOTS / "panda_description/urdf/panda.urdf", "panda_hand"),
     "ur5": (EXAMPLE_ROBOTS / "ur_description/urdf/ur5_robot.urdf", "wrist_3_link"),
     "kinova": (EXAMPLE_ROBOTS / "kinova_description/robots/kinova.urdf", "j2s6s200_link_6"),
     "xarm": (EXAMPLE_ROBOTS / "xarm_description/urdf/xarm7.urdf", "link7"),
     "odd": (ODD_ARM, "l4"),
+    "iiwa": (Path(__file__).parent / "urdf" / "pybullet_data" / "kuka_iiwa" / "model.urdf", "lbr_iiwa_link_7"),
 }
 INVERSE = "inverse_dynamics_derivatives"
 FORWARD = "forward_dynamics_derivatives"
