@@ -428,11 +428,11 @@ class Unit:
         cache (``FORWARD_PAIRED_UP_TO``)."""
         tau_derivatives, inertia_bias = self.tau_derivatives(), self.mass_matrix_bias()
         code = (tau_derivatives.computed_by or tau_derivatives).code
-        straight = code.operations + inertia_bias.operations if code else None
-        pair = self.lanes(tau_derivatives) if code and straight <= FORWARD_PAIRED_UP_TO_AVX else None
+        operations = code.operations + inertia_bias.operations if code else None   # of the pair's code
+        pair = self.lanes(tau_derivatives) if code and operations <= FORWARD_PAIRED_UP_TO_AVX else None
         if pair is None:
             return None
-        guard = pair.guard if straight <= FORWARD_PAIRED_UP_TO else guarded(pair.guard, AVX)
+        guard = pair.guard if operations <= FORWARD_PAIRED_UP_TO else guarded(pair.guard, AVX)
         if f"{self.name}_inverse_dynamics_derivatives" not in self.functions:   # the pair's one caller
             pair.guard = guard
         if inertia_bias.guard:      # beside shared_primal's passes, for the pairs of states only
