@@ -238,6 +238,9 @@ def test_singular_inertia_in_forward_dynamics(planar3):
 def test_unknown_term(planar3):
     with pytest.raises(sd.SerialdynError, match="name"):
         planar3[1].evaluate("Idot", theta=np.zeros(3), dtheta=np.zeros(3))
+    for name in (["tau"], {"tau": 1}):     # unhashable: no TypeError from a dict lookup
+        with pytest.raises(sd.SerialdynError, match=r"name: .* is not compiled"):
+            planar3[1].evaluate(name, theta=np.zeros(3), dtheta=np.zeros(3), ddtheta=np.zeros(3))
 
 
 def test_bad_options(tmp_path, monkeypatch):

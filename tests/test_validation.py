@@ -251,6 +251,11 @@ def arm():
     (lambda e: e.mass_matrix([0, 0], params=[1.0]), r"params: .* given, but the chain has no symbolic parameters"),
     (lambda e: e.evaluate("M2", theta=[0, 0]), r"name: 'M2' is not a term"),
     (lambda e: e.function("inertia"), r"name: 'inertia' is not a term"),
+    # names of the wrong type, a dict lookup's TypeError before
+    (lambda e: e.function(["tau"]), r"name: \['tau'\] is not a term"),
+    (lambda e: e.evaluate(["tau"], theta=[0, 0], dtheta=[0, 0], ddtheta=[0, 0]), r"name: \['tau'\] is not a term"),
+    (lambda e: e.evaluate({}, theta=[0, 0]), r"name: \{\} is not a term"),
+    (lambda e: e.expression(["I"]), r"name: \['I'\] is not a term"),
 ])
 def test_bad_numeric_inputs(arm, call, message):
     with raises(message):

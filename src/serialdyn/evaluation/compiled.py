@@ -310,7 +310,7 @@ class Compiled:
         """A term by its name in numeric.TERMS ("tau", "I", "C", ...), or a derivative's or a group
         of them ("tau_wrt_theta", "inverse_dynamics_derivatives", ...), as eom.evaluate."""
         group = next((g for g, members in GROUPS.items() if name == g or name in members), None)
-        if name not in SUFFIX and group is None:
+        if group is None and not (isinstance(name, str) and name in SUFFIX):
             raise SerialdynError(f"name: {describe(name)} is not compiled; expected one of "
                                  f"{sorted(SUFFIX) + sorted(GROUPS) + sorted(sum(GROUPS.values(), ()))}")
         given = {"theta": theta, "dtheta": dtheta, "ddtheta": ddtheta, "tau": tau}

@@ -245,7 +245,7 @@ class EulerLagrange:
     def function(self, name):
         """casadi.Function of one term, inputs named theta, dtheta, ddtheta, tau, params."""
         cache = self.__dict__.setdefault("_functions", {})
-        if name not in cache:
+        if not (isinstance(name, str) and name in cache):   # terms.function refuses a name that is no term
             cache[name] = terms.function(self, name)
         return cache[name]
 

@@ -63,7 +63,7 @@ def inputs(name):
 
 def outputs(name):
     """The terms a function name computes: a group's, or the term itself."""
-    if name in GROUPS:
+    if isinstance(name, str) and name in GROUPS:
         return GROUPS[name]
     return (checked(name),)
 
@@ -81,8 +81,9 @@ def kind(term):
 
 
 def checked(term):
-    """``term`` if the registry knows it, else an error listing those it knows."""
-    if term not in TERMS:
+    """``term`` if the registry knows it, else an error listing those it knows (a list or
+    a dict too, which a lookup in TERMS would meet with a TypeError)."""
+    if not isinstance(term, str) or term not in TERMS:
         raise SerialdynError(f"name: {describe(term)} is not a term; expected one of {sorted(TERMS)} "
                              f"(or, for a function, of {sorted(GROUPS)})")
     return term
