@@ -56,6 +56,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('type = "dh"\n[[links]]\na = 0\nalpha = 0\nd = 0\ntheta = 0\nmass = -1\n')
     for args in (("show", bad), ("show", tmp_path / "missing.toml"), ("show", EXAMPLES / "planar3r.toml", "I9"),
+                 ("show", EXAMPLES / "planar3r.toml", "tau" + "1" * 5000),   # past int()'s digits
                  ("derive", bad, "--out", tmp_path / "out")):
         result = run(*args)
         assert result.returncode == 2, (args, result.stderr)

@@ -318,6 +318,12 @@ def test_bad_entry_names():
         entry(eom, "I[1,3]")
     with raises(r"name: 'q1' is not a term or entry"):
         entry(eom, "q1")
+    # indices past int()'s 4300 digits, and digits other than ASCII ('١' is Arabic-Indic 1)
+    for name in ("h" + "1" * 5000, "I[" + "1" * 5000 + ",1]", "J(tool)[" + "1" * 5000 + ",1]", "h\u0661"):
+        with raises(r"name: .* is not a term or entry"):
+            entry(eom, name)
+    with raises(r"formulas: key .* is not a term or entry"):
+        sd.check(eom, {"J(tool)[" + "4" * 5000 + ",1]": "0"})
 
 
 def test_entry_names_of_a_one_joint_chain():

@@ -17,9 +17,12 @@ ALIASES = {"dVdtheta": "gravity", "M": "I"}
 # The terms that have entries to print and check: forward dynamics, θ̈ = I⁻¹(τ - …), is a
 # numeric function of τ (eom.forward_dynamics), not a formula of the book's.
 TERMS = tuple(t for t in ALL_TERMS if t != "forward_dynamics")
-_PATTERN = re.compile(r"^(?P<term>[A-Za-z_]+?)(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\]|(?P<digits>\d+))?$")
+# Indices in ASCII digits (\d would take '١' and '１' for 1), at most 9 of them: int() refuses a
+# string of more than 4300 digits with a ValueError, and no term has 10^9 rows.
+_INDEX = "[0-9]{1,9}"
+_PATTERN = re.compile(rf"^(?P<term>[A-Za-z_]+?)(?:\[(?P<i>{_INDEX})(?:\s*,\s*(?P<j>{_INDEX}))?\]|(?P<digits>{_INDEX}))?$")
 _FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\(\s*(?P<frame>[^,()]+?)\s*(?:,\s*(?P<reference>\w+)\s*)?\)"
-                            r"(?:\[(?P<i>\d+)(?:\s*,\s*(?P<j>\d+))?\])?$")
+                            rf"(?:\[(?P<i>{_INDEX})(?:\s*,\s*(?P<j>{_INDEX}))?\])?$")
 _FRAME_KINDS = {"J": "jacobian", "pose": "pose", "Jdot": "jacobian_dot_dtheta"}
 
 
