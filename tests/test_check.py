@@ -206,6 +206,7 @@ def test_report_displays(arm3):
     ({"tau": "0"}, r"formulas: key 'tau' names the whole 3x1 term; expected one of its entries"),
     ({"I11": object()}, r"formulas\['I11'\]: .* is not a formula"),
     ({"I11": "m1 + x"}, r"formulas\['I11'\], column 6: 'x' is not a name"),
+    ({"h1": "c1 - cos(theta01)"}, r"formulas\['h1'\], column 10: 'theta01' is not a name"),   # was numpy's TypeError
     ({"I11": ca.SX.sym("q", 2)}, r"formulas\['I11'\]: a casadi.SX of shape \(2, 1\)"),
     ({"I11": sympy.Symbol("q")}, r"formulas\['I11'\]: symbol 'q' is not a name"),
 ])

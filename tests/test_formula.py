@@ -64,6 +64,10 @@ def test_numbers_are_exact(names):
     ("a1 $ a2", "'$' is not part of a formula", 4),
     ("cos + 1", "cos needs an argument", 5),
     ("   ", "the formula is empty", 1),
+    ("a1 theta01", "'theta01' is not a name", 4),      # had become a symbol other than theta1
+    ("a1 theta" + "1" * 5000, "'" + "1" * 4999 + "' is not a name", 10),   # theta1, then past int()'s 4300 digits
+    ("2 \u0661", "'\u0661' is not part of a formula", 3),        # Arabic-Indic 1, which \\d took for 1
+    ("\uff11 a1", "'\uff11' is not part of a formula", 1),       # fullwidth 1
 ])
 def test_errors_point_at_the_culprit(names, text, culprit, column):
     with pytest.raises(sd.SerialdynError) as error:

@@ -24,14 +24,17 @@ import sympy
 from ..errors import SerialdynError, describe
 from .to_sympy import number, postorder, symbol
 
-_TOKEN = re.compile(r"\s*(?:(?P<number>\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
+# ASCII digits: \d would read '١' (Arabic-Indic) and '１' (fullwidth) as 1
+_TOKEN = re.compile(r"\s*(?:(?P<number>[0-9]+\.?[0-9]*(?:[eE][+-]?[0-9]+)?|\.[0-9]+(?:[eE][+-]?[0-9]+)?)"
                     r"|(?P<name>[A-Za-z_θϑ][A-Za-z0-9_θϑ\u0307\u0308]*)|(?P<op>\*\*|[-+*/^()\[\]{}·×]))")
 # θ as people type it: θ̈1 (combining diaeresis) is ddtheta1, θ̇1 (combining dot above) dtheta1
 _GREEK = (("θ\u0308", "ddtheta"), ("θ\u0307", "dtheta"), ("θ", "theta"))
 _HINT = "type θ1, θ̇1, θ̈1 as theta1, dtheta1, ddtheta1 (or θ followed by U+0307, U+0308)"
 _OPEN = {"(": ")", "[": "]", "{": "}"}
 _FUNCTIONS = {"sin": sympy.sin, "cos": sympy.cos, "sqrt": sympy.sqrt, "sign": sympy.sign}
-_JOINT = re.compile(r"(dd|d)?theta(\d+)$")
+# theta1 as the printer writes it: no leading zero (theta01 would be a symbol of its own, not
+# theta1), at most 9 digits (int() refuses more than 4300)
+_JOINT = re.compile(r"(dd|d)?theta([1-9][0-9]{0,8})$")
 _SHORTHAND = re.compile(r"([cs])([1-9]+)$")
 
 
