@@ -1,5 +1,7 @@
 """Formulas as typed from a book: shorthands, implicit products, and errors that point."""
 
+import time
+
 import casadi as ca
 import pytest
 import sympy
@@ -89,6 +91,25 @@ def test_ambiguous_runs_are_refused():
         parse("abc + 1", names, "f")
     a, bc = sympy.symbols("a bc", real=True)
     assert parse("a bc", names, "f") == a * bc
+
+
+def test_long_runs_of_letters_are_split_in_linear_time():
+    """A run as long as a formula may be: split into the names a person sees in it, or refused
+    at the first letter that starts no name, in well under a second a run (it was quadratic:
+    8 s for 4,000 letters, hours for 100,000)."""
+    names = Names(3, sd.planar(3).param_names)
+    start = time.perf_counter()
+    assert names.split("m1" * 50_000) == (["m1"] * 50_000, None)
+    assert names.split("a1c23" * 20_000) == (["a1", "c23"] * 20_000, None)
+    assert names.split("m1" * 49_999 + "x") == (None, (99_998, "'x' is not a name"))
+    assert names.split("x" * 100_000)[1][0] == 0
+    assert time.perf_counter() - start < 10
+
+
+def test_ambiguities_are_found_past_a_long_unique_prefix():
+    names = Names(2, ("a", "ab", "bc", "c"))
+    assert names.split("a" * 1000 + "abc")[1][1].endswith("is ambiguous: it reads as "
+                                                         f"'{'a ' * 1000}a bc' or as '{'a ' * 1000}ab c'; separate the names")
 
 
 def test_a_parameter_name_wins_over_a_shorthand():

@@ -44,6 +44,9 @@ class Names:
     def __init__(self, n, param_names):
         self.n = n
         self.params = {name: symbol(name) for name in param_names}
+        # No name is longer (ddtheta12, c123456789, sqrt, the parameters): a run of letters is split
+        # into pieces of at most this length, linear in the run's length rather than quadratic.
+        self.longest = max([len(name) for name in self.params] + [len(f"ddtheta{n}"), 1 + min(n, 9), len("sqrt")])
 
     def meaning(self, name):
         """The SymPy value of a name, a function, or None when it is not a name."""
@@ -80,22 +83,43 @@ class Names:
             joints = ", ".join(indexed[2] if indexed.re is _SHORTHAND else [indexed[2]])
             return None, (0, f"{word!r} names joints {joints} but the chain has joints 1..{self.n}, "
                              "each used at most once")
-        # ways[i]: the splits of word[i:]; two are enough to see an ambiguity
-        ways = {len(word): [[]]}
+        # count[i]: the splits of word[i:] (2: two or more, enough to see an ambiguity); ends[i]: where
+        # the first name of one ends. Counts rather than the splits themselves, which copied
+        # a run of k names k times.
+        count, ends = {len(word): 1}, {}
         for i in range(len(word) - 1, -1, -1):
-            ways[i] = [[word[i:j]] + rest for j in range(i + 1, len(word) + 1)
-                       if self.meaning(word[i:j]) is not None for rest in ways[j]][:2]
-        if len(ways[0]) == 1:
-            return ways[0][0], None
-        if ways[0]:
-            a, b = (" ".join(w) for w in ways[0])
+            ends[i] = [j for j in self._ends(word, i) if count[j]]
+            count[i] = min(2, sum(count[j] for j in ends[i]))
+        if count[0] == 1:
+            return _pieces(word, ends, 0), None
+        if count[0] == 2:
+            # the first two splits, shortest names first: they share the names up to where the first
+            # name's split alone is one of a kind, then the second takes the next name there
+            i = 0
+            while count[ends[i][0]] == 2:
+                i = ends[i][0]
+            a, b = (" ".join(_pieces(word, ends, 0, i) + [word[i:j]] + _pieces(word, ends, j)) for j in ends[i][:2])
             return None, (0, f"{word!r} is ambiguous: it reads as {a!r} or as {b!r}; separate the names")
         # the culprit starts where the longest prefix made of names ends
-        prefix = [True] + [False] * len(word)
-        for end in range(1, len(word) + 1):
-            prefix[end] = any(prefix[i] and self.meaning(word[i:end]) is not None for i in range(end))
-        reached = max(j for j in range(len(word) + 1) if prefix[j])
+        prefixes = {0}
+        for i in range(len(word)):
+            if i in prefixes:
+                prefixes.update(self._ends(word, i))
+        reached = max(prefixes)
         return None, (reached, f"{word[reached:]!r} is not a name")
+
+    def _ends(self, word, i):
+        """Each j for which word[i:j] is a name."""
+        return [j for j in range(i + 1, min(len(word), i + self.longest) + 1) if self.meaning(word[i:j]) is not None]
+
+
+def _pieces(word, ends, start, stop=None):
+    """The names of word[start:stop] along the first ends (the shortest names first)."""
+    pieces, stop = [], len(word) if stop is None else stop
+    while start < stop:
+        pieces.append(word[start:ends[start][0]])
+        start = ends[start][0]
+    return pieces
 
 
 def _is_function(meaning):
