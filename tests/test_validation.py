@@ -326,6 +326,19 @@ def test_bad_entry_names():
         sd.check(eom, {"J(tool)[" + "4" * 5000 + ",1]": "0"})
 
 
+def test_a_long_entry_name_is_refused_quickly():
+    """Runs of spaces in a frame's name had two readings each (frame or padding): quadratic."""
+    eom = sd.derive(sd.planar(2))
+    from serialdyn.notation.entries import entry
+
+    start = time.perf_counter()
+    for name in ("J(a" + " " * 100_000 + "b", "J(" + "a " * 50_000, "J(a" + " " * 50_000 + "," + " " * 50_000):
+        with raises(r"name: .* is not a term or entry"):
+            entry(eom, name)
+    assert time.perf_counter() - start < 2.0
+    assert ca.is_equal(entry(eom, "J( tool )[4,1]"), entry(eom, "J(tool)[4,1]"), 2)   # padding read as before
+
+
 def test_entry_names_of_a_one_joint_chain():
     """n = 1: I is still a matrix (I11, I[1,1]) and h a vector (h1), though both are 1x1."""
     from serialdyn.notation.entries import entry_names, parse

@@ -21,7 +21,10 @@ TERMS = tuple(t for t in ALL_TERMS if t != "forward_dynamics")
 # string of more than 4300 digits with a ValueError, and no term has 10^9 rows.
 _INDEX = "[0-9]{1,9}"
 _PATTERN = re.compile(rf"^(?P<term>[A-Za-z_]+?)(?:\[(?P<i>{_INDEX})(?:\s*,\s*(?P<j>{_INDEX}))?\]|(?P<digits>{_INDEX}))?$")
-_FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\(\s*(?P<frame>[^,()]+?)\s*(?:,\s*(?P<reference>\w+)\s*)?\)"
+# A frame's name neither starts nor ends with a space: a lazy name before \s* had given the
+# regular expression two ways to read every run of spaces (quadratic; 150 s for 100,000 of them).
+_FRAME_PATTERN = re.compile(r"^(?P<term>J|pose|Jdot)\(\s*(?P<frame>[^,()\s](?:[^,()]*[^,()\s])?)\s*"
+                            r"(?:,\s*(?P<reference>\w+)\s*)?\)"
                             rf"(?:\[(?P<i>{_INDEX})(?:\s*,\s*(?P<j>{_INDEX}))?\])?$")
 _FRAME_KINDS = {"J": "jacobian", "pose": "pose", "Jdot": "jacobian_dot_dtheta"}
 
