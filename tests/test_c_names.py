@@ -182,7 +182,8 @@ def test_a_directory_that_cannot_take_the_files_is_an_error_naming_it(tmp_path):
     a_file.write_text("kept")
     for directory, why in ((3, "is not a path"), (b"out", "is not a path"), (None, "is not a path"),
                            (a_file, r"cannot take the files \(File exists\)"),
-                           (tmp_path / ("d" * 5000), r"cannot take the files \(File name too long\)")):
+                           (tmp_path / ("d" * 5000), r"cannot take the files \(File name too long\)"),
+                           (f"{tmp_path}/a\0b", r"cannot take the files \(embedded null byte\)")):
         with pytest.raises(sd.SerialdynError, match=f"^directory: .*{why}"):
             sd.generate_c(eom, directory, "arm")
     assert a_file.read_text() == "kept"

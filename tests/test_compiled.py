@@ -392,6 +392,8 @@ def test_cache_directory_and_its_environment(tmp_path, monkeypatch):
     (tmp_path / "file").write_text("")
     with pytest.raises(sd.SerialdynError, match="cache"):
         library_cache.cache_directory(tmp_path / "file" / "below")
+    with pytest.raises(sd.SerialdynError, match=r"cache: .* cannot be created \(embedded null byte\)"):
+        library_cache.cache_directory(f"{tmp_path}/a\0b")
 
 
 def test_cache_key_ignores_the_date_and_nothing_else():

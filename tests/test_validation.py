@@ -301,6 +301,9 @@ def test_urdf_options_on_other_files(tmp_path):
 def test_missing_file(tmp_path):
     with raises(r"cannot be read"):
         sd.load(tmp_path / "absent.toml")
+    for suffix in (".toml", ".json", ".urdf", ".xml"):   # a NUL, which open() meets with a ValueError
+        with raises(r"path: '.*\\x00.*' cannot be read \(embedded null byte\); expected"):
+            sd.load(str(tmp_path / "a\0b") + suffix)
     for suffix in (".toml", ".json", ".urdf", ".xml"):   # an OSError of stat, not of open
         with raises(r"path: '.*\.\.\. cannot be read \(File name too long\); expected"):
             sd.load(tmp_path / ("a" * 5000 + suffix))

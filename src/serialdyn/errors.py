@@ -38,3 +38,9 @@ def checked_count(value, field, low, high=None):
         bound = f">= {low}" if high is None else f"from {low} to {high}"
         raise SerialdynError(f"{field}: {describe(value)} is not a count; expected an integer {bound}")
     return int(value)
+
+
+def reason(error):
+    """Why a file operation failed, for a message: an OSError's strerror, or the message of
+    the ValueError with which open() and mkdir() refuse a path holding a NUL."""
+    return getattr(error, "strerror", None) or str(error)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, describe, reason
 from ..mechanics import (analytical_derivatives, christoffel, crba, derivatives, newton_euler, regressor,
                          tangent_sweeps)
 from ..mechanics.lagrange import EulerLagrange
@@ -281,9 +281,9 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
         replace(source, stamp + f"#include <float.h>\n#include <math.h>\n#include <stdint.h>\n\n#include \"{name}.h\"\n\n"
                 + TRIG_SOURCE + "\n" + SCALAR_SOURCE + "\n" + LANES_SOURCE + "\n"
                 + "\n".join(f.text() for f in unit.functions.values()))
-    except OSError as error:
-        raise SerialdynError(f"directory: {describe(str(directory))} cannot take the files "
-                             f"({error.strerror or error}); expected a directory that can be written") from None
+    except (OSError, ValueError) as error:   # ValueError: a NUL in the path
+        raise SerialdynError(f"directory: {describe(str(directory))} cannot take the files ({reason(error)}); "
+                             "expected a directory that can be written") from None
     return [str(header), str(source)]
 
 

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.parsers import expat
 
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, describe, reason
 
 # Deeper than any robot file (a chain of n MJCF bodies nests about n + 3 elements), and far
 # inside Python's stack for a reader that recurses once per level.
@@ -53,8 +53,8 @@ def bounded_read(path, limit, kind):
     try:
         with open(path, "rb") as file:
             data = file.read(limit + 1)
-    except OSError as error:
-        raise SerialdynError(f"path: {str(path)!r} cannot be read ({error.strerror}); expected {kind} that can be read") from None
+    except (OSError, ValueError) as error:   # ValueError: a NUL in the path
+        raise SerialdynError(f"path: {str(path)!r} cannot be read ({reason(error)}); expected {kind} that can be read") from None
     return data if len(data) <= limit else None
 
 

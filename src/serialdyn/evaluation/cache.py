@@ -20,7 +20,7 @@ import uuid
 import warnings
 from pathlib import Path
 
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, describe, reason
 from ..progress import running
 
 LIBRARY = "library.so"
@@ -74,8 +74,8 @@ def cache_directory(cache=None):
     directory = Path(cache if cache is not None else os.environ.get("SERIALDYN_CACHE") or default)
     try:
         directory.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise SerialdynError(f"cache: {str(directory)!r} cannot be created ({error.strerror}); expected a "
+    except (OSError, ValueError) as error:   # ValueError: a NUL in the path
+        raise SerialdynError(f"cache: {str(directory)!r} cannot be created ({reason(error)}); expected a "
                              "writable directory (the cache= argument or $SERIALDYN_CACHE)") from None
     return directory
 
