@@ -251,6 +251,11 @@ def arm():
     (lambda e: e.mass_matrix([0, 0], params=[1.0]), r"params: .* given, but the chain has no symbolic parameters"),
     (lambda e: e.evaluate("M2", theta=[0, 0]), r"name: 'M2' is not a term"),
     (lambda e: e.function("inertia"), r"name: 'inertia' is not a term"),
+    # names of the wrong type, a dict lookup's TypeError before
+    (lambda e: e.function(["tau"]), r"name: \['tau'\] is not a term"),
+    (lambda e: e.evaluate(["tau"], theta=[0, 0], dtheta=[0, 0], ddtheta=[0, 0]), r"name: \['tau'\] is not a term"),
+    (lambda e: e.evaluate({}, theta=[0, 0]), r"name: \{\} is not a term"),
+    (lambda e: e.expression(["I"]), r"name: \['I'\] is not a term"),
 ])
 def test_bad_numeric_inputs(arm, call, message):
     with raises(message):
@@ -296,6 +301,9 @@ def test_urdf_options_on_other_files(tmp_path):
 def test_missing_file(tmp_path):
     with raises(r"cannot be read"):
         sd.load(tmp_path / "absent.toml")
+    for suffix in (".toml", ".json", ".urdf", ".xml"):   # a NUL, which open() meets with a ValueError
+        with raises(r"path: '.*\\x00.*' cannot be read \(embedded null byte\); expected"):
+            sd.load(str(tmp_path / "a\0b") + suffix)
     for suffix in (".toml", ".json", ".urdf", ".xml"):   # an OSError of stat, not of open
         with raises(r"path: '.*\.\.\. cannot be read \(File name too long\); expected"):
             sd.load(tmp_path / ("a" * 5000 + suffix))
@@ -313,6 +321,25 @@ def test_bad_entry_names():
         entry(eom, "I[1,3]")
     with raises(r"name: 'q1' is not a term or entry"):
         entry(eom, "q1")
+    # indices past int()'s 4300 digits, and digits other than ASCII ('١' is Arabic-Indic 1)
+    for name in ("h" + "1" * 5000, "I[" + "1" * 5000 + ",1]", "J(tool)[" + "1" * 5000 + ",1]", "h\u0661"):
+        with raises(r"name: .* is not a term or entry"):
+            entry(eom, name)
+    with raises(r"formulas: key .* is not a term or entry"):
+        sd.check(eom, {"J(tool)[" + "4" * 5000 + ",1]": "0"})
+
+
+def test_a_long_entry_name_is_refused_quickly():
+    """Runs of spaces in a frame's name had two readings each (frame or padding): quadratic."""
+    eom = sd.derive(sd.planar(2))
+    from serialdyn.notation.entries import entry
+
+    start = time.perf_counter()
+    for name in ("J(a" + " " * 100_000 + "b", "J(" + "a " * 50_000, "J(a" + " " * 50_000 + "," + " " * 50_000):
+        with raises(r"name: .* is not a term or entry"):
+            entry(eom, name)
+    assert time.perf_counter() - start < 2.0
+    assert ca.is_equal(entry(eom, "J( tool )[4,1]"), entry(eom, "J(tool)[4,1]"), 2)   # padding read as before
 
 
 def test_entry_names_of_a_one_joint_chain():
