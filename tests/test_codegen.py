@@ -269,7 +269,10 @@ def test_bad_arguments_raise_serialdyn_errors(build, tmp_path):
     eom = build[1]["planar"].eom
     for kwargs, field in [({"name": "my-robot"}, "name"), ({"name": "3r"}, "name"),
                           ({"formulation": "newton"}, "formulation"), ({"functions": ["nope"]}, "functions"),
-                          ({"functions": "mass_matrix"}, "functions"), ({"functions": []}, "functions")]:
+                          ({"functions": "mass_matrix"}, "functions"), ({"functions": []}, "functions"),
+                          # "no" had emitted the batches, the loops: a string read by its truthiness
+                          ({"batch": "no"}, "batch: 'no' is not a flag"), ({"loops": "no"}, "loops: 'no' is not a flag"),
+                          ({"batch": 1}, "batch: 1 is not a flag")]:
         arguments = {"name": "ok", **kwargs}
         with pytest.raises(sd.SerialdynError, match=field):
             sd.generate_c(eom, tmp_path, **arguments)

@@ -40,6 +40,14 @@ def checked_count(value, field, low, high=None):
     return int(value)
 
 
+def checked_flag(value, field):
+    """``value`` as a bool if it is True or False (numpy's too), else an error naming ``field``:
+    a string such as "no" would otherwise be read by its truthiness."""
+    if not (isinstance(value, bool) or (type(value).__module__ == "numpy" and type(value).__name__.startswith("bool"))):
+        raise SerialdynError(f"{field}: {describe(value)} is not a flag; expected True or False")
+    return bool(value)
+
+
 def reason(error):
     """Why a file operation failed, for a message: an OSError's strerror, or the message of
     the ValueError with which open() and mkdir() refuse a path holding a NUL."""

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..errors import SerialdynError, describe, reason
+from ..errors import SerialdynError, checked_flag, describe, reason
 from ..mechanics import (analytical_derivatives, christoffel, crba, derivatives, newton_euler, regressor,
                          tangent_sweeps)
 from ..mechanics.lagrange import EulerLagrange
@@ -258,7 +258,8 @@ def generate_c(eom, directory, name, formulation="recursive", functions=None, ba
                              f"expected a list of some of {known}")
     if "base_regressor" in chosen and base is None:
         raise SerialdynError("functions: 'base_regressor' asked for without base=; expected base=sd.regressor(eom).base")
-    unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else bool(loops), base)
+    batch = checked_flag(batch, "batch")
+    unit = Unit(eom, name, formulation, eom.n >= LOOPS_FROM if loops is None else checked_flag(loops, "loops"), base)
     for suffix in steps(chosen, f"C of {name}"):
         unit.export(suffix)
     for frame, identifier in frame_identifiers(eom, frames).items():

@@ -20,7 +20,7 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from ..errors import PhysicalConsistencyWarning, SerialdynError, describe
+from ..errors import PhysicalConsistencyWarning, SerialdynError, checked_flag, describe
 from .symbols import Symbols
 
 JOINT_KINDS = ("revolute", "prismatic")
@@ -288,8 +288,7 @@ def validated_body(body, symbols, field, strict=False):
     inertia symmetric and positive semidefinite. Principal moments that break the triangle
     inequality warn (``PhysicalConsistencyWarning``), or raise when ``strict``.
     """
-    if not isinstance(strict, bool):
-        raise SerialdynError(f"strict: {describe(strict)} is not a flag; expected True or False")
+    strict = checked_flag(strict, "strict")
     if not isinstance(body, Body):
         if isinstance(body, dict):
             unknown = set(body) - {"mass", "com", "inertia"}

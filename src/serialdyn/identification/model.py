@@ -6,7 +6,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, checked_flag, describe
 from ..evaluation.numeric import as_params
 from ..mechanics import regressor as linear
 from .base import base_parameters
@@ -21,12 +21,10 @@ def regressor(eom, friction=False, armature=False):
     each joint's rotor column (θ̈_j). Without them, Y π is τ less the chain's friction and
     armature torques.
     """
-    for field, value in (("friction", friction), ("armature", armature)):
-        if not isinstance(value, (bool, np.bool_)):
-            raise SerialdynError(f"{field}: {describe(value)} is not a flag; expected True or False")
+    friction, armature = checked_flag(friction, "friction"), checked_flag(armature, "armature")
     if not hasattr(eom, "chain") or not hasattr(eom, "ddtheta"):
         raise SerialdynError(f"eom: {describe(eom)} is not an sd.EquationsOfMotion; expected sd.derive(chain)")
-    return Regressor(eom, bool(friction), bool(armature))
+    return Regressor(eom, friction, armature)
 
 
 class Regressor:
