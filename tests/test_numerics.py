@@ -57,3 +57,21 @@ def test_stretched_planar_arm_is_still_exact():
     # A backward-stable solve loses no more than the condition number says.
     error = np.abs(eom.forward_dynamics(q, np.ones(3), tau) - 1).max()
     assert error < 1e-15 * np.linalg.cond(I)
+
+
+def test_casadi_batches_keep_a_bounded_number_of_mapped_functions():
+    """One mapped casadi.Function per batch size is kept, MAPPED_KEPT at most: a process that
+    evaluates ever new sizes does not grow without bound, and evicted sizes still evaluate."""
+    from serialdyn.evaluation import numeric
+    eom = sd.derive(sd.planar(lengths=[1.0, 0.8], masses=[2.0, 1.0], inertias=[0.2, 0.1]))
+    reg = sd.regressor(eom)
+    rng = np.random.default_rng(4)
+    for count in range(1, 3 * numeric.MAPPED_KEPT):
+        theta, dtheta, ddtheta = rng.uniform(-1, 1, (3, count, 2))
+        tau = eom.inverse_dynamics(theta, dtheta, ddtheta)
+        np.testing.assert_allclose(tau[-1], eom.inverse_dynamics(theta[-1], dtheta[-1], ddtheta[-1]), rtol=1e-12)
+        np.testing.assert_allclose(reg.evaluate(theta, dtheta, ddtheta)[-2:] @ reg.values, tau[-1], rtol=1e-10, atol=1e-12)
+    assert len(eom.evaluator._mapped) <= numeric.MAPPED_KEPT
+    assert all(len(e._mapped) <= numeric.MAPPED_KEPT for e in reg._evaluators.values())
+    theta = rng.uniform(-1, 1, (1, 2))    # the first size again, dropped long ago
+    np.testing.assert_allclose(eom.inverse_dynamics(theta, theta, theta)[0], eom.inverse_dynamics(theta[0], theta[0], theta[0]))

@@ -10,6 +10,10 @@ from ..mechanics.terms import GROUPS, kind, outputs
 
 # The terms solved with the Cholesky factor of I, which CasADi leaves NaN at a pivot <= 0.
 FACTORED = ("forward_dynamics", "ddtheta_wrt_theta", "ddtheta_wrt_dtheta", "ddtheta_wrt_tau")
+# Mapped Functions kept per cache, one per function and number of states, the oldest dropped
+# first: a process evaluating ever new batch sizes kept one each (27 MB for 1000 sizes of the
+# planar 3R's).
+MAPPED_KEPT = 16
 
 
 class Evaluator:
@@ -42,10 +46,17 @@ class Evaluator:
                      for k, (value, shape) in enumerate(zip(f.call(args), kinds)))
 
     def _map(self, function, count):
-        key = (function.name(), function.size_out(0), count)
-        if key not in self._mapped:
-            self._mapped[key] = function.map(count)
-        return self._mapped[key]
+        return mapped(self._mapped, (function.name(), function.size_out(0), count), function, count)
+
+
+def mapped(cache, key, function, count):
+    """``function.map(count)``, kept in ``cache`` (a dict) under ``key``, with at most
+    MAPPED_KEPT entries."""
+    if key not in cache:
+        if len(cache) >= MAPPED_KEPT:
+            del cache[next(iter(cache))]
+        cache[key] = function.map(count)
+    return cache[key]
 
 
 def not_positive_definite(theta, count):

@@ -3,7 +3,7 @@ least squares wants them."""
 
 import numpy as np
 
-from ..evaluation.numeric import arguments
+from ..evaluation.numeric import arguments, mapped
 
 
 class Stacked:
@@ -15,9 +15,7 @@ class Stacked:
     def __call__(self, args, count):
         if count is None:
             return np.array(self.function.call(args)[0])
-        if count not in self._mapped:
-            self._mapped[count] = self.function.map(count)
-        return np.array(self._mapped[count].call(args)[0])
+        return np.array(mapped(self._mapped, count, self.function, count).call(args)[0])
 
 
 def stacked(eom, evaluator, states, params, rows):
