@@ -197,10 +197,14 @@ def test_wrong_shapes_and_dtypes_give_serialdyn_errors(planar3):
     q = np.zeros(3)
     bad = [((np.zeros(4), q, q), "theta"), ((np.zeros((5, 4)), q, q), "theta"), ((np.zeros((2, 2, 3)), q, q), "theta"),
            ((np.zeros((0, 3)), q, q), "theta"), ((q, ["a", "b", "c"], q), "dtheta"), ((q, q, [0, np.nan, 0]), "ddtheta"),
-           ((q, q, {"x": 1}), "ddtheta"), ((np.zeros((5, 3)), np.zeros((4, 3)), q), "states"), ((q, q, None), "ddtheta")]
+           ((q, q, {"x": 1}), "ddtheta"), ((np.zeros((5, 3)), np.zeros((4, 3)), q), "^dtheta: 4 states"),
+           ((q, q, None), "ddtheta")]
     for args, field in bad:
-        with pytest.raises(sd.SerialdynError, match=field):
+        with pytest.raises(sd.SerialdynError, match=field) as error:
             fast.inverse_dynamics(*args, params=params)
+        with pytest.raises(sd.SerialdynError) as expected:     # eom's: the same message
+            eom.inverse_dynamics(*args, params=params)
+        assert str(error.value) == str(expected.value)
     for params_, field in ((None, "params"), (np.ones(3), "params"), ({"a1": 1}, "params"), ([np.inf] * 10, "params")):
         with pytest.raises(sd.SerialdynError, match=field):
             fast.inverse_dynamics(q, q, q, params=params_)

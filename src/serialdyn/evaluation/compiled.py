@@ -27,7 +27,7 @@ from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
 from .cache import (DEFAULT_FLAGS, CompileError, accepts, cache_directory, cached_library, compiler_command, flag_list,
                     host_cpu, valid_entry, warn_once)
 from .caller import load_caller
-from .numeric import as_params, as_states, not_positive_definite
+from .numeric import as_params, as_states, common_count, not_positive_definite
 
 NAME = "model"
 SUFFIX = {term: suffix for suffix, (term, _, _) in FUNCTIONS.items()}
@@ -364,11 +364,7 @@ class Compiled:
     def _states(self, names, inputs):
         """(C-order float64 arrays, all (N, n) or all (n,), and N or 0), from as_states."""
         checked = [as_states(x, self.n, key) for x, key in zip(inputs, names)]
-        counts = {batch for _, batch in checked if batch is not None}
-        if len(counts) > 1:
-            raise SerialdynError(f"{', '.join(names)}: {sorted(counts)} states; expected one number of "
-                                 "states for all (or single states, shared)")
-        count = counts.pop() if counts else 0
+        count = common_count((key, batch) for key, (_, batch) in zip(names, checked)) or 0
         if count > 2 ** 31 - 1:
             raise SerialdynError(f"{names[0]}: {count} states; expected at most {2 ** 31 - 1} a call")
         shape = (count, self.n) if count else (self.n,)

@@ -72,19 +72,25 @@ def not_positive_definite(theta, count):
 def arguments(eom, states, params):
     """(CasADi's arguments: each of ``states``, (field, value) pairs, as n x N or n, then
     params when the chain has symbols; N, or None for one state), checked."""
-    args, count = [], None
-    for key, value in states:
-        array, batch = as_states(value, eom.n, key)
-        if batch is not None:
-            if count not in (None, batch):
-                raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
-            count = batch
-        args.append(array.T)
+    states = [(key, as_states(value, eom.n, key)) for key, value in states]
+    count = common_count((key, batch) for key, (_, batch) in states)
+    args = [array.T for _, (array, _) in states]
     if eom.param_names:
         args.append(as_params(params, eom.param_names))
     elif params is not None and len(np.atleast_1d(params)):
         raise SerialdynError(f"params: {describe(params)} given, but the chain has no symbolic parameters")
     return args, count
+
+
+def common_count(batches):
+    """The N of the (field, N or None) pairs that have one, or None; a SerialdynError naming
+    the first field whose N differs from those before it."""
+    count = None
+    for key, batch in batches:
+        if batch is not None and count not in (None, batch):
+            raise SerialdynError(f"{key}: {batch} states where the other inputs have {count}; expected {count}")
+        count = batch if batch is not None else count
+    return count
 
 
 def as_states(value, n, field):
