@@ -1,6 +1,9 @@
 """Planar nR arms, the seed's worked example: revolute joints about z, links along x."""
 
+import numbers
+
 import casadi as ca
+import numpy as np
 
 from ..errors import SerialdynError, describe
 from .chain import Body, Frame, Joint, make_chain, nonnegative, validated_body
@@ -60,12 +63,12 @@ def _count(n, given):
         if not sizes:
             raise SerialdynError("n: None was given and no lists; expected the number of links or lengths=[...]")
         n = next(iter(sizes.values()))
-    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_LINKS:
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_LINKS:
         raise SerialdynError(f"n: {describe(n)} is not a number of links; expected an integer from 1 to {MAX_LINKS}")
     for key, size in sizes.items():
         if size != n:
             raise SerialdynError(f"{key}: {size} entries for {n} links; expected {n}")
-    return n
+    return int(n)
 
 
 def _column(values, prefix, n, field, read):
@@ -86,6 +89,8 @@ def _nonnegative(symbols):
 
 
 def _listed(values, n, field):
+    if isinstance(values, np.ndarray) and values.ndim == 1:    # as sd.dh takes its columns
+        values = values.tolist()
     if not isinstance(values, (list, tuple)):
         raise SerialdynError(f"{field}: {describe(values)} is not a list; expected {n} values")
     if len(values) != n:
