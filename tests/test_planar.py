@@ -161,11 +161,11 @@ def test_pendulum_with_friction_and_rotor_inertia():
 
 def test_numpy_counts_and_arrays_are_taken_as_ints_and_lists():
     """sd.planar(np.int64(2), lengths=np.array([...])) is the planar arm of ints and lists, as
-    sd.dh takes numpy columns."""
+    sd.dh takes numpy columns; a 2-D array is refused on one line."""
     arrays = sd.derive(sd.planar(np.int64(2), lengths=np.array([1.0, 0.8]), masses=np.array([2.0, 1.0]),
                                  inertias=np.array([0.2, 0.1])))
     lists = sd.derive(sd.planar(2, lengths=[1.0, 0.8], masses=[2.0, 1.0], inertias=[0.2, 0.1]))
     x = np.array([0.3, -0.2])
     assert np.array_equal(arrays.inverse_dynamics(x, x, x), lists.inverse_dynamics(x, x, x))
-    with pytest.raises(sd.SerialdynError, match="(?s)^lengths: .* is not a list"):
+    with pytest.raises(sd.SerialdynError, match=r"^lengths: array\(\[\[0\., 0\.\], \[0\., 0\.\]\]\) is not a list"):
         sd.planar(lengths=np.zeros((2, 2)))

@@ -21,13 +21,15 @@ class PhysicalConsistencyWarning(UserWarning):
 
 def describe(value, limit=60):
     """A short repr of a user's value for an error message (a numpy scalar as the number it
-    holds, not np.float64(...))."""
+    holds, not np.float64(...)), on one line: an array's repr breaks its rows over lines."""
     if type(value).__module__ == "numpy" and getattr(value, "shape", None) == ():
         value = value.item()
     try:
         text = repr(value)
     except ValueError:  # an integer beyond Python's limit for converting integers to text
         text = f"<an integer of {value.bit_length()} bits>"
+    if "\n" in text:   # what is shown, joined in time linear in it
+        text = " ".join(line.strip() for line in text[:2 * limit].splitlines())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
