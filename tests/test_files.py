@@ -27,6 +27,15 @@ def test_planar_file_is_sd_planar(tmp_path):
     same_dynamics(sd.derive(chain), sd.derive(sd.planar(3)), params)
 
 
+@pytest.mark.parametrize("suffix, text", [(".toml", 'type = "planar"\nn = 3\n'),
+                                          (".json", '{"type": "planar", "n": 3}')])
+def test_a_byte_order_mark_is_read_past(tmp_path, suffix, text):
+    """Windows editors begin UTF-8 files with U+FEFF; the file reads as without it."""
+    path = tmp_path / f"arm{suffix}"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert sd.load(path).param_names == sd.planar(3).param_names
+
+
 def test_dh_json_file_with_expressions_and_friction(tmp_path):
     data = {"type": "dh", "name": "arm", "gravity": [0, 0, -9.81], "links": [
         {"a": 0.5, "alpha": "-pi/2", "d": 0.1, "theta": 0, "mass": 2.0, "com": [0.1, 0, 0],

@@ -75,12 +75,13 @@ def load(path, tip=None, snap=None, strict=False):
 
 
 def _text(path):
-    """The file's text: UTF-8, at most xmlfile.MAX_FILE_BYTES."""
+    """The file's text: UTF-8 (after a byte-order mark, which Windows editors write), at
+    most xmlfile.MAX_FILE_BYTES."""
     raw = xmlfile.bounded_read(path, xmlfile.MAX_FILE_BYTES, "a chain file")
     if raw is None:
         raise SerialdynError(f"{path.name}: larger than {xmlfile.MAX_FILE_BYTES} bytes; expected a chain file")
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as error:
         raise SerialdynError(
             f"{path.name}: byte {raw[error.start]:#04x} at offset {error.start} is not UTF-8; expected a UTF-8 text file"
