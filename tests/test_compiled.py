@@ -268,7 +268,7 @@ def test_native_by_default_unless_the_flags_choose_a_cpu_or_the_compiler_refuses
     assert eom.compile(cache=cache).flags == ("-O2", "-march=native")
     assert eom.compile(cache=cache, native=False).flags == ("-O2",)
     assert eom.compile(cache=cache, flags=["-O1", "-march=x86-64"]).flags == ("-O1", "-march=x86-64")
-    with pytest.raises(sd.SerialdynError, match="^native: 'yes'; expected True, False or None"):
+    with pytest.raises(sd.SerialdynError, match="^native: 'yes' is not a flag; expected True, False or None"):
         eom.compile(cache=cache, native="yes")
     refusing = tmp_path / "cc"
     refusing.write_text("#!/bin/sh\ncase \"$*\" in *-march=native*) echo 'unknown -march' >&2; exit 1;; esac\n"

@@ -42,11 +42,15 @@ def checked_count(value, field, low, high=None):
     return int(value)
 
 
-def checked_flag(value, field):
-    """``value`` as a bool if it is True or False (numpy's too), else an error naming ``field``:
-    a string such as "no" would otherwise be read by its truthiness."""
+def checked_flag(value, field, none=False):
+    """``value`` as a bool if it is True or False (numpy's too), or None where ``none`` allows
+    it (a choice left to a default), else an error naming ``field``: a string such as "no"
+    would otherwise be read by its truthiness."""
+    if none and value is None:
+        return None
     if not (isinstance(value, bool) or (type(value).__module__ == "numpy" and type(value).__name__.startswith("bool"))):
-        raise SerialdynError(f"{field}: {describe(value)} is not a flag; expected True or False")
+        expected = "True, False or None" if none else "True or False"
+        raise SerialdynError(f"{field}: {describe(value)} is not a flag; expected {expected}")
     return bool(value)
 
 

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..c.codegen import DERIVATIVES, FRAME_FUNCTIONS, FUNCTIONS, REGRESSORS, frame_identifiers, generate_c
-from ..errors import SerialdynError, describe
+from ..errors import SerialdynError, checked_flag, describe
 from ..mechanics.frames import checked_reference
 from ..mechanics.regressor import parameter_names
 from ..mechanics.terms import GROUPS, MATRICES, SCALARS, TERMS, inputs
@@ -49,7 +49,7 @@ def compile_eom(eom, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None
     generate_c. frames: frames of eom.frames whose pose, Jacobian and J̇ θ̇ are compiled too.
     """
     frames = frame_identifiers(eom, frames)
-    native = checked_native(native)
+    native = checked_flag(native, "native", none=True)   # None: -march=native where it can
     options = {"native": native, "flags": tuple(flag_list(flags)), "formulation": formulation}
     command = compiler_command(compiler)
     if command is None:
@@ -76,13 +76,6 @@ def compile_eom(eom, cache=None, native=None, flags=DEFAULT_FLAGS, compiler=None
         chosen = portable
         path = library(chosen)
     return _bound(eom, path, directory, command, frames, base, options, chosen)
-
-
-def checked_native(native):
-    if not (native is None or isinstance(native, (bool, np.bool_))):
-        raise SerialdynError(f"native: {describe(native)}; expected True, False or None (the default: "
-                             "-march=native when the compiler takes it)")
-    return native if native is None else bool(native)
 
 
 def wants_native(native, flags):
